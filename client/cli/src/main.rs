@@ -1,0 +1,121 @@
+//! `repose`: the command-line tool of repose.
+//!
+//! Today it runs the planner in process (`demo`, `fit-capsules`); the thin-client
+//! commands that talk to a server over Zenoh come with the service.
+
+mod demo;
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "repose",
+    version,
+    about = "Plan reposing of long, heavy objects by regrasping and constrained drooping"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Load a cell, solve IK for grasps on an object and report collision status;
+    /// writes a JSON report under `--out`.
+    Demo {
+        /// Cell file (default: the built-in UR3 + 2F-85 cell).
+        #[arg(long)]
+        cell: Option<PathBuf>,
+        /// Object of the cell to grasp.
+        #[arg(long, default_value = "stick")]
+        object: String,
+        /// Output directory.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Fit capsules enclosing a URDF's collision geometry and print them as URDF
+    /// `<collision>` elements (one per `FRAME=LINK[,LINK...]` group).
+    FitCapsules {
+        urdf: PathBuf,
+        /// Groups `FRAME=LINK,LINK`: the capsule encloses those links' geometry and
+        /// is expressed in FRAME; a trailing `:cylinder` fits a cylinder along FRAME's z instead. Default: one capsule per link with collision geometry.
+        #[arg(long = "group")]
+        groups: Vec<String>,
+        /// Radius margin added to every capsule, metres.
+        #[arg(long, default_value_t = 0.0005)]
+        margin: f64,
+    },
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Demo { cell, object, out } => demo::run(cell.as_deref(), &object, &out),
+        Command::FitCapsules {
+            urdf,
+            groups,
+            margin,
+        } => fit_capsules(&urdf, &groups, margin),
+    }
+}
+
+fn fit_capsules(urdf: &std::path::Path, groups: &[String], margin: f64) -> Result<()> {
+    use repose_planner::robot::{Chain, fit};
+    let chain = Chain::load(urdf).with_context(|| format!("loading {}", urdf.display()))?;
+    let groups: Vec<(String, Vec<String>)> = if groups.is_empty() {
+        chain
+            .urdf
+            .links
+            .iter()
+            .filter(|l| !l.collision.is_empty())
+            .map(|l| (l.name.clone(), vec![l.name.clone()]))
+            .collect()
+    } else {
+        groups
+            .iter()
+            .map(|g| {
+                let (frame, links) = g
+                    .split_once('=')
+                    .with_context(|| format!("group `{g}`: expected FRAME=LINK,LINK"))?;
+                Ok((
+                    frame.to_owned(),
+                    links.split(',').map(str::to_owned).collect(),
+                ))
+            })
+            .collect::<Result<_>>()?
+    };
+    for (frame, links) in groups {
+        let (links, cylinder) = match links.last().and_then(|l| l.strip_suffix(":cylinder")) {
+            Some(last) => (
+                [&links[..links.len() - 1], &[last.to_owned()]].concat(),
+                true,
+            ),
+            None => (links, false),
+        };
+        let refs: Vec<&str> = links.iter().map(String::as_str).collect();
+        if cylinder {
+            match fit::fit_cylinder_z(&chain, &refs, &frame)? {
+                Some(c) => println!(
+                    "<!-- {frame} <- {} (cylinder) -->\n{}",
+                    links.join(","),
+                    fit::cylinder_urdf(&c, margin)
+                ),
+                None => eprintln!("{frame}: no collision geometry in {}", links.join(",")),
+            }
+            continue;
+        }
+        match fit::fit_capsule(&chain, &refs, &frame)? {
+            Some(c) => println!(
+                "<!-- {frame} <- {}: volume {:.3e} m^3 -->\n{}",
+                links.join(","),
+                c.volume(),
+                fit::capsule_urdf(&c, margin)
+            ),
+            None => eprintln!("{frame}: no collision geometry in {}", links.join(",")),
+        }
+    }
+    Ok(())
+}

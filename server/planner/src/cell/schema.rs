@@ -1,0 +1,157 @@
+//! The cell file's schema: what each section holds, in SI units.
+//!
+//! Unknown fields are rejected, so a misspelt key is an error rather than a silently
+//! ignored default.
+
+use std::path::PathBuf;
+
+use repose_proto::Pose;
+use serde::{Deserialize, Serialize};
+
+/// A whole cell file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellFile {
+    /// A short name for the cell (used in cache keys and Zenoh key expressions).
+    pub name: String,
+    pub robot: RobotSection,
+    pub table: TableSection,
+    pub gripper: GripperSection,
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSection>,
+    pub objects: Vec<ObjectSection>,
+}
+
+/// The arm: its description file and where it stands.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    pub name: String,
+    /// URDF path, relative to the cell file.
+    pub urdf: PathBuf,
+    /// The link whose world pose is `base` (the controller's base frame).
+    pub base_link: String,
+    /// The flange link (`tool0` on UR arms); the TCP is given relative to it.
+    pub flange_link: String,
+    /// The six arm joints, base to wrist.
+    pub joints: Vec<String>,
+    /// World pose of `base_link`.
+    pub base: Pose,
+    /// Rated payload at the flange, kg (gripper included).
+    pub payload: f64,
+    /// Link pairs never tested against each other (SRDF `disable_collisions`):
+    /// only for pairs the arm's construction keeps apart.
+    #[serde(default)]
+    pub disable_collisions: Vec<[String; 2]>,
+    /// Denavit–Hartenberg parameters of a UR-type arm, for the analytic IK; checked
+    /// against the URDF on load.
+    pub ur_dh: UrDh,
+}
+
+/// UR Denavit–Hartenberg lengths, metres (UR's published table).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrDh {
+    pub d1: f64,
+    pub a2: f64,
+    pub a3: f64,
+    pub d4: f64,
+    pub d5: f64,
+    pub d6: f64,
+}
+
+/// The support surface: a slab whose top face is at `top_z`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableSection {
+    pub top_z: f64,
+    /// Centre of the top face in x, y.
+    pub center: [f64; 2],
+    /// Extent of the top face in x, y.
+    pub size: [f64; 2],
+    pub thickness: f64,
+    /// Coulomb friction between the table and objects.
+    pub friction: f64,
+}
+
+/// The parallel gripper and its pads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GripperSection {
+    pub name: String,
+    /// Jaw opening range `[min, max]`, metres.
+    pub stroke: [f64; 2],
+    /// Pad contact face `[width, length]`: width across the finger, length along the
+    /// approach axis, metres.
+    pub pad_size: [f64; 2],
+    /// Grip force range `[min, max]`, newtons.
+    pub grip_force: [f64; 2],
+    /// Coulomb friction between pad and object.
+    pub pad_friction: f64,
+    /// Soft-finger torsional friction: the torque one pad resists about its normal,
+    /// per newton of normal force (metres).
+    pub pad_torsional_friction: f64,
+    /// Gripper + coupling mass, kg.
+    pub mass: f64,
+    /// Flange-to-TCP transform (TCP: z approach, y jaw opening, x = y × z).
+    pub tcp: Pose,
+    /// The box enclosing one finger, in the TCP frame of a gripper at width `w`:
+    /// y from `w/2` to `w/2 + thickness`, x within `±width/2`, z in `[z_min, z_max]`.
+    pub finger: FingerBox,
+}
+
+/// See [`GripperSection::finger`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FingerBox {
+    pub thickness: f64,
+    pub width: f64,
+    pub z_min: f64,
+    pub z_max: f64,
+}
+
+/// A fixed obstacle of the cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSection {
+    pub name: String,
+    pub pose: Pose,
+    pub shape: ShapeSpec,
+}
+
+/// An object the cell can repose.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSection {
+    pub name: String,
+    /// Geometry in the object frame (origin at the geometric centre, long axis x).
+    pub shape: ShapeSpec,
+    pub mass: f64,
+    /// Centre of mass in the object frame, metres.
+    pub com: [f64; 3],
+    /// Coulomb friction of the object's surface (against the table).
+    pub friction: f64,
+}
+
+/// A shape: primitives in their own frame, or a mesh file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ShapeSpec {
+    /// A cylinder whose axis is local x.
+    Cylinder { radius: f64, length: f64 },
+    /// A box of `size = [sx, sy, sz]`.
+    Box { size: [f64; 3] },
+    /// A sphere.
+    Sphere { radius: f64 },
+    /// A triangle mesh (STL or OBJ), path relative to the cell file; `scale`
+    /// multiplies its coordinates (0.001 for millimetres).
+    Mesh {
+        path: PathBuf,
+        #[serde(default = "unit_scale")]
+        scale: f64,
+    },
+}
+
+fn unit_scale() -> f64 {
+    1.0
+}

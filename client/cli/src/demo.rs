@@ -88,12 +88,22 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
         Matrix3::from_columns(&[jaw.cross(&approach), jaw, approach]),
     ));
     let width = cell.spec.gripper.stroke[1].min(0.04);
+    // Raise the TCP until the fingertips clear the table by 2 mm; the pads still
+    // straddle the object's widest section as long as the lift stays within half
+    // the pad length.
+    let g = &cell.spec.gripper;
+    let axis_height = object_pose.translation.vector.z;
+    let tcp_height = axis_height.max(cell.spec.table.top_z + g.finger.z_max + 0.002);
+    if tcp_height - axis_height > g.pad_size[1] / 2.0 {
+        bail!("the object is too thin for a top grasp that keeps the fingertips off the table");
+    }
     let mut scratch = Scratch::default();
     let mut grasps = Vec::new();
     let steps = 9;
     for k in 0..steps {
         let s = -0.9 * half_length + 1.8 * half_length * k as f64 / (steps - 1) as f64;
-        let center = object_pose * nalgebra::Point3::new(s, 0.0, 0.0);
+        let mut center = object_pose * nalgebra::Point3::new(s, 0.0, 0.0);
+        center.z = tcp_height;
         let tcp = Iso::from_parts(Translation3::from(center.coords), tcp_rot);
         let held = Held {
             object: &object,

@@ -41,7 +41,7 @@ enum Command {
     FitCapsules {
         urdf: PathBuf,
         /// Groups `FRAME=LINK,LINK`: the capsule encloses those links' geometry and
-        /// is expressed in FRAME; a trailing `:cylinder` fits a cylinder along FRAME's z instead. Default: one capsule per link with collision geometry.
+        /// is expressed in FRAME; a trailing `:cylinder` fits a cylinder along FRAME's z instead, `:split2` / `:split3` two or three capsules. Default: one capsule per link with collision geometry.
         #[arg(long = "group")]
         groups: Vec<String>,
         /// Radius margin added to every capsule, metres.
@@ -88,13 +88,34 @@ fn fit_capsules(urdf: &std::path::Path, groups: &[String], margin: f64) -> Resul
             .collect::<Result<_>>()?
     };
     for (frame, links) in groups {
-        let (links, cylinder) = match links.last().and_then(|l| l.strip_suffix(":cylinder")) {
-            Some(last) => (
-                [&links[..links.len() - 1], &[last.to_owned()]].concat(),
-                true,
+        let last = links.last().cloned().unwrap_or_default();
+        let (links, kind) = match last.split_once(':') {
+            Some((l, kind)) => (
+                [&links[..links.len() - 1], &[l.to_owned()]].concat(),
+                kind.to_owned(),
             ),
-            None => (links, false),
+            None => (links, String::new()),
         };
+        let cylinder = kind == "cylinder";
+        if let Some(pieces) = kind.strip_prefix("split") {
+            let pieces = pieces.parse().unwrap_or(2);
+            let refs: Vec<&str> = links.iter().map(String::as_str).collect();
+            let points = fit::group_points(&chain, &refs, &frame)?;
+            match fit::split_capsules(&points, pieces) {
+                Some(pair) => {
+                    let volume: f64 = pair.iter().map(|c| c.volume()).sum();
+                    println!(
+                        "<!-- {frame} <- {} ({pieces} capsules): volume {volume:.3e} m^3 -->",
+                        links.join(",")
+                    );
+                    for c in &pair {
+                        println!("{}", fit::capsule_urdf(c, margin));
+                    }
+                }
+                None => eprintln!("{frame}: no collision geometry in {}", links.join(",")),
+            }
+            continue;
+        }
         let refs: Vec<&str> = links.iter().map(String::as_str).collect();
         if cylinder {
             match fit::fit_cylinder_z(&chain, &refs, &frame)? {

@@ -65,6 +65,31 @@ impl Geometry {
         }
     }
 
+    /// Whether the point `p` (carrier frame) lies inside, within `tol`.
+    pub fn contains(&self, p: &Pt3, tol: f64) -> bool {
+        match self {
+            Geometry::Capsule { a, b, radius } => segment_distance(p, p, a, b) <= radius + tol,
+            Geometry::Sphere { center, radius } => (p - center).norm() <= radius + tol,
+            Geometry::Box { pose, half } => {
+                let l = pose.inverse_transform_point(p);
+                (0..3).all(|i| l[i].abs() <= half[i] + tol)
+            }
+            Geometry::Cylinder {
+                pose,
+                radius,
+                half_length,
+            } => {
+                let l = pose.inverse_transform_point(p);
+                l.x.abs() <= half_length + tol && l.y.hypot(l.z) <= radius + tol
+            }
+            Geometry::Hull { pose, hull, .. } => {
+                use parry3d::query::PointQuery;
+                let l = pose.inverse_transform_point(p);
+                hull.distance_to_local_point(vec_to_parry(&l.coords), true) <= tol as f32
+            }
+        }
+    }
+
     /// This geometry carried by a frame at `frame` (world), ready for queries.
     #[inline]
     pub fn placed(&self, frame: &Iso) -> Placed {

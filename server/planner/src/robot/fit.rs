@@ -160,3 +160,125 @@ pub fn capsule_urdf(c: &CapsuleFit, margin: f64) -> String {
         len
     )
 }
+
+/// Capsules whose union encloses the convex hull of `points`, one per slab of the
+/// hull between planes normal to its long axis: each capsule encloses *exactly* its
+/// slab (the hull's vertices there plus where its edges cross the planes), so the
+/// union covers the hull. `pieces` is 2 or 3; the cuts are chosen on a grid of 19
+/// positions for least total volume. For links like the UR upper arm, whose joint
+/// housings are much wider than the tube, this removes most of one capsule's excess.
+pub fn split_capsules(points: &[Pt3], pieces: usize) -> Option<Vec<CapsuleFit>> {
+    let pts: Vec<parry3d::math::Vector> = points
+        .iter()
+        .map(|p| crate::math::vec_to_parry(&p.coords))
+        .collect();
+    let (hv, tris) = parry3d::transformation::try_convex_hull(&pts).ok()?;
+    let verts: Vec<Pt3> = hv
+        .iter()
+        .map(|p| Pt3::new(p.x as f64, p.y as f64, p.z as f64))
+        .collect();
+    let mut edges: Vec<[usize; 2]> = tris
+        .iter()
+        .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
+        .map(|[a, b]| [a.min(b) as usize, a.max(b) as usize])
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    let axis = {
+        let c = enclosing_capsule(&verts);
+        (c.b - c.a).try_normalize(1e-9)?
+    };
+    let t: Vec<f64> = verts.iter().map(|p| p.coords.dot(&axis)).collect();
+    let (lo, hi) = t
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    // The hull's piece between t0 and t1, as the vertices that define it.
+    let slab = |t0: f64, t1: f64| -> Vec<Pt3> {
+        let mut out: Vec<Pt3> = verts
+            .iter()
+            .zip(&t)
+            .filter(|(_, tp)| **tp >= t0 && **tp <= t1)
+            .map(|(p, _)| *p)
+            .collect();
+        for &[i, j] in &edges {
+            for cut in [t0, t1] {
+                let (ti, tj) = (t[i], t[j]);
+                if (ti - cut) * (tj - cut) < 0.0 {
+                    out.push(verts[i] + (verts[j] - verts[i]) * ((cut - ti) / (tj - ti)));
+                }
+            }
+        }
+        out
+    };
+    let grid: Vec<f64> = (1..20).map(|k| lo + (hi - lo) * k as f64 / 20.0).collect();
+    let mut cut_sets: Vec<Vec<f64>> = Vec::new();
+    match pieces {
+        2 => cut_sets.extend(grid.iter().map(|&c| vec![c])),
+        3 => {
+            for (i, &c0) in grid.iter().enumerate() {
+                cut_sets.extend(grid[i + 1..].iter().map(|&c1| vec![c0, c1]));
+            }
+        }
+        _ => return None,
+    }
+    let mut best: Option<(f64, Vec<CapsuleFit>)> = None;
+    for cuts in cut_sets {
+        let bounds: Vec<f64> = std::iter::once(lo - 1.0)
+            .chain(cuts)
+            .chain(std::iter::once(hi + 1.0))
+            .collect();
+        let fits: Option<Vec<CapsuleFit>> = bounds
+            .windows(2)
+            .map(|w| {
+                let s = slab(w[0], w[1]);
+                (!s.is_empty()).then(|| enclosing_capsule(&s))
+            })
+            .collect();
+        let Some(fits) = fits else { continue };
+        let v: f64 = fits.iter().map(CapsuleFit::volume).sum();
+        if best.as_ref().is_none_or(|(b, _)| v < *b) {
+            best = Some((v, fits));
+        }
+    }
+    best.map(|(_, f)| f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn split_capsules_enclose_a_dumbbell_tighter_than_one() {
+        // Two wide discs (r 0.08) joined by a thin rod (r 0.02) along z: the hull is a
+        // truncated cone pair; two or three capsules enclose it with less volume.
+        let mut pts = Vec::new();
+        for k in 0..48 {
+            let a = k as f64 * std::f64::consts::TAU / 48.0;
+            for (z, r) in [(-0.02, 0.08), (0.02, 0.08), (0.38, 0.02), (0.42, 0.02)] {
+                pts.push(Pt3::new(r * a.cos(), r * a.sin(), z));
+            }
+        }
+        let one = enclosing_capsule(&pts);
+        for pieces in [2, 3] {
+            let split = split_capsules(&pts, pieces).unwrap();
+            assert_eq!(split.len(), pieces);
+            let v: f64 = split.iter().map(CapsuleFit::volume).sum();
+            assert!(v < one.volume(), "{pieces} pieces: {v} vs {}", one.volume());
+            // Every point of the hull (sampled on segments between the input points,
+            // which lie on its surface or inside) is in some capsule.
+            for (i, p) in pts.iter().enumerate() {
+                for q in pts.iter().skip(i % 7).step_by(13) {
+                    for s in [0.0, 0.25, 0.5, 0.75, 1.0] {
+                        let x = p + (q - p) * s;
+                        assert!(
+                            split.iter().any(|c| c.contains(&x, 1e-6)),
+                            "{x:?} uncovered"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

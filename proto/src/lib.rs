@@ -19,10 +19,7 @@ pub struct Pose {
 
 impl Pose {
     /// The identity pose.
-    pub const IDENTITY: Pose = Pose {
-        p: [0.0; 3],
-        q: [1.0, 0.0, 0.0, 0.0],
-    };
+    pub const IDENTITY: Pose = Pose { p: [0.0; 3], q: [1.0, 0.0, 0.0, 0.0] };
 }
 
 impl Default for Pose {

@@ -7,10 +7,7 @@ use repose_planner::{Cell, RobotModel};
 
 /// The workspace root.
 pub fn workspace() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("tests/ has a parent")
-        .to_owned()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ has a parent").to_owned()
 }
 
 /// `../shared/assets` next to the checkout, overridable with `REPOSE_SHARED_ASSETS`.

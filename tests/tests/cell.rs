@@ -32,9 +32,8 @@ fn default_cell_matches_the_paper_and_data_sheets() {
 /// Writes `text` as a cell file next to the default one (so its relative URDF path
 /// resolves), loads it, and removes it.
 fn load_variant(name: &str, text: &str) -> Result<Cell, CellError> {
-    let path: PathBuf = workspace()
-        .join("assets/cells")
-        .join(format!(".test-{name}-{}.toml", std::process::id()));
+    let path: PathBuf =
+        workspace().join("assets/cells").join(format!(".test-{name}-{}.toml", std::process::id()));
     std::fs::write(&path, text).unwrap();
     let r = Cell::load(&path);
     std::fs::remove_file(&path).unwrap();
@@ -50,10 +49,7 @@ fn edit(from: &str, to: &str) -> String {
 fn expect_error(name: &str, text: &str, field: &str, words: &str) {
     let err = load_variant(name, text).expect_err("the bad cell is rejected");
     let msg = err.to_string();
-    assert!(
-        msg.contains(&format!(".test-{name}-")),
-        "names the file: {msg}"
-    );
+    assert!(msg.contains(&format!(".test-{name}-")), "names the file: {msg}");
     assert!(msg.contains(field), "names `{field}`: {msg}");
     assert!(msg.contains(words), "says `{words}`: {msg}");
 }
@@ -70,22 +66,12 @@ fn missing_field_is_named() {
 
 #[test]
 fn negative_mass_is_named() {
-    expect_error(
-        "negmass",
-        &edit("mass = 0.28", "mass = -0.28"),
-        "objects[0].mass",
-        "must be > 0",
-    );
+    expect_error("negmass", &edit("mass = 0.28", "mass = -0.28"), "objects[0].mass", "must be > 0");
 }
 
 #[test]
 fn nan_is_named() {
-    expect_error(
-        "nan",
-        &edit("top_z = 0.0", "top_z = nan"),
-        "table.top_z",
-        "finite",
-    );
+    expect_error("nan", &edit("top_z = 0.0", "top_z = nan"), "table.top_z", "finite");
 }
 
 #[test]
@@ -128,19 +114,11 @@ fn mesh_objects_load_from_stl_and_obj() {
     for (p, scale) in [(stl, 1.0), (obj, 0.001)] {
         let text = edit(
             r#"shape = { kind = "box", size = [0.75, 0.33, 0.035] }"#,
-            &format!(
-                r#"shape = {{ kind = "mesh", path = "{}", scale = {scale} }}"#,
-                p.display()
-            ),
+            &format!(r#"shape = {{ kind = "mesh", path = "{}", scale = {scale} }}"#, p.display()),
         );
         let cell = load_variant("meshobj", &text).expect("mesh object loads");
-        let geom = repose_planner::ObjectGeometry::from_section(cell.object("duckboard").unwrap())
-            .unwrap();
+        let geom = repose_planner::ObjectGeometry::from_section(cell.object("duckboard").unwrap()).unwrap();
         let (_, r) = geom.geometry.bounding_sphere();
-        assert!(
-            r > 0.01 && r < 0.2,
-            "{}: bounding radius {r} m",
-            Path::new(&p).display()
-        );
+        assert!(r > 0.01 && r < 0.2, "{}: bounding radius {r} m", Path::new(&p).display());
     }
 }

@@ -32,11 +32,7 @@ fn official() -> Official {
         .expect("official assembly loads");
     let tool0 = chain.link_index("tool0").unwrap();
     let finger_var = chain.variable_index("finger_joint").unwrap();
-    Official {
-        chain,
-        tool0,
-        finger_var,
-    }
+    Official { chain, tool0, finger_var }
 }
 
 impl Official {
@@ -51,12 +47,7 @@ impl Official {
         for l in links {
             let li = self.chain.link_index(l).unwrap();
             let rel = tcp_inv * poses[li];
-            out.extend(
-                fit::collision_points(&self.chain, l)
-                    .unwrap()
-                    .iter()
-                    .map(|p| rel * p),
-            );
+            out.extend(fit::collision_points(&self.chain, l).unwrap().iter().map(|p| rel * p));
         }
         out
     }
@@ -66,16 +57,10 @@ impl Official {
     fn width(&self, a: f64, flange_from_tcp: &Iso) -> f64 {
         let l = self.points(&LEFT[3..4], a, flange_from_tcp);
         let r = self.points(&RIGHT[3..4], a, flange_from_tcp);
-        let (lmin, lmax) = l
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-                (a.min(p.y), b.max(p.y))
-            });
-        let (rmin, rmax) = r
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-                (a.min(p.y), b.max(p.y))
-            });
+        let (lmin, lmax) =
+            l.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)));
+        let (rmin, rmax) =
+            r.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)));
         if lmin > 0.0 { lmin - rmax } else { rmin - lmax }
     }
 }
@@ -84,12 +69,7 @@ impl Official {
 fn palm_capsule() -> repose_planner::bounding::CapsuleFit {
     let cell = default_cell();
     let chain = Chain::parse(&cell.urdf_text, &cell.label, &cell.urdf_dir).unwrap();
-    let link = chain
-        .urdf
-        .links
-        .iter()
-        .find(|l| l.name == "gripper_body")
-        .unwrap();
+    let link = chain.urdf.links.iter().find(|l| l.name == "gripper_body").unwrap();
     let c = &link.collision[0];
     let urdf_rs::Geometry::Capsule { radius, length } = c.geometry else {
         panic!("gripper_body is a capsule")
@@ -108,20 +88,13 @@ fn palm_capsule_encloses_coupling_base_and_upper_linkage() {
     let palm = palm_capsule();
     let body = fit::group_points(
         &off.chain,
-        &[
-            "robotiq_coupling",
-            "gripper_base_link",
-            "gripper_base_link_inertia",
-        ],
+        &["robotiq_coupling", "gripper_base_link", "gripper_base_link_inertia"],
         "tool0",
     )
     .unwrap();
     assert!(body.len() > 100);
     for p in &body {
-        assert!(
-            palm.contains(p, 0.0),
-            "coupling/base point {p:?} outside the palm capsule"
-        );
+        assert!(palm.contains(p, 0.0), "coupling/base point {p:?} outside the palm capsule");
     }
 }
 
@@ -176,10 +149,7 @@ fn finger_boxes_enclose_the_official_fingers_over_the_stroke() {
         "the official fingers need a box of thickness {:.4}, width {:.4}, z in [{:.4}, {:.4}] (innermost point {:.5} beyond w/2); the cell has {f:?}",
         need[0], need[1], need[2], need[3], need[4]
     );
-    assert!(
-        checked >= 30,
-        "only {checked} finger poses fell within the stroke: widths {widths:?}"
-    );
+    assert!(checked >= 30, "only {checked} finger poses fell within the stroke: widths {widths:?}");
 }
 
 #[test]
@@ -192,26 +162,11 @@ fn tcp_is_the_pad_centre_at_a_stick_sized_grasp() {
     let (mut lo, mut hi) = (0.0, 0.8);
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if off.width(mid, &tcp) > 0.032 {
-            lo = mid
-        } else {
-            hi = mid
-        }
+        if off.width(mid, &tcp) > 0.032 { lo = mid } else { hi = mid }
     }
     let pads = off.points(&LEFT[3..4], lo, &tcp);
-    let c = pads
-        .iter()
-        .fold(nalgebra::Vector3::zeros(), |s, p| s + p.coords)
-        / pads.len() as f64;
+    let c = pads.iter().fold(nalgebra::Vector3::zeros(), |s, p| s + p.coords) / pads.len() as f64;
     // The pad centre sits on the TCP's approach axis height within 1 mm, centred in x.
-    assert!(
-        c.z.abs() < 1e-3,
-        "pad centre z = {:.4} m in the TCP frame",
-        c.z
-    );
-    assert!(
-        c.x.abs() < 1e-3,
-        "pad centre x = {:.4} m in the TCP frame",
-        c.x
-    );
+    assert!(c.z.abs() < 1e-3, "pad centre z = {:.4} m in the TCP frame", c.z);
+    assert!(c.x.abs() < 1e-3, "pad centre x = {:.4} m in the TCP frame", c.x);
 }

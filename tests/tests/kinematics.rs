@@ -21,20 +21,11 @@ const ARM_LINKS: [&str; 8] = [
 ];
 
 fn random_q(rng: &mut impl Rng) -> Joints {
-    std::array::from_fn(|i| {
-        if i == 2 {
-            rng.random_range(-3.1..3.1)
-        } else {
-            rng.random_range(-6.2..6.2)
-        }
-    })
+    std::array::from_fn(|i| if i == 2 { rng.random_range(-3.1..3.1) } else { rng.random_range(-6.2..6.2) })
 }
 
 fn pose_error(a: &Iso, b: &Iso) -> (f64, f64) {
-    (
-        (a.translation.vector - b.translation.vector).norm(),
-        a.rotation.angle_to(&b.rotation),
-    )
+    ((a.translation.vector - b.translation.vector).norm(), a.rotation.angle_to(&b.rotation))
 }
 
 #[test]
@@ -42,11 +33,7 @@ fn fk_of_every_link_equals_the_official_urdf() {
     let (_, robot) = default_robot();
     let assets = shared_assets();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    for file in [
-        "ur3/urdf/ur3.pick.urdf",
-        "ur3/urdf/ur3_robot.urdf",
-        "assembly/ur3_robotiq_2f85.pick.urdf",
-    ] {
+    for file in ["ur3/urdf/ur3.pick.urdf", "ur3/urdf/ur3_robot.urdf", "assembly/ur3_robotiq_2f85.pick.urdf"] {
         let official = Chain::load(&assets.join(file)).expect("official URDF loads");
         // Both trees are rooted differently (`world` in the assembly): align them
         // through the `base` link, which the cell places in the world.
@@ -80,17 +67,11 @@ fn fk_of_every_link_equals_the_official_urdf() {
                 let b = world_from_official_root * theirs[official.link_index(name).unwrap()];
                 let (dp, dr) = pose_error(&a, &b);
                 worst = worst.max(dp).max(dr);
-                assert!(
-                    dp < 1e-9 && dr < 1e-9,
-                    "{file}: link {name} at {q:?}: {dp:.2e} m, {dr:.2e} rad"
-                );
+                assert!(dp < 1e-9 && dr < 1e-9, "{file}: link {name} at {q:?}: {dp:.2e} m, {dr:.2e} rad");
             }
             // The closed form agrees with the tree too.
             let (dp, dr) = pose_error(&robot.flange(&q), &ours[robot.flange_link]);
-            assert!(
-                dp < 1e-9 && dr < 1e-9,
-                "closed-form FK off by {dp:.2e} m, {dr:.2e} rad"
-            );
+            assert!(dp < 1e-9 && dr < 1e-9, "closed-form FK off by {dp:.2e} m, {dr:.2e} rad");
         }
         assert!(worst < 1e-9, "{file}: worst {worst:.2e}");
     }
@@ -111,20 +92,13 @@ fn ik_round_trips_every_branch_and_misses_none() {
         for s in sols.as_slice() {
             assert!(robot.limits.contains(s), "solution outside limits: {s:?}");
             let (dp, dr) = pose_error(&robot.tcp(s), &tcp);
-            assert!(
-                dp < 1e-9 && dr < 1e-9,
-                "pose {n}: branch {s:?} misses by {dp:.2e} m, {dr:.2e} rad"
-            );
+            assert!(dp < 1e-9 && dr < 1e-9, "pose {n}: branch {s:?} misses by {dp:.2e} m, {dr:.2e} rad");
             found |= joint_distance2(s, &q) < 1e-14;
             branches += 1;
         }
         // The configuration the pose came from is one of the branches (each angle
         // brought to the turn nearest the seed, which is q itself).
-        assert!(
-            found,
-            "pose {n} from {q:?}: not among {:?}",
-            sols.as_slice()
-        );
+        assert!(found, "pose {n} from {q:?}: not among {:?}", sols.as_slice());
         // Branches are distinct.
         for (i, a) in sols.as_slice().iter().enumerate() {
             for b in &sols.as_slice()[i + 1..] {
@@ -135,13 +109,7 @@ fn ik_round_trips_every_branch_and_misses_none() {
     // Branches come in wrist pairs (θ5 and −θ5), so counts are even; most random
     // poses have all eight, the rest lose the shoulder-back or elbow branches that
     // the planar links cannot reach.
-    assert!(
-        histogram
-            .iter()
-            .enumerate()
-            .all(|(n, c)| n % 2 == 0 || *c == 0),
-        "branch counts {histogram:?}"
-    );
+    assert!(histogram.iter().enumerate().all(|(n, c)| n % 2 == 0 || *c == 0), "branch counts {histogram:?}");
     assert!(histogram[8] > 6_000, "branch counts {histogram:?}");
     assert!(branches > 80_000, "{branches} branches checked");
 }
@@ -154,24 +122,14 @@ fn ik_respects_tighter_joint_limits() {
     cell.urdf_text = std::fs::read_to_string(&path).unwrap();
     cell.urdf_dir = path.parent().unwrap().to_owned();
     let robot = repose_planner::RobotModel::from_cell(&cell).expect("limited UR3 builds");
-    assert!(
-        robot
-            .limits
-            .upper
-            .iter()
-            .all(|u| (*u - std::f64::consts::PI).abs() < 1e-9)
-    );
+    assert!(robot.limits.upper.iter().all(|u| (*u - std::f64::consts::PI).abs() < 1e-9));
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     for _ in 0..2000 {
         let q: Joints = std::array::from_fn(|_| rng.random_range(-3.1..3.1));
         let tcp = robot.tcp(&q);
         let seed: Joints = std::array::from_fn(|_| rng.random_range(-3.0..3.0));
         let sols = robot.ik_near(&tcp, &seed);
-        assert!(
-            sols.as_slice()
-                .iter()
-                .any(|s| joint_distance2(s, &q) < 1e-14)
-        );
+        assert!(sols.as_slice().iter().any(|s| joint_distance2(s, &q) < 1e-14));
         for s in sols.as_slice() {
             assert!(robot.limits.contains(s));
         }
@@ -255,29 +213,16 @@ fn sampling_with_a_numeric_solver_finds_no_branch_the_closed_form_missed() {
     let mut converged = 0;
     for _ in 0..150 {
         let tcp = robot.tcp(&random_q(&mut rng));
-        let analytic: Vec<Joints> = robot
-            .ik(&tcp)
-            .as_slice()
-            .iter()
-            .map(|s| s.map(wrap))
-            .collect();
+        let analytic: Vec<Joints> = robot.ik(&tcp).as_slice().iter().map(|s| s.map(wrap)).collect();
         for _ in 0..40 {
             let Some(q) = numeric_ik(&robot, &tcp, random_q(&mut rng)) else {
                 continue;
             };
             converged += 1;
             let q = q.map(wrap);
-            let near = analytic
-                .iter()
-                .any(|s| (0..6).all(|i| wrap(s[i] - q[i]).abs() < 1e-5));
-            assert!(
-                near,
-                "numeric solution {q:?} is not among the closed-form branches {analytic:?}"
-            );
+            let near = analytic.iter().any(|s| (0..6).all(|i| wrap(s[i] - q[i]).abs() < 1e-5));
+            assert!(near, "numeric solution {q:?} is not among the closed-form branches {analytic:?}");
         }
     }
-    assert!(
-        converged > 2000,
-        "only {converged} numeric solves converged"
-    );
+    assert!(converged > 2000, "only {converged} numeric solves converged");
 }

@@ -7,9 +7,7 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 use repose_planner::math::{Iso, Vec3, iso_to_wire};
-use repose_planner::{
-    Cell, CollisionModel, CollisionSettings, Held, ObjectGeometry, RobotModel, Scratch,
-};
+use repose_planner::{Cell, CollisionModel, CollisionSettings, Held, ObjectGeometry, RobotModel, Scratch};
 use serde::Serialize;
 
 #[derive(Serialize)]
@@ -47,10 +45,7 @@ fn resting_pose(cell: &Cell, object: &repose_planner::cell::ObjectSection, x: f6
         ShapeSpec::Mesh { .. } => 0.0,
     };
     let rot = UnitQuaternion::from_axis_angle(&Vec3::z_axis(), std::f64::consts::FRAC_PI_2);
-    Iso::from_parts(
-        Translation3::new(x, y, cell.spec.table.top_z + half_height),
-        rot,
-    )
+    Iso::from_parts(Translation3::new(x, y, cell.spec.table.top_z + half_height), rot)
 }
 
 pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()> {
@@ -65,12 +60,7 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
         bail!(
             "{}: no object named `{object_name}` (have: {})",
             cell.label.display(),
-            cell.spec
-                .objects
-                .iter()
-                .map(|o| o.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
+            cell.spec.objects.iter().map(|o| o.name.as_str()).collect::<Vec<_>>().join(", ")
         );
     };
     let object = ObjectGeometry::from_section(section)?;
@@ -84,9 +74,12 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
     let long_axis = object_pose.rotation * Vec3::x();
     let jaw = long_axis.cross(&Vec3::z()).normalize();
     let approach = -Vec3::z();
-    let tcp_rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-        Matrix3::from_columns(&[jaw.cross(&approach), jaw, approach]),
-    ));
+    let tcp_rot =
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
+            jaw.cross(&approach),
+            jaw,
+            approach,
+        ])));
     let width = cell.spec.gripper.stroke[1].min(0.04);
     // Raise the TCP until the fingertips clear the table by 2 mm; the pads still
     // straddle the object's widest section as long as the lift stays within half
@@ -105,10 +98,7 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
         let mut center = object_pose * nalgebra::Point3::new(s, 0.0, 0.0);
         center.z = tcp_height;
         let tcp = Iso::from_parts(Translation3::from(center.coords), tcp_rot);
-        let held = Held {
-            object: &object,
-            tcp_from_object: tcp.inverse() * object_pose,
-        };
+        let held = Held { object: &object, tcp_from_object: tcp.inverse() * object_pose };
         let sols = robot.ik(&tcp);
         let branches = sols
             .as_slice()
@@ -136,11 +126,7 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
                 }
             })
             .collect();
-        grasps.push(GraspReport {
-            offset_along_object_m: s,
-            tcp: iso_to_wire(&tcp),
-            branches,
-        });
+        grasps.push(GraspReport { offset_along_object_m: s, tcp: iso_to_wire(&tcp), branches });
     }
 
     println!(
@@ -149,24 +135,11 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
         cell.label.display(),
         object_pose.translation.vector.as_slice()
     );
-    println!(
-        "{:>10} {:>9} {:>6}  first overlap of a blocked branch",
-        "offset(m)", "branches", "free"
-    );
+    println!("{:>10} {:>9} {:>6}  first overlap of a blocked branch", "offset(m)", "branches", "free");
     for g in &grasps {
         let free = g.branches.iter().filter(|b| b.collision_free).count();
-        let why = g
-            .branches
-            .iter()
-            .find_map(|b| b.overlaps.first())
-            .map(String::as_str)
-            .unwrap_or("");
-        println!(
-            "{:>10.3} {:>9} {:>6}  {why}",
-            g.offset_along_object_m,
-            g.branches.len(),
-            free
-        );
+        let why = g.branches.iter().find_map(|b| b.overlaps.first()).map(String::as_str).unwrap_or("");
+        println!("{:>10.3} {:>9} {:>6}  {why}", g.offset_along_object_m, g.branches.len(), free);
     }
     let report = Report {
         cell: cell.spec.name.clone(),

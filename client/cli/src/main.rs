@@ -54,11 +54,7 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Demo { cell, object, out } => demo::run(cell.as_deref(), &object, &out),
-        Command::FitCapsules {
-            urdf,
-            groups,
-            margin,
-        } => fit_capsules(&urdf, &groups, margin),
+        Command::FitCapsules { urdf, groups, margin } => fit_capsules(&urdf, &groups, margin),
     }
 }
 
@@ -77,23 +73,16 @@ fn fit_capsules(urdf: &std::path::Path, groups: &[String], margin: f64) -> Resul
         groups
             .iter()
             .map(|g| {
-                let (frame, links) = g
-                    .split_once('=')
-                    .with_context(|| format!("group `{g}`: expected FRAME=LINK,LINK"))?;
-                Ok((
-                    frame.to_owned(),
-                    links.split(',').map(str::to_owned).collect(),
-                ))
+                let (frame, links) =
+                    g.split_once('=').with_context(|| format!("group `{g}`: expected FRAME=LINK,LINK"))?;
+                Ok((frame.to_owned(), links.split(',').map(str::to_owned).collect()))
             })
             .collect::<Result<_>>()?
     };
     for (frame, links) in groups {
         let last = links.last().cloned().unwrap_or_default();
         let (links, kind) = match last.split_once(':') {
-            Some((l, kind)) => (
-                [&links[..links.len() - 1], &[l.to_owned()]].concat(),
-                kind.to_owned(),
-            ),
+            Some((l, kind)) => ([&links[..links.len() - 1], &[l.to_owned()]].concat(), kind.to_owned()),
             None => (links, String::new()),
         };
         let cylinder = kind == "cylinder";

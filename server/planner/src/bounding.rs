@@ -25,11 +25,7 @@ impl CapsuleFit {
     pub fn axis_distance(&self, p: &Pt3) -> f64 {
         let ab = self.b - self.a;
         let len2 = ab.norm_squared();
-        let t = if len2 > 0.0 {
-            ((p - self.a).dot(&ab) / len2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+        let t = if len2 > 0.0 { ((p - self.a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
         (p - (self.a + ab * t)).norm()
     }
 
@@ -62,30 +58,16 @@ fn capsule_along(points: &[Pt3], center: &Pt3, axis: &Vec3) -> CapsuleFit {
         lo = mid;
         hi = mid;
     }
-    CapsuleFit {
-        a: center + axis * lo,
-        b: center + axis * hi,
-        radius,
-    }
+    CapsuleFit { a: center + axis * lo, b: center + axis * hi, radius }
 }
 
 /// Centre of the points' projection on the plane normal to `axis`, as the middle of
 /// their extent along two in-plane directions (then one Ritter-style refinement).
 fn line_center(points: &[Pt3], axis: &Vec3) -> Pt3 {
-    let u = axis
-        .cross(&if axis.x.abs() < 0.9 {
-            Vec3::x()
-        } else {
-            Vec3::y()
-        })
-        .normalize();
+    let u = axis.cross(&if axis.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() }).normalize();
     let v = axis.cross(&u);
-    let (mut umin, mut umax, mut vmin, mut vmax) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
+    let (mut umin, mut umax, mut vmin, mut vmax) =
+        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for p in points {
         let (pu, pv) = (p.coords.dot(&u), p.coords.dot(&v));
         umin = umin.min(pu);
@@ -108,9 +90,7 @@ pub fn enclosing_capsule(points: &[Pt3]) -> CapsuleFit {
         cov += d * d.transpose();
     }
     let eig = SymmetricEigen::new(cov / n);
-    let mut axes: Vec<Vec3> = (0..3)
-        .map(|i| eig.eigenvectors.column(i).into_owned())
-        .collect();
+    let mut axes: Vec<Vec3> = (0..3).map(|i| eig.eigenvectors.column(i).into_owned()).collect();
     axes.extend([Vec3::x(), Vec3::y(), Vec3::z()]);
     let mut best: Option<CapsuleFit> = None;
     for axis in axes {
@@ -157,11 +137,7 @@ pub fn enclosing_cylinder(points: &[Pt3], axis: &Vec3) -> CylinderFit {
         hi = hi.max(t);
         radius = radius.max((d - axis * t).norm());
     }
-    CylinderFit {
-        a: center + axis * lo,
-        b: center + axis * hi,
-        radius,
-    }
+    CylinderFit { a: center + axis * lo, b: center + axis * hi, radius }
 }
 
 /// A bounding sphere (centre, radius) of points: the centre of their box, radius to

@@ -18,6 +18,7 @@
 //! Later stages (grasps and placements → graph → search → motion → plan) build on
 //! these in the same direction.
 
+pub mod bench;
 pub mod bounding;
 pub mod cell;
 pub mod collision;
@@ -26,7 +27,5 @@ pub mod mesh;
 pub mod robot;
 
 pub use cell::Cell;
-pub use collision::{
-    CollisionModel, CollisionReport, CollisionSettings, Held, ObjectGeometry, Scratch,
-};
+pub use collision::{CollisionModel, CollisionReport, CollisionSettings, Held, ObjectGeometry, Scratch};
 pub use robot::{Joints, RobotModel};

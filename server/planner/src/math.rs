@@ -19,10 +19,7 @@ pub type Rot = UnitQuaternion<f64>;
 /// Builds a pose from a translation and roll-pitch-yaw (URDF convention:
 /// extrinsic X, then Y, then Z).
 pub fn iso_from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Iso {
-    Iso::from_parts(
-        Translation3::new(xyz[0], xyz[1], xyz[2]),
-        Rot::from_euler_angles(rpy[0], rpy[1], rpy[2]),
-    )
+    Iso::from_parts(Translation3::new(xyz[0], xyz[1], xyz[2]), Rot::from_euler_angles(rpy[0], rpy[1], rpy[2]))
 }
 
 /// Converts a wire pose to the planner's type. The quaternion is normalised; the
@@ -40,10 +37,7 @@ pub fn iso_to_wire(iso: &Iso) -> repose_proto::Pose {
     let q = iso.rotation.quaternion();
     let s = if q.w < 0.0 { -1.0 } else { 1.0 };
     let t = iso.translation.vector;
-    repose_proto::Pose {
-        p: [t.x, t.y, t.z],
-        q: [s * q.w, s * q.i, s * q.j, s * q.k],
-    }
+    repose_proto::Pose { p: [t.x, t.y, t.z], q: [s * q.w, s * q.i, s * q.j, s * q.k] }
 }
 
 /// Converts a planner pose to parry's `f32` glam pose.
@@ -93,8 +87,7 @@ mod tests {
         // URDF rpy: R = Rz(yaw) * Ry(pitch) * Rx(roll).
         let r = iso_from_xyz_rpy([0.0; 3], [0.3, 0.0, 0.0]).rotation * Vec3::new(0.0, 1.0, 0.0);
         assert!((r - Vec3::new(0.0, 0.3f64.cos(), 0.3f64.sin())).norm() < 1e-15);
-        let r = iso_from_xyz_rpy([0.0; 3], [0.0, 0.0, std::f64::consts::FRAC_PI_2]).rotation
-            * Vec3::x();
+        let r = iso_from_xyz_rpy([0.0; 3], [0.0, 0.0, std::f64::consts::FRAC_PI_2]).rotation * Vec3::x();
         assert!((r - Vec3::y()).norm() < 1e-15);
     }
 

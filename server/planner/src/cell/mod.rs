@@ -10,8 +10,7 @@ mod validate;
 use std::path::{Path, PathBuf};
 
 pub use schema::{
-    CellFile, GripperSection, ObjectSection, ObstacleSection, RobotSection, ShapeSpec,
-    TableSection, UrDh,
+    CellFile, GripperSection, ObjectSection, ObstacleSection, RobotSection, ShapeSpec, TableSection, UrDh,
 };
 
 /// The built-in default cell (UR3 + Robotiq 2F-85 on a table), embedded in the binary
@@ -27,22 +26,11 @@ pub const BUILTIN_LABEL: &str = "<builtin>/assets/cells/ur3_2f85.toml";
 #[derive(Debug, thiserror::Error)]
 pub enum CellError {
     #[error("{file}: cannot read: {source}")]
-    Read {
-        file: PathBuf,
-        source: std::io::Error,
-    },
+    Read { file: PathBuf, source: std::io::Error },
     #[error("{file}: field `{field}`: {message}")]
-    Parse {
-        file: PathBuf,
-        field: String,
-        message: String,
-    },
+    Parse { file: PathBuf, field: String, message: String },
     #[error("{file}: field `{field}`: {message}")]
-    Invalid {
-        file: PathBuf,
-        field: String,
-        message: String,
-    },
+    Invalid { file: PathBuf, field: String, message: String },
 }
 
 /// Where a cell came from: a file on disk, or the embedded default.
@@ -69,10 +57,8 @@ impl Cell {
     /// Loads and validates a cell file; the URDF and meshes it names are read
     /// relative to the file's directory.
     pub fn load(path: &Path) -> Result<Cell, CellError> {
-        let text = std::fs::read_to_string(path).map_err(|source| CellError::Read {
-            file: path.to_owned(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| CellError::Read { file: path.to_owned(), source })?;
         Cell::from_str(&text, path, path.parent().unwrap_or(Path::new(".")))
     }
 
@@ -128,10 +114,6 @@ fn parse(text: &str, file: &Path) -> Result<CellFile, CellError> {
     })?;
     serde_path_to_error::deserialize(de).map_err(|e| {
         let field = e.path().to_string();
-        CellError::Parse {
-            file: file.to_owned(),
-            field,
-            message: e.into_inner().message().to_owned(),
-        }
+        CellError::Parse { file: file.to_owned(), field, message: e.into_inner().message().to_owned() }
     })
 }

@@ -16,18 +16,12 @@ struct Check<'a> {
 
 impl Check<'_> {
     fn fail(&self, field: impl Into<String>, message: impl Into<String>) -> CellError {
-        CellError::Invalid {
-            file: self.file.to_owned(),
-            field: field.into(),
-            message: message.into(),
-        }
+        CellError::Invalid { file: self.file.to_owned(), field: field.into(), message: message.into() }
     }
 
     fn finite(&self, field: &str, v: &[f64]) -> Result<(), CellError> {
         match v.iter().position(|x| !x.is_finite()) {
-            Some(i) if v.len() > 1 => {
-                Err(self.fail(format!("{field}[{i}]"), "must be a finite number"))
-            }
+            Some(i) if v.len() > 1 => Err(self.fail(format!("{field}[{i}]"), "must be a finite number")),
             Some(_) => Err(self.fail(field, "must be a finite number")),
             None => Ok(()),
         }
@@ -36,10 +30,9 @@ impl Check<'_> {
     fn positive(&self, field: &str, v: &[f64]) -> Result<(), CellError> {
         self.finite(field, v)?;
         match v.iter().position(|x| *x <= 0.0) {
-            Some(i) if v.len() > 1 => Err(self.fail(
-                format!("{field}[{i}]"),
-                format!("must be > 0, got {}", v[i]),
-            )),
+            Some(i) if v.len() > 1 => {
+                Err(self.fail(format!("{field}[{i}]"), format!("must be > 0, got {}", v[i])))
+            }
             Some(_) => Err(self.fail(field, format!("must be > 0, got {}", v[0]))),
             None => Ok(()),
         }
@@ -57,10 +50,7 @@ impl Check<'_> {
         self.range(&format!("{field}[0]"), v[0], lo, hi)?;
         self.range(&format!("{field}[1]"), v[1], lo, hi)?;
         if v[0] > v[1] {
-            return Err(self.fail(
-                field,
-                format!("lower bound {} exceeds upper bound {}", v[0], v[1]),
-            ));
+            return Err(self.fail(field, format!("lower bound {} exceeds upper bound {}", v[0], v[1])));
         }
         Ok(())
     }
@@ -70,10 +60,9 @@ impl Check<'_> {
         self.finite(&format!("{field}.q"), &p.q)?;
         let n = p.q.iter().map(|x| x * x).sum::<f64>().sqrt();
         if (n - 1.0).abs() > UNIT_QUATERNION_TOL {
-            return Err(self.fail(
-                format!("{field}.q"),
-                format!("must be a unit quaternion [w, x, y, z], |q| = {n}"),
-            ));
+            return Err(
+                self.fail(format!("{field}.q"), format!("must be a unit quaternion [w, x, y, z], |q| = {n}"))
+            );
         }
         Ok(())
     }
@@ -109,10 +98,7 @@ pub(super) fn resolve_and_check(cell: &mut Cell, dir: &Path) -> Result<(), CellE
 
     let r = &s.robot;
     if r.joints.len() != 6 {
-        return Err(c.fail(
-            "robot.joints",
-            format!("a UR arm has 6 joints, got {}", r.joints.len()),
-        ));
+        return Err(c.fail("robot.joints", format!("a UR arm has 6 joints, got {}", r.joints.len())));
     }
     c.pose("robot.base", &r.base)?;
     c.range("robot.payload", r.payload, 0.0, 1000.0)?;
@@ -131,18 +117,10 @@ pub(super) fn resolve_and_check(cell: &mut Cell, dir: &Path) -> Result<(), CellE
     c.positive("gripper.pad_size", &g.pad_size)?;
     c.interval("gripper.grip_force", g.grip_force, 0.0, 10_000.0)?;
     if g.grip_force[1] <= 0.0 {
-        return Err(c.fail(
-            "gripper.grip_force[1]",
-            "the maximum grip force must be > 0",
-        ));
+        return Err(c.fail("gripper.grip_force[1]", "the maximum grip force must be > 0"));
     }
     c.range("gripper.pad_friction", g.pad_friction, 1e-3, 3.0)?;
-    c.range(
-        "gripper.pad_torsional_friction",
-        g.pad_torsional_friction,
-        0.0,
-        0.1,
-    )?;
+    c.range("gripper.pad_torsional_friction", g.pad_torsional_friction, 0.0, 0.1)?;
     c.positive("gripper.mass", &[g.mass])?;
     c.pose("gripper.tcp", &g.tcp)?;
     let f = &g.finger;
@@ -154,13 +132,9 @@ pub(super) fn resolve_and_check(cell: &mut Cell, dir: &Path) -> Result<(), CellE
         return Err(c.fail("gripper.finger", "z_min must be below z_max"));
     }
     if g.mass >= r.payload {
-        return Err(c.fail(
-            "gripper.mass",
-            format!(
-                "{} kg leaves no payload of the arm's {} kg",
-                g.mass, r.payload
-            ),
-        ));
+        return Err(
+            c.fail("gripper.mass", format!("{} kg leaves no payload of the arm's {} kg", g.mass, r.payload))
+        );
     }
 
     for (i, o) in s.obstacles.iter_mut().enumerate() {
@@ -183,10 +157,7 @@ pub(super) fn resolve_and_check(cell: &mut Cell, dir: &Path) -> Result<(), CellE
     }
     for (i, o) in s.objects.iter().enumerate() {
         if s.objects[..i].iter().any(|p| p.name == o.name) {
-            return Err(c.fail(
-                format!("objects[{i}].name"),
-                format!("duplicate object name `{}`", o.name),
-            ));
+            return Err(c.fail(format!("objects[{i}].name"), format!("duplicate object name `{}`", o.name)));
         }
     }
     Ok(())

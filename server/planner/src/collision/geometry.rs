@@ -48,19 +48,46 @@ impl Geometry {
     /// A sphere enclosing the geometry: centre in the carrier's frame, and radius.
     pub fn bounding_sphere(&self) -> (Pt3, f64) {
         match self {
-            Geometry::Capsule { a, b, radius } => {
-                (nalgebra::center(a, b), (b - a).norm() / 2.0 + radius)
-            }
+            Geometry::Capsule { a, b, radius } => (nalgebra::center(a, b), (b - a).norm() / 2.0 + radius),
             Geometry::Box { pose, half } => (pose.translation.vector.into(), half.norm()),
-            Geometry::Cylinder {
-                pose,
-                radius,
-                half_length,
-            } => (pose.translation.vector.into(), radius.hypot(*half_length)),
+            Geometry::Cylinder { pose, radius, half_length } => {
+                (pose.translation.vector.into(), radius.hypot(*half_length))
+            }
             Geometry::Sphere { center, radius } => (*center, *radius),
             Geometry::Hull { pose, vertices, .. } => {
                 let local: Vec<Pt3> = vertices.iter().map(|v| pose * v).collect();
                 crate::bounding::bounding_sphere(&local)
+            }
+        }
+    }
+
+    /// A capsule enclosing the geometry (carrier frame): the exact shape for
+    /// capsules and spheres, the second culling stage for the rest.
+    pub fn bounding_capsule(&self) -> (Pt3, Pt3, f64) {
+        match self {
+            Geometry::Capsule { a, b, radius } => (*a, *b, *radius),
+            Geometry::Sphere { center, radius } => (*center, *center, *radius),
+            Geometry::Cylinder { pose, radius, half_length } => {
+                (pose * Pt3::new(-half_length, 0.0, 0.0), pose * Pt3::new(*half_length, 0.0, 0.0), *radius)
+            }
+            Geometry::Box { pose, half } => {
+                // Along the longest axis, radius the half-diagonal of the other two.
+                let k = if half.x >= half.y && half.x >= half.z {
+                    0
+                } else if half.y >= half.z {
+                    1
+                } else {
+                    2
+                };
+                let mut e = Vec3::zeros();
+                e[k] = half[k];
+                let r = (half.norm_squared() - half[k] * half[k]).sqrt();
+                (pose * Pt3::from(-e), pose * Pt3::from(e), r)
+            }
+            Geometry::Hull { pose, vertices, .. } => {
+                let local: Vec<Pt3> = vertices.iter().map(|v| pose * v).collect();
+                let c = crate::bounding::enclosing_capsule(&local);
+                (c.a, c.b, c.radius)
             }
         }
     }
@@ -74,11 +101,7 @@ impl Geometry {
                 let l = pose.inverse_transform_point(p);
                 (0..3).all(|i| l[i].abs() <= half[i] + tol)
             }
-            Geometry::Cylinder {
-                pose,
-                radius,
-                half_length,
-            } => {
+            Geometry::Cylinder { pose, radius, half_length } => {
                 let l = pose.inverse_transform_point(p);
                 l.x.abs() <= half_length + tol && l.y.hypot(l.z) <= radius + tol
             }
@@ -94,28 +117,21 @@ impl Geometry {
     #[inline]
     pub fn placed(&self, frame: &Iso) -> Placed {
         match self {
-            Geometry::Capsule { a, b, radius } => Placed::Capsule {
-                a: frame * a,
-                b: frame * b,
-                radius: *radius,
-            },
-            Geometry::Sphere { center, radius } => Placed::Capsule {
-                a: frame * center,
-                b: frame * center,
-                radius: *radius,
-            },
-            other => Placed::Shape {
-                pose: frame * other.local_pose(),
-                geometry: other.clone_ref(),
-            },
+            Geometry::Capsule { a, b, radius } => {
+                Placed::Capsule { a: frame * a, b: frame * b, radius: *radius }
+            }
+            Geometry::Sphere { center, radius } => {
+                Placed::Capsule { a: frame * center, b: frame * center, radius: *radius }
+            }
+            other => Placed::Shape { pose: frame * other.local_pose(), geometry: other.clone_ref() },
         }
     }
 
     fn local_pose(&self) -> Iso {
         match self {
-            Geometry::Box { pose, .. }
-            | Geometry::Cylinder { pose, .. }
-            | Geometry::Hull { pose, .. } => *pose,
+            Geometry::Box { pose, .. } | Geometry::Cylinder { pose, .. } | Geometry::Hull { pose, .. } => {
+                *pose
+            }
             Geometry::Capsule { .. } | Geometry::Sphere { .. } => Iso::identity(),
         }
     }
@@ -124,14 +140,9 @@ impl Geometry {
     fn clone_ref(&self) -> ShapeRef {
         match self {
             Geometry::Box { half, .. } => ShapeRef::Box(*half),
-            Geometry::Cylinder {
-                radius,
-                half_length,
-                ..
-            } => ShapeRef::Cylinder {
-                radius: *radius,
-                half_length: *half_length,
-            },
+            Geometry::Cylinder { radius, half_length, .. } => {
+                ShapeRef::Cylinder { radius: *radius, half_length: *half_length }
+            }
             Geometry::Hull { hull, vertices, .. } => ShapeRef::Hull(hull.clone(), vertices.clone()),
             Geometry::Capsule { .. } | Geometry::Sphere { .. } => {
                 unreachable!("handled as placed capsules")
@@ -180,20 +191,11 @@ impl Placed {
                 // Support in −z: express −z in the local frame, pick the extreme point.
                 let d = pose.rotation.inverse() * -Vec3::z();
                 let local = match geometry {
-                    ShapeRef::Box(h) => {
-                        Pt3::new(h.x.copysign(d.x), h.y.copysign(d.y), h.z.copysign(d.z))
-                    }
-                    ShapeRef::Cylinder {
-                        radius,
-                        half_length,
-                    } => {
+                    ShapeRef::Box(h) => Pt3::new(h.x.copysign(d.x), h.y.copysign(d.y), h.z.copysign(d.z)),
+                    ShapeRef::Cylinder { radius, half_length } => {
                         let radial = Vec3::new(0.0, d.y, d.z);
                         let n = radial.norm();
-                        let r = if n > 1e-15 {
-                            radial * (radius / n)
-                        } else {
-                            Vec3::zeros()
-                        };
+                        let r = if n > 1e-15 { radial * (radius / n) } else { Vec3::zeros() };
                         Pt3::new(half_length.copysign(d.x), r.y, r.z)
                     }
                     ShapeRef::Hull(_, v) => *v
@@ -210,24 +212,14 @@ impl Placed {
     fn with_parry<R>(&self, f: impl FnOnce(&parry3d::math::Pose, &dyn Shape) -> R) -> R {
         match self {
             Placed::Capsule { a, b, radius } => {
-                let c = Capsule::new(
-                    vec_to_parry(&a.coords),
-                    vec_to_parry(&b.coords),
-                    *radius as f32,
-                );
+                let c = Capsule::new(vec_to_parry(&a.coords), vec_to_parry(&b.coords), *radius as f32);
                 f(&parry3d::math::Pose::IDENTITY, &c)
             }
             Placed::Shape { pose, geometry } => match geometry {
                 ShapeRef::Box(h) => f(&to_parry(pose), &Cuboid::new(vec_to_parry(h))),
-                ShapeRef::Cylinder {
-                    radius,
-                    half_length,
-                } => {
+                ShapeRef::Cylinder { radius, half_length } => {
                     let p = Iso::from_parts(pose.translation, pose.rotation * cylinder_axis_fix());
-                    f(
-                        &to_parry(&p),
-                        &Cylinder::new(*half_length as f32, *radius as f32),
-                    )
+                    f(&to_parry(&p), &Cylinder::new(*half_length as f32, *radius as f32))
                 }
                 ShapeRef::Hull(h, _) => f(&to_parry(pose), h.as_ref()),
             },
@@ -243,29 +235,33 @@ pub fn ball(radius: f64) -> Ball {
 /// Signed distance between two placed geometries: negative is penetration depth,
 /// `None` when they are farther apart than `margin`.
 pub fn signed_distance(x: &Placed, y: &Placed, margin: f64) -> Option<f64> {
-    if let (
-        Placed::Capsule {
-            a: a1,
-            b: b1,
-            radius: r1,
-        },
-        Placed::Capsule {
-            a: a2,
-            b: b2,
-            radius: r2,
-        },
-    ) = (x, y)
+    if let (Placed::Capsule { a: a1, b: b1, radius: r1 }, Placed::Capsule { a: a2, b: b2, radius: r2 }) =
+        (x, y)
     {
         let d = segment_distance(a1, b1, a2, b2) - r1 - r2;
         return (d <= margin).then_some(d);
     }
     x.with_parry(|p1, s1| {
         y.with_parry(|p2, s2| {
-            parry3d::query::contact(p1, s1, p2, s2, margin as f32)
-                .ok()
-                .flatten()
-                .map(|c| c.dist as f64)
+            parry3d::query::contact(p1, s1, p2, s2, margin as f32).ok().flatten().map(|c| c.dist as f64)
         })
+    })
+}
+
+/// Whether two placed geometries overlap by more than `-margin` (i.e. their
+/// signed distance is below `margin`), without computing the depth: parry's
+/// boolean GJK is cheaper than a contact with EPA.
+pub fn overlaps(x: &Placed, y: &Placed, margin: f64) -> bool {
+    if margin != 0.0 {
+        return signed_distance(x, y, margin).is_some_and(|d| d < margin);
+    }
+    if let (Placed::Capsule { a: a1, b: b1, radius: r1 }, Placed::Capsule { a: a2, b: b2, radius: r2 }) =
+        (x, y)
+    {
+        return segment_distance(a1, b1, a2, b2) < r1 + r2;
+    }
+    x.with_parry(|p1, s1| {
+        y.with_parry(|p2, s2| parry3d::query::intersection_test(p1, s1, p2, s2).is_ok_and(|r| r.intersecting))
     })
 }
 
@@ -294,11 +290,7 @@ pub fn segment_distance(p1: &Pt3, q1: &Pt3, p2: &Pt3, q2: &Pt3) -> f64 {
         } else {
             let b = d1.dot(&d2);
             let denom = a * e - b * b;
-            let mut s0 = if denom > EPS {
-                ((b * f - c * e) / denom).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
+            let mut s0 = if denom > EPS { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
             let mut t0 = (b * s0 + f) / e;
             if t0 < 0.0 {
                 t0 = 0.0;
@@ -338,31 +330,18 @@ mod tests {
 
     #[test]
     fn capsule_pair_matches_parry() {
-        let c1 = Placed::Capsule {
-            a: Pt3::new(0.0, 0.0, 0.0),
-            b: Pt3::new(0.3, 0.1, 0.0),
-            radius: 0.05,
-        };
+        let c1 = Placed::Capsule { a: Pt3::new(0.0, 0.0, 0.0), b: Pt3::new(0.3, 0.1, 0.0), radius: 0.05 };
         for k in 0..50 {
             let z = -0.1 + 0.005 * k as f64;
-            let c2 = Placed::Capsule {
-                a: Pt3::new(0.1, -0.2, z),
-                b: Pt3::new(0.15, 0.3, z + 0.02),
-                radius: 0.04,
-            };
+            let c2 =
+                Placed::Capsule { a: Pt3::new(0.1, -0.2, z), b: Pt3::new(0.15, 0.3, z + 0.02), radius: 0.04 };
             let ours = signed_distance(&c1, &c2, 1.0).unwrap();
             let theirs = c1.with_parry(|p1, s1| {
                 c2.with_parry(|p2, s2| {
-                    parry3d::query::contact(p1, s1, p2, s2, 1.0)
-                        .unwrap()
-                        .unwrap()
-                        .dist as f64
+                    parry3d::query::contact(p1, s1, p2, s2, 1.0).unwrap().unwrap().dist as f64
                 })
             });
-            assert!(
-                (ours - theirs).abs() < 2e-5,
-                "z {z}: ours {ours}, parry {theirs}"
-            );
+            assert!((ours - theirs).abs() < 2e-5, "z {z}: ours {ours}, parry {theirs}");
         }
     }
 
@@ -370,20 +349,12 @@ mod tests {
     fn lowest_points_of_primitives() {
         let tilt = Rot::from_axis_angle(&Vec3::y_axis(), 0.5);
         let pose = Iso::from_parts(nalgebra::Translation3::new(0.0, 0.0, 1.0), tilt);
-        let cyl = Geometry::Cylinder {
-            pose: Iso::identity(),
-            radius: 0.016,
-            half_length: 0.328,
-        }
-        .placed(&pose);
+        let cyl =
+            Geometry::Cylinder { pose: Iso::identity(), radius: 0.016, half_length: 0.328 }.placed(&pose);
         // Axis x tilted by 0.5 about y: lowest z = 1 − h·sin 0.5 − r·cos 0.5.
         let expect = 1.0 - 0.328 * 0.5f64.sin() - 0.016 * 0.5f64.cos();
         assert!((cyl.lowest_point().z - expect).abs() < 1e-12);
-        let bx = Geometry::Box {
-            pose: Iso::identity(),
-            half: Vec3::new(0.375, 0.165, 0.0175),
-        }
-        .placed(&pose);
+        let bx = Geometry::Box { pose: Iso::identity(), half: Vec3::new(0.375, 0.165, 0.0175) }.placed(&pose);
         let expect = 1.0 - 0.375 * 0.5f64.sin() - 0.0175 * 0.5f64.cos();
         assert!((bx.lowest_point().z - expect).abs() < 1e-12);
     }

@@ -15,17 +15,13 @@ use crate::cell::{Cell, ObjectSection, ShapeSpec};
 use crate::math::{Iso, Pt3, Vec3, iso_from_wire, iso_from_xyz_rpy};
 use crate::mesh::TriMesh;
 use crate::robot::{Joints, RobotModel};
-pub use geometry::{Geometry, Placed, segment_distance, signed_distance};
+pub use geometry::{Geometry, Placed, overlaps, segment_distance, signed_distance};
 
 /// Why collision geometry could not be built.
 #[derive(Debug, thiserror::Error)]
 pub enum CollisionError {
     #[error("link `{link}`: collision mesh {path}: {message}")]
-    Mesh {
-        link: String,
-        path: String,
-        message: String,
-    },
+    Mesh { link: String, path: String, message: String },
     #[error("object `{object}`: {message}")]
     Object { object: String, message: String },
     #[error("robot.disable_collisions: `{link}` is not a link of the robot")]
@@ -44,10 +40,7 @@ pub struct CollisionSettings {
 
 impl Default for CollisionSettings {
     fn default() -> Self {
-        CollisionSettings {
-            contact_tolerance: 1e-3,
-            clearance: 0.0,
-        }
+        CollisionSettings { contact_tolerance: 1e-3, clearance: 0.0 }
     }
 }
 
@@ -70,19 +63,14 @@ pub struct Body {
     pub geometry: Geometry,
     sphere_center: Pt3,
     sphere_radius: f64,
+    bound: (Pt3, Pt3, f64),
 }
 
 impl Body {
     fn new(name: String, carrier: Carrier, group: usize, geometry: Geometry) -> Body {
         let (sphere_center, sphere_radius) = geometry.bounding_sphere();
-        Body {
-            name,
-            carrier,
-            group,
-            geometry,
-            sphere_center,
-            sphere_radius,
-        }
+        let bound = geometry.bounding_capsule();
+        Body { name, carrier, group, geometry, sphere_center, sphere_radius, bound }
     }
 }
 
@@ -153,61 +141,40 @@ pub struct ObjectGeometry {
     pub geometry: Geometry,
     sphere_center: Pt3,
     sphere_radius: f64,
+    bound: (Pt3, Pt3, f64),
 }
 
 impl ObjectGeometry {
     pub fn from_section(o: &ObjectSection) -> Result<ObjectGeometry, CollisionError> {
-        let geometry = shape_geometry(&o.shape, Iso::identity()).map_err(|message| {
-            CollisionError::Object {
-                object: o.name.clone(),
-                message,
-            }
-        })?;
+        let geometry = shape_geometry(&o.shape, Iso::identity())
+            .map_err(|message| CollisionError::Object { object: o.name.clone(), message })?;
         let (sphere_center, sphere_radius) = geometry.bounding_sphere();
-        Ok(ObjectGeometry {
-            name: o.name.clone(),
-            geometry,
-            sphere_center,
-            sphere_radius,
-        })
+        let bound = geometry.bounding_capsule();
+        Ok(ObjectGeometry { name: o.name.clone(), geometry, sphere_center, sphere_radius, bound })
     }
 }
 
 fn shape_geometry(shape: &ShapeSpec, pose: Iso) -> Result<Geometry, String> {
     Ok(match shape {
-        ShapeSpec::Cylinder { radius, length } => Geometry::Cylinder {
-            pose,
-            radius: *radius,
-            half_length: length / 2.0,
-        },
-        ShapeSpec::Box { size } => Geometry::Box {
-            pose,
-            half: Vec3::from(*size) / 2.0,
-        },
-        ShapeSpec::Sphere { radius } => Geometry::Sphere {
-            center: pose.translation.vector.into(),
-            radius: *radius,
-        },
+        ShapeSpec::Cylinder { radius, length } => {
+            Geometry::Cylinder { pose, radius: *radius, half_length: length / 2.0 }
+        }
+        ShapeSpec::Box { size } => Geometry::Box { pose, half: Vec3::from(*size) / 2.0 },
+        ShapeSpec::Sphere { radius } => {
+            Geometry::Sphere { center: pose.translation.vector.into(), radius: *radius }
+        }
         ShapeSpec::Mesh { path, scale } => {
             let mesh = TriMesh::load(path, Vec3::repeat(*scale)).map_err(|e| e.to_string())?;
-            hull_geometry(&mesh, pose)
-                .ok_or_else(|| format!("{}: degenerate convex hull", path.display()))?
+            hull_geometry(&mesh, pose).ok_or_else(|| format!("{}: degenerate convex hull", path.display()))?
         }
     })
 }
 
 fn hull_geometry(mesh: &TriMesh, pose: Iso) -> Option<Geometry> {
     let hull = mesh.convex_hull()?;
-    let vertices: Arc<[Pt3]> = hull
-        .points()
-        .iter()
-        .map(|p| Pt3::new(p.x as f64, p.y as f64, p.z as f64))
-        .collect();
-    Some(Geometry::Hull {
-        pose,
-        hull: Arc::new(hull),
-        vertices,
-    })
+    let vertices: Arc<[Pt3]> =
+        hull.points().iter().map(|p| Pt3::new(p.x as f64, p.y as f64, p.z as f64)).collect();
+    Some(Geometry::Hull { pose, hull: Arc::new(hull), vertices })
 }
 
 /// A static obstacle (or the table) placed in the world.
@@ -217,16 +184,19 @@ pub struct Fixed {
     pub placed: Placed,
     center: Pt3,
     radius: f64,
+    bound: (Pt3, Pt3, f64),
 }
 
 impl Fixed {
     fn new(name: String, geometry: &Geometry, pose: &Iso) -> Fixed {
         let (c, radius) = geometry.bounding_sphere();
+        let (a, b, r) = geometry.bounding_capsule();
         Fixed {
             name,
             placed: geometry.placed(pose),
             center: pose * c,
             radius,
+            bound: (pose * a, pose * b, r),
         }
     }
 }
@@ -259,6 +229,13 @@ pub struct Scratch {
     links: Vec<Iso>,
     placed: Vec<Placed>,
     centers: Vec<Pt3>,
+    bounds: Vec<(Pt3, Pt3, f64)>,
+}
+
+/// Whether two world bounding capsules are farther apart than `margin`.
+#[inline]
+fn bounds_apart(x: &(Pt3, Pt3, f64), y: &(Pt3, Pt3, f64), margin: f64) -> bool {
+    segment_distance(&x.0, &x.1, &y.0, &y.1) - x.2 - y.2 > margin
 }
 
 impl CollisionModel {
@@ -294,27 +271,18 @@ impl CollisionModel {
 
         let mut bodies = Vec::new();
         for (i, link) in chain.urdf.links.iter().enumerate() {
-            let index = chain
-                .link_index(&link.name)
-                .expect("every URDF link is in the chain");
+            let index = chain.link_index(&link.name).expect("every URDF link is in the chain");
             for (k, c) in link.collision.iter().enumerate() {
                 let o = &c.origin;
-                let pose = iso_from_xyz_rpy(
-                    [o.xyz[0], o.xyz[1], o.xyz[2]],
-                    [o.rpy[0], o.rpy[1], o.rpy[2]],
-                );
+                let pose = iso_from_xyz_rpy([o.xyz[0], o.xyz[1], o.xyz[2]], [o.rpy[0], o.rpy[1], o.rpy[2]]);
                 let geometry = match &c.geometry {
-                    urdf_rs::Geometry::Box { size } => Geometry::Box {
-                        pose,
-                        half: Vec3::new(size[0], size[1], size[2]) / 2.0,
-                    },
+                    urdf_rs::Geometry::Box { size } => {
+                        Geometry::Box { pose, half: Vec3::new(size[0], size[1], size[2]) / 2.0 }
+                    }
                     urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder {
                         // URDF cylinders run along local z; ours along x.
                         pose: pose
-                            * crate::math::Rot::from_axis_angle(
-                                &Vec3::y_axis(),
-                                std::f64::consts::FRAC_PI_2,
-                            ),
+                            * crate::math::Rot::from_axis_angle(&Vec3::y_axis(), std::f64::consts::FRAC_PI_2),
                         radius: *radius,
                         half_length: length / 2.0,
                     },
@@ -323,10 +291,9 @@ impl CollisionModel {
                         b: pose * Pt3::new(0.0, 0.0, length / 2.0),
                         radius: *radius,
                     },
-                    urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere {
-                        center: pose.translation.vector.into(),
-                        radius: *radius,
-                    },
+                    urdf_rs::Geometry::Sphere { radius } => {
+                        Geometry::Sphere { center: pose.translation.vector.into(), radius: *radius }
+                    }
                     urdf_rs::Geometry::Mesh { filename, scale } => {
                         let path = chain.resolve_mesh(filename);
                         let s = scale.map_or(Vec3::repeat(1.0), |s| Vec3::new(s[0], s[1], s[2]));
@@ -343,17 +310,9 @@ impl CollisionModel {
                     }
                 };
                 let _ = i;
-                let name = if link.collision.len() > 1 {
-                    format!("{}#{k}", link.name)
-                } else {
-                    link.name.clone()
-                };
-                bodies.push(Body::new(
-                    name,
-                    Carrier::Link(index),
-                    group[index],
-                    geometry,
-                ));
+                let name =
+                    if link.collision.len() > 1 { format!("{}#{k}", link.name) } else { link.name.clone() };
+                bodies.push(Body::new(name, Carrier::Link(index), group[index], geometry));
             }
         }
         let flange_group = group[robot.flange_link];
@@ -361,23 +320,15 @@ impl CollisionModel {
         for (side, name) in [(1i8, "finger_pos_y"), (-1, "finger_neg_y")] {
             // Placeholder geometry at width 0; the real box is placed per query.
             let geometry = finger_geometry(&g.finger, side, g.stroke[1]);
-            bodies.push(Body::new(
-                name.into(),
-                Carrier::Finger(side),
-                flange_group,
-                geometry,
-            ));
+            bodies.push(Body::new(name.into(), Carrier::Finger(side), flange_group, geometry));
         }
 
         let adjacent =
             |a: usize, b: usize| a == b || parent_group[a] == Some(b) || parent_group[b] == Some(a);
         let mut disabled = Vec::new();
         for pair in &cell.spec.robot.disable_collisions {
-            let [a, b] = pair.clone().map(|l| {
-                chain
-                    .link_index(&l)
-                    .ok_or(CollisionError::UnknownLink { link: l })
-            });
+            let [a, b] =
+                pair.clone().map(|l| chain.link_index(&l).ok_or(CollisionError::UnknownLink { link: l }));
             disabled.push((a?, b?));
         }
         let link_of = |b: &Body| match b.carrier {
@@ -391,17 +342,14 @@ impl CollisionModel {
         let mut self_pairs = Vec::new();
         for i in 0..bodies.len() {
             for j in i + 1..bodies.len() {
-                if !adjacent(bodies[i].group, bodies[j].group)
-                    && !is_disabled(&bodies[i], &bodies[j])
-                {
+                if !adjacent(bodies[i].group, bodies[j].group) && !is_disabled(&bodies[i], &bodies[j]) {
                     self_pairs.push((i as u16, j as u16));
                 }
             }
         }
         let base_group = group[robot.base_link];
-        let table_bodies = (0..bodies.len() as u16)
-            .filter(|&i| bodies[i as usize].group != base_group)
-            .collect();
+        let table_bodies =
+            (0..bodies.len() as u16).filter(|&i| bodies[i as usize].group != base_group).collect();
         let object_bodies = (0..bodies.len() as u16)
             .filter(|&i| !matches!(bodies[i as usize].carrier, Carrier::Finger(_)))
             .collect();
@@ -414,17 +362,9 @@ impl CollisionModel {
         let table_pose = Iso::translation(t.center[0], t.center[1], t.top_z - t.thickness / 2.0);
         let mut obstacles = Vec::new();
         for o in &cell.spec.obstacles {
-            let geometry = shape_geometry(&o.shape, Iso::identity()).map_err(|message| {
-                CollisionError::Object {
-                    object: o.name.clone(),
-                    message,
-                }
-            })?;
-            obstacles.push(Fixed::new(
-                o.name.clone(),
-                &geometry,
-                &iso_from_wire(&o.pose),
-            ));
+            let geometry = shape_geometry(&o.shape, Iso::identity())
+                .map_err(|message| CollisionError::Object { object: o.name.clone(), message })?;
+            obstacles.push(Fixed::new(o.name.clone(), &geometry, &iso_from_wire(&o.pose)));
         }
         Ok(CollisionModel {
             bodies,
@@ -450,37 +390,36 @@ impl CollisionModel {
     }
 
     /// Places every robot body (and the object) for configuration `q`, width `width`.
-    fn place(
-        &self,
-        robot: &RobotModel,
-        q: &Joints,
-        width: f64,
-        held: Option<&Held>,
-        s: &mut Scratch,
-    ) -> Iso {
+    fn place(&self, robot: &RobotModel, q: &Joints, width: f64, held: Option<&Held>, s: &mut Scratch) -> Iso {
         robot.link_poses(q, &mut s.links);
         let tcp = s.links[robot.flange_link] * robot.flange_from_tcp;
         let width = width.clamp(self.stroke[0], self.stroke[1]);
         s.placed.clear();
         s.centers.clear();
+        s.bounds.clear();
         for b in &self.bodies {
-            let (frame, placed) = match b.carrier {
-                Carrier::Link(l) => (s.links[l], b.geometry.placed(&s.links[l])),
-                Carrier::Finger(side) => {
-                    (tcp, finger_geometry(&self.finger, side, width).placed(&tcp))
+            match b.carrier {
+                Carrier::Link(l) => {
+                    let frame = &s.links[l];
+                    s.placed.push(b.geometry.placed(frame));
+                    s.centers.push(frame * b.sphere_center);
+                    s.bounds.push((frame * b.bound.0, frame * b.bound.1, b.bound.2));
                 }
-            };
-            let c = match b.carrier {
-                Carrier::Link(_) => frame * b.sphere_center,
-                Carrier::Finger(side) => tcp * finger_center(&self.finger, side, width),
-            };
-            s.placed.push(placed);
-            s.centers.push(c);
+                Carrier::Finger(side) => {
+                    let g = finger_geometry(&self.finger, side, width);
+                    let (a, b2, r) = g.bounding_capsule();
+                    s.placed.push(g.placed(&tcp));
+                    s.centers.push(tcp * finger_center(&self.finger, side, width));
+                    s.bounds.push((tcp * a, tcp * b2, r));
+                }
+            }
         }
         if let Some(h) = held {
             let frame = tcp * h.tcp_from_object;
-            s.placed.push(h.object.geometry.placed(&frame));
-            s.centers.push(frame * h.object.sphere_center);
+            let o = h.object;
+            s.placed.push(o.geometry.placed(&frame));
+            s.centers.push(frame * o.sphere_center);
+            s.bounds.push((frame * o.bound.0, frame * o.bound.1, o.bound.2));
         }
         tcp
     }
@@ -506,13 +445,12 @@ impl CollisionModel {
 
         for &(i, j) in &self.self_pairs {
             let (i, j) = (i as usize, j as usize);
-            if (s.centers[i] - s.centers[j]).norm_squared()
-                > (radius(i) + radius(j) + clearance).powi(2)
+            if (s.centers[i] - s.centers[j]).norm_squared() > (radius(i) + radius(j) + clearance).powi(2)
+                || bounds_apart(&s.bounds[i], &s.bounds[j], clearance)
             {
                 continue;
             }
-            if let Some(d) = signed_distance(&s.placed[i], &s.placed[j], clearance)
-                && d < clearance
+            if let Some(d) = narrow(&s.placed[i], &s.placed[j], clearance, first_only)
                 && hit(&mut report, Part::Robot(i), Part::Robot(j), d - clearance)
             {
                 return report;
@@ -529,19 +467,13 @@ impl CollisionModel {
         }
         for (k, o) in self.obstacles.iter().enumerate() {
             for i in 0..self.bodies.len() {
-                if (s.centers[i] - o.center).norm_squared()
-                    > (radius(i) + o.radius + clearance).powi(2)
+                if (s.centers[i] - o.center).norm_squared() > (radius(i) + o.radius + clearance).powi(2)
+                    || bounds_apart(&s.bounds[i], &o.bound, clearance)
                 {
                     continue;
                 }
-                if let Some(d) = signed_distance(&s.placed[i], &o.placed, clearance)
-                    && d < clearance
-                    && hit(
-                        &mut report,
-                        Part::Robot(i),
-                        Part::Obstacle(k),
-                        d - clearance,
-                    )
+                if let Some(d) = narrow(&s.placed[i], &o.placed, clearance, first_only)
+                    && hit(&mut report, Part::Robot(i), Part::Obstacle(k), d - clearance)
                 {
                     return report;
                 }
@@ -552,22 +484,24 @@ impl CollisionModel {
             let (oc, or) = (s.centers[oi], h.object.sphere_radius);
             for &i in &self.object_bodies {
                 let i = i as usize;
-                if (s.centers[i] - oc).norm_squared() > (radius(i) + or + clearance).powi(2) {
+                if (s.centers[i] - oc).norm_squared() > (radius(i) + or + clearance).powi(2)
+                    || bounds_apart(&s.bounds[i], &s.bounds[oi], clearance)
+                {
                     continue;
                 }
-                if let Some(d) = signed_distance(&s.placed[i], &s.placed[oi], clearance)
-                    && d < clearance
+                if let Some(d) = narrow(&s.placed[i], &s.placed[oi], clearance, first_only)
                     && hit(&mut report, Part::Robot(i), Part::Object, d - clearance)
                 {
                     return report;
                 }
             }
             for (k, o) in self.obstacles.iter().enumerate() {
-                if (oc - o.center).norm_squared() > (or + o.radius + clearance).powi(2) {
+                if (oc - o.center).norm_squared() > (or + o.radius + clearance).powi(2)
+                    || bounds_apart(&s.bounds[oi], &o.bound, clearance)
+                {
                     continue;
                 }
-                if let Some(d) = signed_distance(&s.placed[oi], &o.placed, clearance)
-                    && d < clearance
+                if let Some(d) = narrow(&s.placed[oi], &o.placed, clearance, first_only)
                     && hit(&mut report, Part::Object, Part::Obstacle(k), d - clearance)
                 {
                     return report;
@@ -575,10 +509,7 @@ impl CollisionModel {
             }
             let low = s.placed[oi].lowest_point();
             if self.over_table(&low) {
-                let contact = TableContact {
-                    gap: low.z - self.table_top,
-                    point: low,
-                };
+                let contact = TableContact { gap: low.z - self.table_top, point: low };
                 report.object_table = Some(contact);
                 if contact.depth() > self.settings.contact_tolerance
                     && hit(&mut report, Part::Object, Part::Table, contact.gap)
@@ -602,13 +533,7 @@ impl CollisionModel {
 
     /// Signed distance of a placed body to the table slab. The top face is the
     /// common case (exact from the lowest point); near the edges parry decides.
-    fn table_distance(
-        &self,
-        placed: &Placed,
-        center: &Pt3,
-        radius: f64,
-        margin: f64,
-    ) -> Option<f64> {
+    fn table_distance(&self, placed: &Placed, center: &Pt3, radius: f64, margin: f64) -> Option<f64> {
         let top_gap = center.z - radius - self.table_top;
         if top_gap > margin {
             return None;
@@ -622,9 +547,8 @@ impl CollisionModel {
             return None;
         }
         let low = placed.lowest_point();
-        let inner = |p: &Pt3| {
-            p.x - radius >= x0 && p.x + radius <= x1 && p.y - radius >= y0 && p.y + radius <= y1
-        };
+        let inner =
+            |p: &Pt3| p.x - radius >= x0 && p.x + radius <= x1 && p.y - radius >= y0 && p.y + radius <= y1;
         if inner(center) {
             let gap = low.z - self.table_top;
             return (gap <= margin).then_some(gap);
@@ -672,6 +596,17 @@ impl CollisionModel {
     }
 }
 
+/// The narrow phase of one pair: `Some(signed distance)` when closer than
+/// `clearance`. A yes/no check skips the depth (boolean GJK, no EPA) and reports
+/// the pair at distance `-0`.
+#[inline]
+fn narrow(x: &Placed, y: &Placed, clearance: f64, boolean: bool) -> Option<f64> {
+    if boolean {
+        return overlaps(x, y, clearance).then_some(clearance.min(0.0) - 0.0);
+    }
+    signed_distance(x, y, clearance).filter(|d| *d < clearance)
+}
+
 /// The finger box at jaw width `width` on `side` (TCP frame).
 fn finger_geometry(f: &crate::cell::schema::FingerBox, side: i8, width: f64) -> Geometry {
     let c = finger_center(f, side, width);
@@ -682,9 +617,5 @@ fn finger_geometry(f: &crate::cell::schema::FingerBox, side: i8, width: f64) -> 
 }
 
 fn finger_center(f: &crate::cell::schema::FingerBox, side: i8, width: f64) -> Pt3 {
-    Pt3::new(
-        0.0,
-        side as f64 * (width / 2.0 + f.thickness / 2.0),
-        (f.z_min + f.z_max) / 2.0,
-    )
+    Pt3::new(0.0, side as f64 * (width / 2.0 + f.thickness / 2.0), (f.z_min + f.z_max) / 2.0)
 }

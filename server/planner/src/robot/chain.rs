@@ -23,25 +23,13 @@ pub enum ChainError {
     #[error("{file}: several root links: {roots:?}")]
     SeveralRoots { file: PathBuf, roots: Vec<String> },
     #[error("{file}: joint `{joint}` names unknown link `{link}`")]
-    UnknownLink {
-        file: PathBuf,
-        joint: String,
-        link: String,
-    },
+    UnknownLink { file: PathBuf, joint: String, link: String },
     #[error("{file}: joint `{joint}` mimics unknown joint `{target}`")]
-    UnknownMimic {
-        file: PathBuf,
-        joint: String,
-        target: String,
-    },
+    UnknownMimic { file: PathBuf, joint: String, target: String },
     #[error(
         "{file}: joint `{joint}` has type {kind}, which is not supported (fixed, revolute, continuous, prismatic)"
     )]
-    UnsupportedJoint {
-        file: PathBuf,
-        joint: String,
-        kind: String,
-    },
+    UnsupportedJoint { file: PathBuf, joint: String, kind: String },
     #[error("{file}: joint `{joint}` has a zero axis")]
     ZeroAxis { file: PathBuf, joint: String },
 }
@@ -103,19 +91,15 @@ pub struct Chain {
 impl Chain {
     /// Reads a URDF file.
     pub fn load(path: &Path) -> Result<Chain, ChainError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ChainError::Urdf {
-            file: path.to_owned(),
-            message: e.to_string(),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ChainError::Urdf { file: path.to_owned(), message: e.to_string() })?;
         Chain::parse(&text, path, path.parent().unwrap_or(Path::new(".")))
     }
 
     /// Parses URDF text; `file` names it in errors, `dir` resolves mesh paths.
     pub fn parse(text: &str, file: &Path, dir: &Path) -> Result<Chain, ChainError> {
-        let urdf = urdf_rs::read_from_string(text).map_err(|e| ChainError::Urdf {
-            file: file.to_owned(),
-            message: e.to_string(),
-        })?;
+        let urdf = urdf_rs::read_from_string(text)
+            .map_err(|e| ChainError::Urdf { file: file.to_owned(), message: e.to_string() })?;
         Chain::from_urdf(urdf, file, dir)
     }
 
@@ -135,11 +119,7 @@ impl Chain {
             }
             parent_joint.insert(j.child.link.as_str(), j);
         }
-        let roots: Vec<&str> = link_names
-            .iter()
-            .copied()
-            .filter(|l| !parent_joint.contains_key(l))
-            .collect();
+        let roots: Vec<&str> = link_names.iter().copied().filter(|l| !parent_joint.contains_key(l)).collect();
         match roots.len() {
             0 => return Err(ChainError::NoRoot { file: err_file() }),
             1 => {}
@@ -157,25 +137,15 @@ impl Chain {
         for j in &urdf.joints {
             let movable = matches!(
                 j.joint_type,
-                urdf_rs::JointType::Revolute
-                    | urdf_rs::JointType::Continuous
-                    | urdf_rs::JointType::Prismatic
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous | urdf_rs::JointType::Prismatic
             );
             if movable && j.mimic.is_none() {
                 variable_of.insert(j.name.as_str(), variables.len());
                 let continuous = matches!(j.joint_type, urdf_rs::JointType::Continuous);
                 variables.push(Variable {
                     joint: j.name.clone(),
-                    lower: if continuous {
-                        f64::NEG_INFINITY
-                    } else {
-                        j.limit.lower
-                    },
-                    upper: if continuous {
-                        f64::INFINITY
-                    } else {
-                        j.limit.upper
-                    },
+                    lower: if continuous { f64::NEG_INFINITY } else { j.limit.lower },
+                    upper: if continuous { f64::INFINITY } else { j.limit.upper },
                     velocity: j.limit.velocity,
                     effort: j.limit.effort,
                 });
@@ -195,10 +165,7 @@ impl Chain {
             let parent_name = links[next].name.clone();
             for j in urdf.joints.iter().filter(|j| j.parent.link == parent_name) {
                 let o = &j.origin;
-                let origin = iso_from_xyz_rpy(
-                    [o.xyz[0], o.xyz[1], o.xyz[2]],
-                    [o.rpy[0], o.rpy[1], o.rpy[2]],
-                );
+                let origin = iso_from_xyz_rpy([o.xyz[0], o.xyz[1], o.xyz[2]], [o.rpy[0], o.rpy[1], o.rpy[2]]);
                 let motion = motion_of(j, &variable_of, file)?;
                 links.push(ChainLink {
                     name: j.child.link.clone(),
@@ -213,13 +180,7 @@ impl Chain {
         if links.len() != link_names.len() {
             return Err(ChainError::NoRoot { file: err_file() });
         }
-        Ok(Chain {
-            file: file.to_owned(),
-            dir: dir.to_owned(),
-            links,
-            variables,
-            urdf,
-        })
+        Ok(Chain { file: file.to_owned(), dir: dir.to_owned(), links, variables, urdf })
     }
 
     /// Index of the link called `name`.
@@ -246,18 +207,10 @@ impl Chain {
         for link in &self.links {
             let local = match link.motion {
                 Motion::Fixed => link.origin,
-                Motion::Revolute {
-                    axis,
-                    variable,
-                    multiplier,
-                    offset,
-                } => link.origin * Rot::from_axis_angle(&axis, multiplier * q(variable) + offset),
-                Motion::Prismatic {
-                    axis,
-                    variable,
-                    multiplier,
-                    offset,
-                } => {
+                Motion::Revolute { axis, variable, multiplier, offset } => {
+                    link.origin * Rot::from_axis_angle(&axis, multiplier * q(variable) + offset)
+                }
+                Motion::Prismatic { axis, variable, multiplier, offset } => {
                     let t = axis.into_inner() * (multiplier * q(variable) + offset);
                     link.origin * nalgebra::Translation3::from(t)
                 }
@@ -286,11 +239,7 @@ impl Chain {
             return self.dir.join(tail);
         }
         let p = Path::new(stripped);
-        if p.is_absolute() {
-            p.to_owned()
-        } else {
-            self.dir.join(p)
-        }
+        if p.is_absolute() { p.to_owned() } else { self.dir.join(p) }
     }
 }
 
@@ -302,13 +251,11 @@ fn motion_of(
     use urdf_rs::JointType as T;
     let (variable, multiplier, offset) = match (&j.mimic, variable_of.get(j.name.as_str())) {
         (Some(m), _) => {
-            let v = variable_of
-                .get(m.joint.as_str())
-                .ok_or_else(|| ChainError::UnknownMimic {
-                    file: file.to_owned(),
-                    joint: j.name.clone(),
-                    target: m.joint.clone(),
-                })?;
+            let v = variable_of.get(m.joint.as_str()).ok_or_else(|| ChainError::UnknownMimic {
+                file: file.to_owned(),
+                joint: j.name.clone(),
+                target: m.joint.clone(),
+            })?;
             (*v, m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0))
         }
         (None, Some(v)) => (*v, 1.0, 0.0),
@@ -316,25 +263,13 @@ fn motion_of(
     };
     let axis = || {
         let a = Vec3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
-        Unit::try_new(a, 1e-12).ok_or_else(|| ChainError::ZeroAxis {
-            file: file.to_owned(),
-            joint: j.name.clone(),
-        })
+        Unit::try_new(a, 1e-12)
+            .ok_or_else(|| ChainError::ZeroAxis { file: file.to_owned(), joint: j.name.clone() })
     };
     Ok(match j.joint_type {
         T::Fixed => Motion::Fixed,
-        T::Revolute | T::Continuous => Motion::Revolute {
-            axis: axis()?,
-            variable,
-            multiplier,
-            offset,
-        },
-        T::Prismatic => Motion::Prismatic {
-            axis: axis()?,
-            variable,
-            multiplier,
-            offset,
-        },
+        T::Revolute | T::Continuous => Motion::Revolute { axis: axis()?, variable, multiplier, offset },
+        T::Prismatic => Motion::Prismatic { axis: axis()?, variable, multiplier, offset },
         ref other => {
             return Err(ChainError::UnsupportedJoint {
                 file: file.to_owned(),

@@ -19,28 +19,21 @@ pub fn collision_points(chain: &Chain, link: &str) -> Result<Vec<Pt3>, MeshError
     };
     for c in &l.collision {
         let o = &c.origin;
-        let pose = iso_from_xyz_rpy(
-            [o.xyz[0], o.xyz[1], o.xyz[2]],
-            [o.rpy[0], o.rpy[1], o.rpy[2]],
-        );
+        let pose = iso_from_xyz_rpy([o.xyz[0], o.xyz[1], o.xyz[2]], [o.rpy[0], o.rpy[1], o.rpy[2]]);
         let local: Vec<Pt3> = match &c.geometry {
             urdf_rs::Geometry::Mesh { filename, scale } => {
                 let s = scale.map_or(Vec3::repeat(1.0), |s| Vec3::new(s[0], s[1], s[2]));
                 let mesh = TriMesh::load(&chain.resolve_mesh(filename), s)?;
                 match mesh.convex_hull() {
-                    Some(h) => h
-                        .points()
-                        .iter()
-                        .map(|p| Pt3::new(p.x as f64, p.y as f64, p.z as f64))
-                        .collect(),
+                    Some(h) => {
+                        h.points().iter().map(|p| Pt3::new(p.x as f64, p.y as f64, p.z as f64)).collect()
+                    }
                     None => mesh.vertices,
                 }
             }
             urdf_rs::Geometry::Box { size } => {
                 let h = Vec3::new(size[0], size[1], size[2]) / 2.0;
-                (0..8)
-                    .map(|k| Pt3::new(h.x * sign(k & 1), h.y * sign(k & 2), h.z * sign(k & 4)))
-                    .collect()
+                (0..8).map(|k| Pt3::new(h.x * sign(k & 1), h.y * sign(k & 2), h.z * sign(k & 4))).collect()
             }
             urdf_rs::Geometry::Cylinder { radius, length } => {
                 ring_points(*radius, &[-length / 2.0, length / 2.0])
@@ -103,21 +96,13 @@ pub fn group_points(chain: &Chain, links: &[&str], frame: &str) -> Result<Vec<Pt
 }
 
 /// The capsule enclosing the collision geometry of `links` (see [`group_points`]).
-pub fn fit_capsule(
-    chain: &Chain,
-    links: &[&str],
-    frame: &str,
-) -> Result<Option<CapsuleFit>, MeshError> {
+pub fn fit_capsule(chain: &Chain, links: &[&str], frame: &str) -> Result<Option<CapsuleFit>, MeshError> {
     let points = group_points(chain, links, frame)?;
     Ok((!points.is_empty()).then(|| enclosing_capsule(&points)))
 }
 
 /// The cylinder along `frame`'s z enclosing the collision geometry of `links`.
-pub fn fit_cylinder_z(
-    chain: &Chain,
-    links: &[&str],
-    frame: &str,
-) -> Result<Option<CylinderFit>, MeshError> {
+pub fn fit_cylinder_z(chain: &Chain, links: &[&str], frame: &str) -> Result<Option<CylinderFit>, MeshError> {
     let points = group_points(chain, links, frame)?;
     Ok((!points.is_empty()).then(|| enclosing_cylinder(&points, &Vec3::z())))
 }
@@ -141,9 +126,8 @@ pub fn capsule_urdf(c: &CapsuleFit, margin: f64) -> String {
     let len = axis.norm();
     let mid = nalgebra::center(&c.a, &c.b);
     let rot = if len > 1e-12 {
-        crate::math::Rot::rotation_between(&Vec3::z(), &axis).unwrap_or_else(|| {
-            crate::math::Rot::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI)
-        })
+        crate::math::Rot::rotation_between(&Vec3::z(), &axis)
+            .unwrap_or_else(|| crate::math::Rot::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI))
     } else {
         crate::math::Rot::identity()
     };
@@ -168,15 +152,10 @@ pub fn capsule_urdf(c: &CapsuleFit, margin: f64) -> String {
 /// positions for least total volume. For links like the UR upper arm, whose joint
 /// housings are much wider than the tube, this removes most of one capsule's excess.
 pub fn split_capsules(points: &[Pt3], pieces: usize) -> Option<Vec<CapsuleFit>> {
-    let pts: Vec<parry3d::math::Vector> = points
-        .iter()
-        .map(|p| crate::math::vec_to_parry(&p.coords))
-        .collect();
+    let pts: Vec<parry3d::math::Vector> =
+        points.iter().map(|p| crate::math::vec_to_parry(&p.coords)).collect();
     let (hv, tris) = parry3d::transformation::try_convex_hull(&pts).ok()?;
-    let verts: Vec<Pt3> = hv
-        .iter()
-        .map(|p| Pt3::new(p.x as f64, p.y as f64, p.z as f64))
-        .collect();
+    let verts: Vec<Pt3> = hv.iter().map(|p| Pt3::new(p.x as f64, p.y as f64, p.z as f64)).collect();
     let mut edges: Vec<[usize; 2]> = tris
         .iter()
         .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
@@ -189,19 +168,11 @@ pub fn split_capsules(points: &[Pt3], pieces: usize) -> Option<Vec<CapsuleFit>> 
         (c.b - c.a).try_normalize(1e-9)?
     };
     let t: Vec<f64> = verts.iter().map(|p| p.coords.dot(&axis)).collect();
-    let (lo, hi) = t
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
+    let (lo, hi) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     // The hull's piece between t0 and t1, as the vertices that define it.
     let slab = |t0: f64, t1: f64| -> Vec<Pt3> {
-        let mut out: Vec<Pt3> = verts
-            .iter()
-            .zip(&t)
-            .filter(|(_, tp)| **tp >= t0 && **tp <= t1)
-            .map(|(p, _)| *p)
-            .collect();
+        let mut out: Vec<Pt3> =
+            verts.iter().zip(&t).filter(|(_, tp)| **tp >= t0 && **tp <= t1).map(|(p, _)| *p).collect();
         for &[i, j] in &edges {
             for cut in [t0, t1] {
                 let (ti, tj) = (t[i], t[j]);
@@ -225,10 +196,8 @@ pub fn split_capsules(points: &[Pt3], pieces: usize) -> Option<Vec<CapsuleFit>> 
     }
     let mut best: Option<(f64, Vec<CapsuleFit>)> = None;
     for cuts in cut_sets {
-        let bounds: Vec<f64> = std::iter::once(lo - 1.0)
-            .chain(cuts)
-            .chain(std::iter::once(hi + 1.0))
-            .collect();
+        let bounds: Vec<f64> =
+            std::iter::once(lo - 1.0).chain(cuts).chain(std::iter::once(hi + 1.0)).collect();
         let fits: Option<Vec<CapsuleFit>> = bounds
             .windows(2)
             .map(|w| {
@@ -272,10 +241,7 @@ mod tests {
                 for q in pts.iter().skip(i % 7).step_by(13) {
                     for s in [0.0, 0.25, 0.5, 0.75, 1.0] {
                         let x = p + (q - p) * s;
-                        assert!(
-                            split.iter().any(|c| c.contains(&x, 1e-6)),
-                            "{x:?} uncovered"
-                        );
+                        assert!(split.iter().any(|c| c.contains(&x, 1e-6)), "{x:?} uncovered");
                     }
                 }
             }

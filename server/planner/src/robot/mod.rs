@@ -27,20 +27,12 @@ pub enum RobotError {
     #[error(transparent)]
     Chain(#[from] ChainError),
     #[error("{file}: robot.{field}: link `{link}` is not in the URDF")]
-    MissingLink {
-        file: String,
-        field: &'static str,
-        link: String,
-    },
+    MissingLink { file: String, field: &'static str, link: String },
     #[error("{file}: robot.joints: joint `{joint}` is not an actuated joint of the URDF")]
     MissingJoint { file: String, joint: String },
-    #[error(
-        "{file}: robot.ur_dh: the DH table and the URDF disagree by {error:.3e} m at q = {q:?}"
-    )]
+    #[error("{file}: robot.ur_dh: the DH table and the URDF disagree by {error:.3e} m at q = {q:?}")]
     DhMismatch { file: String, error: f64, q: Joints },
-    #[error(
-        "{file}: robot.base_link: `{link}` moves with the joints; it must be fixed to the root"
-    )]
+    #[error("{file}: robot.base_link: `{link}` moves with the joints; it must be fixed to the root")]
     MovingBase { file: String, link: String },
 }
 
@@ -64,38 +56,32 @@ pub struct RobotModel {
     pub flange_link: usize,
     /// For each configuration variable, the arm joint driving it (if any).
     arm_slot: Vec<Option<u8>>,
+    /// Inverses kept for the IK hot path.
+    base_from_world: Iso,
+    tcp_from_flange: Iso,
 }
 
 impl RobotModel {
     /// Builds the robot of `cell` from the URDF it names.
     pub fn from_cell(cell: &Cell) -> Result<RobotModel, RobotError> {
-        let chain = Chain::parse(
-            &cell.urdf_text,
-            &cell.label.with_file_name(&cell.spec.robot.urdf),
-            &cell.urdf_dir,
-        )?;
+        let chain =
+            Chain::parse(&cell.urdf_text, &cell.label.with_file_name(&cell.spec.robot.urdf), &cell.urdf_dir)?;
         let r = &cell.spec.robot;
         let file = cell.label.display().to_string();
         let link = |field: &'static str, name: &str| {
-            chain
-                .link_index(name)
-                .ok_or_else(|| RobotError::MissingLink {
-                    file: file.clone(),
-                    field,
-                    link: name.to_owned(),
-                })
+            chain.link_index(name).ok_or_else(|| RobotError::MissingLink {
+                file: file.clone(),
+                field,
+                link: name.to_owned(),
+            })
         };
         let base_link = link("base_link", &r.base_link)?;
         let flange_link = link("flange_link", &r.flange_link)?;
         let mut arm_variables = [0; 6];
         for (i, name) in r.joints.iter().enumerate() {
-            arm_variables[i] =
-                chain
-                    .variable_index(name)
-                    .ok_or_else(|| RobotError::MissingJoint {
-                        file: file.clone(),
-                        joint: name.clone(),
-                    })?;
+            arm_variables[i] = chain
+                .variable_index(name)
+                .ok_or_else(|| RobotError::MissingJoint { file: file.clone(), joint: name.clone() })?;
         }
         let var = |i: usize| &chain.variables[arm_variables[i]];
         let limits = JointLimits {
@@ -114,10 +100,7 @@ impl RobotModel {
         if (poses[base_link].translation.vector - root_from_base.translation.vector).norm() > 1e-12
             || poses[base_link].rotation.angle_to(&root_from_base.rotation) > 1e-12
         {
-            return Err(RobotError::MovingBase {
-                file,
-                link: r.base_link.clone(),
-            });
+            return Err(RobotError::MovingBase { file, link: r.base_link.clone() });
         }
 
         let world_from_base = iso_from_wire(&r.base);
@@ -129,6 +112,8 @@ impl RobotModel {
             world_from_base,
             world_from_root: world_from_base * root_from_base.inverse(),
             flange_from_tcp: iso_from_wire(&cell.spec.gripper.tcp),
+            base_from_world: world_from_base.inverse(),
+            tcp_from_flange: iso_from_wire(&cell.spec.gripper.tcp).inverse(),
             base_link,
             flange_link,
             arm_slot: (0..chain.variables.len())
@@ -160,11 +145,7 @@ impl RobotModel {
             let error = (dh.translation.vector - urdf.translation.vector).norm()
                 + dh.rotation.angle_to(&urdf.rotation) * 0.1;
             if !(error <= DH_URDF_TOLERANCE) {
-                return Err(RobotError::DhMismatch {
-                    file: file.to_owned(),
-                    error,
-                    q,
-                });
+                return Err(RobotError::DhMismatch { file: file.to_owned(), error, q });
             }
         }
         Ok(())
@@ -183,11 +164,7 @@ impl RobotModel {
     /// World poses of every URDF link at arm joints `q`.
     pub fn link_poses(&self, q: &Joints, out: &mut Vec<Iso>) {
         let slot = &self.arm_slot;
-        self.chain.forward_from(
-            &self.world_from_root,
-            |v| slot[v].map_or(0.0, |i| q[i as usize]),
-            out,
-        );
+        self.chain.forward_from(&self.world_from_root, |v| slot[v].map_or(0.0, |i| q[i as usize]), out);
     }
 
     /// World pose of the flange (closed form).
@@ -211,7 +188,7 @@ impl RobotModel {
     /// Every IK solution within joint limits, each angle moved by whole turns to the
     /// representative nearest `seed`.
     pub fn ik_near(&self, tcp: &Iso, seed: &Joints) -> IkSolutions {
-        let target = self.world_from_base.inverse() * tcp * self.flange_from_tcp.inverse();
+        let target = self.base_from_world * tcp * self.tcp_from_flange;
         let raw = self.kinematics.inverse(&target, seed[5]);
         let mut out = IkSolutions::default();
         for q in raw.as_slice() {

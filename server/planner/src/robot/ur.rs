@@ -10,13 +10,18 @@
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
-use nalgebra::{Translation3, UnitQuaternion};
+use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 
 use crate::cell::UrDh;
 use crate::math::{Iso, Rot, Vec3};
 
+#[cfg(test)]
 /// Twist angles α_i of the UR DH table.
 const ALPHA: [f64; 6] = [FRAC_PI_2, 0.0, 0.0, FRAC_PI_2, -FRAC_PI_2, 0.0];
+
+/// sin and cos of [`ALPHA`], exact.
+const ALPHA_SIN: [f64; 6] = [1.0, 0.0, 0.0, 1.0, -1.0, 0.0];
+const ALPHA_COS: [f64; 6] = [0.0, 1.0, 1.0, 0.0, 0.0, 1.0];
 
 /// Numerical slack when an `acos` argument leaves [-1, 1] by rounding only.
 const ACOS_SLACK: f64 = 1e-10;
@@ -46,8 +51,9 @@ impl IkSolutions {
     }
 }
 
-/// The DH link transform `Rz(θ) Tz(d) Tx(a) Rx(α)`.
-#[inline]
+/// The DH link transform `Rz(θ) Tz(d) Tx(a) Rx(α)`, composed literally: the
+/// reference the written-out product in [`UrKinematics::forward`] is tested against.
+#[cfg(test)]
 fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Iso {
     let (s, c) = theta.sin_cos();
     let rot = UnitQuaternion::from_axis_angle(&Vec3::z_axis(), theta)
@@ -57,20 +63,21 @@ fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Iso {
 
 #[inline]
 fn acos_clamped(x: f64) -> Option<f64> {
-    if x.abs() > 1.0 + ACOS_SLACK {
-        None
-    } else {
-        Some(x.clamp(-1.0, 1.0).acos())
-    }
+    if x.abs() > 1.0 + ACOS_SLACK { None } else { Some(x.clamp(-1.0, 1.0).acos()) }
 }
 
-/// Wraps an angle to (−π, π].
+/// Wraps an angle to (−π, π]. Branch angles are sums of a few `atan2`/`acos`
+/// values, so a couple of conditional turns suffice (no `fmod` on the hot path).
 #[inline]
 pub fn wrap(a: f64) -> f64 {
-    let mut w = a % TAU;
-    if w > PI {
+    let mut w = a;
+    if !(w.abs() <= 4.0 * TAU) {
+        w %= TAU;
+    }
+    while w > PI {
         w -= TAU;
-    } else if w <= -PI {
+    }
+    while w <= -PI {
         w += TAU;
     }
     w
@@ -85,19 +92,27 @@ pub struct UrKinematics {
 
 impl UrKinematics {
     pub fn new(dh: &UrDh) -> Self {
-        UrKinematics {
-            d: [dh.d1, 0.0, 0.0, dh.d4, dh.d5, dh.d6],
-            a: [0.0, dh.a2, dh.a3, 0.0, 0.0, 0.0],
-        }
+        UrKinematics { d: [dh.d1, 0.0, 0.0, dh.d4, dh.d5, dh.d6], a: [0.0, dh.a2, dh.a3, 0.0, 0.0, 0.0] }
     }
 
-    /// `tool0` in `base`.
+    /// `tool0` in `base`: the DH product with each link's rotation written out,
+    /// `R_i = Rz(θ)Rx(α)` and `t_i = (a cos θ, a sin θ, d)`, α ∈ {0, ±π/2}.
+    #[inline]
     pub fn forward(&self, q: &Joints) -> Iso {
-        let mut t = Iso::identity();
+        let mut r = Matrix3::identity();
+        let mut t = Vec3::zeros();
         for i in 0..6 {
-            t *= dh(q[i], self.d[i], self.a[i], ALPHA[i]);
+            let (s, c) = q[i].sin_cos();
+            // Rz(θ)Rx(α) for sin α = sa, cos α = ca (exact 0/±1 for the UR table).
+            let (sa, ca) = (ALPHA_SIN[i], ALPHA_COS[i]);
+            let ri = Matrix3::new(c, -s * ca, s * sa, s, c * ca, -c * sa, 0.0, sa, ca);
+            t += r * Vec3::new(self.a[i] * c, self.a[i] * s, self.d[i]);
+            r *= ri;
         }
-        t
+        Iso::from_parts(
+            Translation3::from(t),
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
+        )
     }
 
     /// All solutions for `tool0` at `target` (in `base`), each angle wrapped to
@@ -116,47 +131,47 @@ impl UrKinematics {
         // base axis along z1 = (s1, −c1, 0): p5·z1 = d4.
         let p5 = p - za * d6;
         let rho = p5.x.hypot(p5.y);
-        let Some(phi) = (if rho > 0.0 {
-            acos_clamped(d4 / rho)
-        } else {
-            None
-        }) else {
+        let Some(phi) = (if rho > 0.0 { acos_clamped(d4 / rho) } else { None }) else {
             return out;
         };
         let psi = p5.y.atan2(p5.x);
         for t1 in [psi + phi + FRAC_PI_2, psi - phi + FRAC_PI_2] {
             let (s1, c1) = t1.sin_cos();
-            // θ5: p·z1 = d4 + d6·cos θ5.
-            let Some(t5) = acos_clamped((p.x * s1 - p.y * c1 - d4) / d6) else {
-                continue;
-            };
-            for t5 in [t5, -t5] {
-                let s5 = t5.sin();
-                // θ6: the third row of R16 = Rz(θ234)Rx(π/2)Rz(θ5)Rx(−π/2)Rz(θ6) is
-                // (s5·c6, −s5·s6, c5), i.e. z1·x6 = s5c6 and z1·y6 = −s5s6.
-                let t6 = if s5.abs() < WRIST_SINGULAR {
-                    theta6_hint
+            // θ5: p·z1 = d4 + d6·cos θ5. Its sine follows from the cosine (no trig).
+            let c5 = (p.x * s1 - p.y * c1 - d4) / d6;
+            let Some(t5) = acos_clamped(c5) else { continue };
+            let c5 = c5.clamp(-1.0, 1.0);
+            let s5_abs = (1.0 - c5 * c5).sqrt();
+            // θ6: the third row of R16 = Rz(θ234)Rx(π/2)Rz(θ5)Rx(−π/2)Rz(θ6) is
+            // (s5·c6, −s5·s6, c5), i.e. z1·x6 = s5c6 and z1·y6 = −s5s6.
+            let zx = xa.x * s1 - xa.y * c1;
+            let zy = ya.x * s1 - ya.y * c1;
+            for (t5, s5) in [(t5, s5_abs), (-t5, -s5_abs)] {
+                let (t6, s6, c6) = if s5.abs() < WRIST_SINGULAR {
+                    let (s6, c6) = theta6_hint.sin_cos();
+                    (theta6_hint, s6, c6)
                 } else {
-                    let zx = xa.x * s1 - xa.y * c1;
-                    let zy = ya.x * s1 - ya.y * c1;
-                    (-zy / s5).atan2(zx / s5)
+                    let (y, x) = (-zy / s5, zx / s5);
+                    let n = x.hypot(y);
+                    (y.atan2(x), y / n, x / n)
                 };
-                // Frame 4 in frame 1: T14 = A1⁻¹ · T06 · A6⁻¹ · A5⁻¹. Joints 2–4 are
-                // planar in frame 1: p14 = (a2c2 + a3c23, a2s2 + a3s23, d4).
-                let t14 = dh(t1, d1, 0.0, ALPHA[0]).inverse()
-                    * target
-                    * dh(t6, d6, 0.0, ALPHA[5]).inverse()
-                    * dh(t5, d5, 0.0, ALPHA[4]).inverse();
-                let p14 = t14.translation.vector;
-                let c3 = (p14.x * p14.x + p14.y * p14.y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
+                // Frame 4 in base: T04 = T06 · (A5·A6)⁻¹, which works out to
+                // p04 = p + d5 (s6 X + c6 Y) − d6 Z and x4 = c5c6 X − c5s6 Y − s5 Z
+                // (X, Y, Z the columns of R06). Joints 2–4 are planar in frame 1:
+                // p14 = (a2c2 + a3c23, a2s2 + a3s23, ·), and x4 in frame 1 is
+                // (c234, s234, 0).
+                let p04 = p + (xa * s6 + ya * c6) * d5 - za * d6;
+                let x4 = xa * (c5 * c6) - ya * (c5 * s6) - za * s5;
+                let (px, py) = (c1 * p04.x + s1 * p04.y, p04.z - d1);
+                let c3 = (px * px + py * py - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
                 let Some(t3) = acos_clamped(c3) else { continue };
-                // R14 = Rz(θ234)·Rx(π/2): x4 in frame 1 is (c234, s234, 0).
-                let x4 = t14.rotation * Vec3::x();
-                let t234 = x4.y.atan2(x4.x);
-                for t3 in [t3, -t3] {
-                    let t2 = p14.y.atan2(p14.x) - (a3 * t3.sin()).atan2(a2 + a3 * t3.cos());
+                let s3_abs = (1.0 - c3.clamp(-1.0, 1.0).powi(2)).sqrt();
+                let t234 = x4.z.atan2(c1 * x4.x + s1 * x4.y);
+                let base = py.atan2(px);
+                for (t3, s3) in [(t3, s3_abs), (-t3, -s3_abs)] {
+                    let t2 = base - (a3 * s3).atan2(a2 + a3 * c3);
                     let t4 = t234 - t2 - t3;
-                    out.push([wrap(t1), wrap(t2), wrap(t3), wrap(t4), wrap(t5), wrap(t6)]);
+                    out.push([wrap(t1), wrap(t2), t3, wrap(t4), t5, wrap(t6)]);
                 }
             }
         }
@@ -182,6 +197,10 @@ impl JointLimits {
         let mut out = *q;
         for i in 0..6 {
             let (lo, hi) = (self.lower[i], self.upper[i]);
+            // Common case: already within limits and within half a turn of the reference.
+            if q[i] >= lo && q[i] <= hi && (q[i] - reference[i]).abs() <= PI {
+                continue;
+            }
             // The turn count k that puts q + 2πk nearest the reference...
             let k = ((reference[i] - q[i]) / TAU).round();
             let mut best: Option<f64> = None;
@@ -216,14 +235,7 @@ pub fn rot_z(theta: f64) -> Rot {
 mod tests {
     use super::*;
 
-    const UR3: UrDh = UrDh {
-        d1: 0.1519,
-        a2: -0.24365,
-        a3: -0.21325,
-        d4: 0.11235,
-        d5: 0.08535,
-        d6: 0.0819,
-    };
+    const UR3: UrDh = UrDh { d1: 0.1519, a2: -0.24365, a3: -0.21325, d4: 0.11235, d5: 0.08535, d6: 0.0819 };
 
     #[test]
     fn zero_configuration_matches_the_dh_table() {
@@ -236,34 +248,37 @@ mod tests {
     }
 
     #[test]
+    fn written_out_forward_equals_the_literal_dh_product() {
+        let k = UrKinematics::new(&UR3);
+        for n in 0..200 {
+            let q: Joints = std::array::from_fn(|i| ((n * 7 + i * 13) as f64 * 0.731).sin() * 3.0);
+            let mut t = Iso::identity();
+            for i in 0..6 {
+                t *= dh(q[i], k.d[i], k.a[i], ALPHA[i]);
+            }
+            let f = k.forward(&q);
+            assert!((f.translation.vector - t.translation.vector).norm() < 1e-14);
+            assert!(f.rotation.angle_to(&t.rotation) < 1e-12);
+        }
+    }
+
+    #[test]
     fn inverse_contains_the_configuration_it_came_from() {
         let k = UrKinematics::new(&UR3);
         let q = [0.3, -1.1, 1.4, -0.6, 1.2, -2.0];
         let sols = k.inverse(&k.forward(&q), 0.0);
         assert_eq!(sols.len, 8);
-        assert!(
-            sols.as_slice()
-                .iter()
-                .any(|s| joint_distance2(s, &q) < 1e-18)
-        );
+        assert!(sols.as_slice().iter().any(|s| joint_distance2(s, &q) < 1e-18));
     }
 
     #[test]
     fn unwrap_respects_limits_and_picks_nearest_turn() {
-        let lim = JointLimits {
-            lower: [-TAU; 6],
-            upper: [TAU; 6],
-        };
+        let lim = JointLimits { lower: [-TAU; 6], upper: [TAU; 6] };
         let q = [3.0, 0.0, 0.0, 0.0, 0.0, -3.0];
-        let near = lim
-            .unwrap_near(&q, &[-3.0, 0.0, 0.0, 0.0, 0.0, 3.0])
-            .unwrap();
+        let near = lim.unwrap_near(&q, &[-3.0, 0.0, 0.0, 0.0, 0.0, 3.0]).unwrap();
         assert!((near[0] - (3.0 - TAU)).abs() < 1e-12);
         assert!((near[5] - (TAU - 3.0)).abs() < 1e-12);
-        let tight = JointLimits {
-            lower: [-1.0; 6],
-            upper: [1.0; 6],
-        };
+        let tight = JointLimits { lower: [-1.0; 6], upper: [1.0; 6] };
         assert!(tight.unwrap_near(&q, &[0.0; 6]).is_none());
     }
 }

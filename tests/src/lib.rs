@@ -10,11 +10,13 @@ pub fn workspace() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ has a parent").to_owned()
 }
 
-/// `../shared/assets` next to the checkout, overridable with `REPOSE_SHARED_ASSETS`.
+/// The official UR3 / 2F-85 descriptions: the in-repository copy
+/// `assets/official` (see its README), or the directory `REPOSE_SHARED_ASSETS` names
+/// (e.g. the full shared tree `../shared/assets`).
 pub fn shared_assets() -> PathBuf {
     std::env::var_os("REPOSE_SHARED_ASSETS")
         .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join("../shared/assets"))
+        .unwrap_or_else(|| workspace().join("assets/official"))
 }
 
 /// The project's default cell file.

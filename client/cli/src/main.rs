@@ -1,8 +1,9 @@
 //! `repose`: the command-line tool of repose.
 //!
-//! Today it runs the planner in process (`demo`, `fit-capsules`); the thin-client
+//! Today it runs the planner in process (`demo`, `bench`, `fit-capsules`); the thin-client
 //! commands that talk to a server over Zenoh come with the service.
 
+mod bench;
 mod demo;
 
 use std::path::PathBuf;
@@ -36,6 +37,8 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
+    /// Time IK, FK and collision checks on this machine (medians; build with --release).
+    Bench,
     /// Fit capsules enclosing a URDF's collision geometry and print them as URDF
     /// `<collision>` elements (one per `FRAME=LINK[,LINK...]` group).
     FitCapsules {
@@ -54,6 +57,7 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Demo { cell, object, out } => demo::run(cell.as_deref(), &object, &out),
+        Command::Bench => bench::run(),
         Command::FitCapsules { urdf, groups, margin } => fit_capsules(&urdf, &groups, margin),
     }
 }

@@ -1,0 +1,91 @@
+//! `repose bench`: the foundation's speed figures on this machine, from the same
+//! workloads as the criterion benches (`cargo bench -p repose-planner`), as medians
+//! over batches so that one command prints comparable numbers quickly.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use anyhow::Result;
+use repose_planner::Scratch;
+use repose_planner::bench::CheckWorkload;
+
+/// Median time per call, nanoseconds, over `batches` batches of `per_batch` calls.
+fn median_ns(batches: usize, per_batch: usize, mut f: impl FnMut(usize)) -> f64 {
+    let mut times: Vec<f64> = (0..batches)
+        .map(|b| {
+            let start = Instant::now();
+            for i in 0..per_batch {
+                f(b * per_batch + i);
+            }
+            start.elapsed().as_nanos() as f64 / per_batch as f64
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+pub fn run() -> Result<()> {
+    let w = CheckWorkload::new();
+    let n = w.configurations.len();
+    let poses: Vec<_> = w.configurations.iter().map(|q| w.robot.tcp(q)).collect();
+    let held = w.held();
+    let mut scratch = Scratch::default();
+    let mut links = Vec::new();
+    let rows = [
+        (
+            "ik_all_branches",
+            1_000.0,
+            median_ns(51, 2000, |i| {
+                black_box(w.robot.ik(black_box(&poses[i % n])));
+            }),
+        ),
+        (
+            "fk_all_links",
+            300.0,
+            median_ns(51, 2000, |i| {
+                w.robot.link_poses(black_box(&w.configurations[i % n]), &mut links);
+                black_box(&links);
+            }),
+        ),
+        (
+            "fk_tcp_closed_form",
+            f64::NAN,
+            median_ns(51, 2000, |i| {
+                black_box(w.robot.tcp(black_box(&w.configurations[i % n])));
+            }),
+        ),
+        (
+            "full_check_is_free",
+            5_000.0,
+            median_ns(51, 500, |i| {
+                black_box(w.model.is_free(
+                    &w.robot,
+                    &w.configurations[i % n],
+                    0.032,
+                    Some(&held),
+                    &mut scratch,
+                ));
+            }),
+        ),
+        (
+            "full_check_report",
+            f64::NAN,
+            median_ns(51, 200, |i| {
+                black_box(w.model.check(
+                    &w.robot,
+                    &w.configurations[i % n],
+                    0.032,
+                    Some(&held),
+                    &mut scratch,
+                ));
+            }),
+        ),
+    ];
+    println!("{:<22} {:>12} {:>12}", "workload", "median", "target");
+    for (name, target, ns) in rows {
+        let target = if target.is_nan() { "-".to_owned() } else { format!("≤ {:.2} µs", target / 1e3) };
+        println!("{name:<22} {:>9.3} µs {target:>12}", ns / 1e3);
+    }
+    println!("({} configurations with the TCP above the table; stick held; one box obstacle)", n);
+    Ok(())
+}

@@ -201,7 +201,9 @@ fn checks_never_call_free_what_the_exact_meshes_find_colliding() {
     // Not vacuous: random configurations collide often, and many are free.
     assert!(mesh_hits > 200, "only {mesh_hits} mesh collisions sampled");
     assert!(agree_free > 50, "only {agree_free} configurations free in both");
-    println!("{mesh_hits} sampled configurations collide in the exact meshes, all caught; {agree_free} free in both");
+    println!(
+        "{mesh_hits} sampled configurations collide in the exact meshes, all caught; {agree_free} free in both"
+    );
 }
 
 /// Jaw width of the official gripper: the gap between the pad boxes along TCP y.

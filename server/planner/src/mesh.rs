@@ -11,8 +11,8 @@ use crate::math::{Pt3, Vec3};
 /// Why a mesh could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
-    #[error("mesh {path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    #[error("mesh {path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
     #[error("mesh {path}: not a valid OBJ file: {message}")]
     Obj { path: PathBuf, message: String },
     #[error("mesh {path}: unsupported extension (expected .stl or .obj)")]
@@ -35,7 +35,7 @@ impl TriMesh {
     /// `scale` (URDF meshes in millimetres carry `scale="0.001 0.001 0.001"`).
     pub fn load(path: &Path, scale: Vec3) -> Result<Self, MeshError> {
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
-        let io = |source| MeshError::Io { path: path.to_owned(), source };
+        let io = |error| MeshError::Io { path: path.to_owned(), error };
         let mut mesh = match ext.as_str() {
             "stl" => {
                 let mut file = std::fs::File::open(path).map_err(io)?;

@@ -25,8 +25,8 @@ pub const BUILTIN_LABEL: &str = "<builtin>/assets/cells/ur3_2f85.toml";
 /// the field with its TOML path (`gripper.grip_force[1]`, `objects[0].mass`).
 #[derive(Debug, thiserror::Error)]
 pub enum CellError {
-    #[error("{file}: cannot read: {source}")]
-    Read { file: PathBuf, source: std::io::Error },
+    #[error("{file}: cannot read: {error}")]
+    Read { file: PathBuf, error: std::io::Error },
     #[error("{file}: field `{field}`: {message}")]
     Parse { file: PathBuf, field: String, message: String },
     #[error("{file}: field `{field}`: {message}")]
@@ -58,7 +58,7 @@ impl Cell {
     /// relative to the file's directory.
     pub fn load(path: &Path) -> Result<Cell, CellError> {
         let text = std::fs::read_to_string(path)
-            .map_err(|source| CellError::Read { file: path.to_owned(), source })?;
+            .map_err(|error| CellError::Read { file: path.to_owned(), error })?;
         Cell::from_str(&text, path, path.parent().unwrap_or(Path::new(".")))
     }
 

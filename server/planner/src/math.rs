@@ -63,11 +63,6 @@ pub fn vec_from_parry(v: parry3d::math::Vector) -> Vec3 {
     Vec3::new(v.x as f64, v.y as f64, v.z as f64)
 }
 
-/// Angle of the rotation from `a` to `b`, radians in `[0, π]`.
-pub fn rotation_angle(a: &Rot, b: &Rot) -> f64 {
-    a.angle_to(b)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

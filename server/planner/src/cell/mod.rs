@@ -59,7 +59,7 @@ impl Cell {
     pub fn load(path: &Path) -> Result<Cell, CellError> {
         let text = std::fs::read_to_string(path)
             .map_err(|error| CellError::Read { file: path.to_owned(), error })?;
-        Cell::from_str(&text, path, path.parent().unwrap_or(Path::new(".")))
+        Cell::from_text(&text, path, path.parent().unwrap_or(Path::new(".")))
     }
 
     /// The embedded default cell. Its objects are primitives, so it reads no file.
@@ -79,7 +79,7 @@ impl Cell {
 
     /// Parses and validates cell text given in memory; `label` names it in errors and
     /// `dir` is where relative paths start.
-    pub fn from_str(text: &str, label: &Path, dir: &Path) -> Result<Cell, CellError> {
+    pub fn from_text(text: &str, label: &Path, dir: &Path) -> Result<Cell, CellError> {
         let spec = parse(text, label)?;
         let urdf_path = dir.join(&spec.robot.urdf);
         let urdf_text = std::fs::read_to_string(&urdf_path).map_err(|e| CellError::Invalid {

@@ -8,7 +8,7 @@
 
 use std::sync::Arc;
 
-use parry3d::shape::{Ball, Capsule, ConvexPolyhedron, Cuboid, Cylinder, Shape};
+use parry3d::shape::{Capsule, ConvexPolyhedron, Cuboid, Cylinder, Shape};
 
 use crate::math::{Iso, Pt3, Rot, Vec3, to_parry, vec_to_parry};
 
@@ -225,11 +225,6 @@ impl Placed {
             },
         }
     }
-}
-
-/// A placed ball, for callers that need a sphere as a parry shape.
-pub fn ball(radius: f64) -> Ball {
-    Ball::new(radius as f32)
 }
 
 /// Signed distance between two placed geometries: negative is penetration depth,

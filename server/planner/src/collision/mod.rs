@@ -270,7 +270,7 @@ impl CollisionModel {
         }
 
         let mut bodies = Vec::new();
-        for (i, link) in chain.urdf.links.iter().enumerate() {
+        for link in &chain.urdf.links {
             let index = chain.link_index(&link.name).expect("every URDF link is in the chain");
             for (k, c) in link.collision.iter().enumerate() {
                 let o = &c.origin;
@@ -309,7 +309,6 @@ impl CollisionModel {
                         })?
                     }
                 };
-                let _ = i;
                 let name =
                     if link.collision.len() > 1 { format!("{}#{k}", link.name) } else { link.name.clone() };
                 bodies.push(Body::new(name, Carrier::Link(index), group[index], geometry));

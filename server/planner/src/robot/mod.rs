@@ -10,8 +10,6 @@ pub mod chain;
 pub mod fit;
 pub mod ur;
 
-use std::path::Path;
-
 pub use chain::{Chain, ChainError};
 pub use ur::{IkSolutions, JointLimits, Joints, UrKinematics};
 
@@ -125,11 +123,6 @@ impl RobotModel {
         Ok(model)
     }
 
-    /// Loads the robot of a cell file directly.
-    pub fn load(cell_path: &Path) -> Result<RobotModel, Box<dyn std::error::Error + Send + Sync>> {
-        Ok(RobotModel::from_cell(&Cell::load(cell_path)?)?)
-    }
-
     /// Holds the closed-form FK against the URDF tree on a fixed spread of
     /// configurations (a quasi-random sequence: no RNG in the library).
     fn check_dh_against_urdf(&self, file: &str) -> Result<(), RobotError> {
@@ -144,7 +137,7 @@ impl RobotModel {
             let urdf = self.world_from_base.inverse() * poses[self.flange_link];
             let error = (dh.translation.vector - urdf.translation.vector).norm()
                 + dh.rotation.angle_to(&urdf.rotation) * 0.1;
-            if !(error <= DH_URDF_TOLERANCE) {
+            if error.is_nan() || error > DH_URDF_TOLERANCE {
                 return Err(RobotError::DhMismatch { file: file.to_owned(), error, q });
             }
         }

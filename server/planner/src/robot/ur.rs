@@ -13,7 +13,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 
 use crate::cell::UrDh;
-use crate::math::{Iso, Rot, Vec3};
+use crate::math::{Iso, Vec3};
 
 #[cfg(test)]
 /// Twist angles α_i of the UR DH table.
@@ -71,7 +71,7 @@ fn acos_clamped(x: f64) -> Option<f64> {
 #[inline]
 pub fn wrap(a: f64) -> f64 {
     let mut w = a;
-    if !(w.abs() <= 4.0 * TAU) {
+    if w.is_nan() || w.abs() > 4.0 * TAU {
         w %= TAU;
     }
     while w > PI {
@@ -224,11 +224,6 @@ impl JointLimits {
 #[inline]
 pub fn joint_distance2(a: &Joints, b: &Joints) -> f64 {
     (0..6).map(|i| (a[i] - b[i]).powi(2)).sum()
-}
-
-/// The rotation `Rz(θ)`; used by callers that turn frames about UR joint axes.
-pub fn rot_z(theta: f64) -> Rot {
-    Rot::from_axis_angle(&Vec3::z_axis(), theta)
 }
 
 #[cfg(test)]

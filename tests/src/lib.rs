@@ -35,3 +35,7 @@ pub fn default_robot() -> (Cell, RobotModel) {
     let robot = RobotModel::from_cell(&cell).expect("the default robot builds");
     (cell, robot)
 }
+
+/// The UR3's links that move with the arm joints, base to wrist (official names).
+pub const UR_MOVING_LINKS: [&str; 6] =
+    ["shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link"];

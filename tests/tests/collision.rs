@@ -80,16 +80,6 @@ fn mesh_world() -> MeshWorld {
     MeshWorld { chain, meshes, finger_var }
 }
 
-const UR_LINKS: [&str; 7] = [
-    "base_link",
-    "shoulder_link",
-    "upper_arm_link",
-    "forearm_link",
-    "wrist_1_link",
-    "wrist_2_link",
-    "wrist_3_link",
-];
-
 #[test]
 fn checks_never_call_free_what_the_exact_meshes_find_colliding() {
     let (cell, robot) = default_robot();
@@ -141,7 +131,10 @@ fn checks_never_call_free_what_the_exact_meshes_find_colliding() {
     let mut scratch = Scratch::default();
     let mut poses = Vec::new();
     let (mut mesh_hits, mut disabled_hits, mut agree_free) = (0, Vec::new(), 0);
-    let ur: Vec<usize> = UR_LINKS.iter().map(|l| chain.link_index(l).unwrap()).collect();
+    let ur: Vec<usize> = std::iter::once(&"base_link")
+        .chain(&repose_tests::UR_MOVING_LINKS)
+        .map(|l| chain.link_index(l).unwrap())
+        .collect();
     for _ in 0..1500 {
         let q: Joints = std::array::from_fn(|i| rng.random_range(if i == 2 { -3.1..3.1 } else { -3.2..3.2 }));
         let angle = rng.random_range(0.0..0.8);

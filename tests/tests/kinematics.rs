@@ -9,17 +9,6 @@ use repose_planner::math::Iso;
 use repose_planner::robot::{Chain, Joints, ur::joint_distance2};
 use repose_tests::{default_robot, shared_assets};
 
-const ARM_LINKS: [&str; 8] = [
-    "shoulder_link",
-    "upper_arm_link",
-    "forearm_link",
-    "wrist_1_link",
-    "wrist_2_link",
-    "wrist_3_link",
-    "tool0",
-    "base",
-];
-
 fn random_q(rng: &mut impl Rng) -> Joints {
     std::array::from_fn(|i| if i == 2 { rng.random_range(-3.1..3.1) } else { rng.random_range(-6.2..6.2) })
 }
@@ -62,7 +51,7 @@ fn fk_of_every_link_equals_the_official_urdf() {
                 full[vars[i]] = q[i];
             }
             official.forward(&full, &mut theirs);
-            for name in ARM_LINKS {
+            for name in repose_tests::UR_MOVING_LINKS.iter().chain(&["tool0", "base"]) {
                 let a = ours[robot.chain.link_index(name).unwrap()];
                 let b = world_from_official_root * theirs[official.link_index(name).unwrap()];
                 let (dp, dr) = pose_error(&a, &b);

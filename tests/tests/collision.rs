@@ -91,30 +91,9 @@ fn checks_never_call_free_what_the_exact_meshes_find_colliding() {
     let mut zero = Vec::new();
     chain.forward(&vec![0.0; chain.variables.len()], &mut zero);
     let world_from_root = robot.world_from_base * zero[chain.link_index("base").unwrap()].inverse();
-    // Movable-joint groups of the official tree, to skip adjacent pairs as ours does.
-    let group = {
-        let mut g = vec![0usize; chain.links.len()];
-        let mut n = 0;
-        for (i, l) in chain.links.iter().enumerate() {
-            g[i] = match (l.parent, l.motion) {
-                (Some(p), repose_planner::robot::chain::Motion::Fixed) => g[p],
-                _ => {
-                    n += 1;
-                    n - 1
-                }
-            };
-        }
-        g
-    };
-    let parent_group = |gr: usize| {
-        chain.links.iter().enumerate().find_map(|(i, l)| {
-            (group[i] == gr && l.parent.is_some_and(|p| group[p] != gr)).then(|| group[l.parent.unwrap()])
-        })
-    };
-    let adjacent = |a: usize, b: usize| {
-        let (ga, gb) = (group[a], group[b]);
-        ga == gb || parent_group(ga) == Some(gb) || parent_group(gb) == Some(ga)
-    };
+    // Rigid groups of the official tree, to skip adjacent pairs as ours does.
+    let groups = chain.rigid_groups();
+    let adjacent = |a: usize, b: usize| groups.adjacent(groups.group[a], groups.group[b]);
     let disabled = |a: &str, b: &str| {
         cell.spec.robot.disable_collisions.iter().any(|[x, y]| (x == a && y == b) || (x == b && y == a))
     };

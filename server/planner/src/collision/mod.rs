@@ -247,27 +247,8 @@ impl CollisionModel {
         settings: CollisionSettings,
     ) -> Result<CollisionModel, CollisionError> {
         let chain = &robot.chain;
-        // Rigid groups: a link joined to its parent by a fixed joint shares its group.
-        let mut group = vec![0usize; chain.links.len()];
-        let mut groups = 0;
-        for (i, l) in chain.links.iter().enumerate() {
-            group[i] = match (l.parent, l.motion) {
-                (Some(p), crate::robot::chain::Motion::Fixed) => group[p],
-                _ => {
-                    groups += 1;
-                    groups - 1
-                }
-            };
-        }
-        // Parent group of each group (through the movable joint that starts it).
-        let mut parent_group = vec![None; groups];
-        for (i, l) in chain.links.iter().enumerate() {
-            if let Some(p) = l.parent
-                && group[p] != group[i]
-            {
-                parent_group[group[i]] = Some(group[p]);
-            }
-        }
+        let groups = chain.rigid_groups();
+        let group = &groups.group;
 
         let mut bodies = Vec::new();
         for link in &chain.urdf.links {
@@ -317,13 +298,11 @@ impl CollisionModel {
         let flange_group = group[robot.flange_link];
         let g = &cell.spec.gripper;
         for (side, name) in [(1i8, "finger_pos_y"), (-1, "finger_neg_y")] {
-            // Placeholder geometry at width 0; the real box is placed per query.
+            // Geometry at full opening, for the culling sphere; the box is placed per query.
             let geometry = finger_geometry(&g.finger, side, g.stroke[1]);
             bodies.push(Body::new(name.into(), Carrier::Finger(side), flange_group, geometry));
         }
 
-        let adjacent =
-            |a: usize, b: usize| a == b || parent_group[a] == Some(b) || parent_group[b] == Some(a);
         let mut disabled = Vec::new();
         for pair in &cell.spec.robot.disable_collisions {
             let [a, b] =
@@ -341,7 +320,8 @@ impl CollisionModel {
         let mut self_pairs = Vec::new();
         for i in 0..bodies.len() {
             for j in i + 1..bodies.len() {
-                if !adjacent(bodies[i].group, bodies[j].group) && !is_disabled(&bodies[i], &bodies[j]) {
+                if !groups.adjacent(bodies[i].group, bodies[j].group) && !is_disabled(&bodies[i], &bodies[j])
+                {
                     self_pairs.push((i as u16, j as u16));
                 }
             }

@@ -77,6 +77,24 @@ pub struct ChainLink {
     pub motion: Motion,
 }
 
+/// The rigid bodies of a tree: each link's group, and each group's parent group
+/// (across the movable joint that starts it).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RigidGroups {
+    /// Group of each link (indexed like [`Chain::links`]).
+    pub group: Vec<usize>,
+    /// Parent group of each group, `None` for the root's.
+    pub parent: Vec<Option<usize>>,
+}
+
+impl RigidGroups {
+    /// Whether groups `a` and `b` are the same or joined by one movable joint:
+    /// such pairs touch at the joint by construction and are not checked.
+    pub fn adjacent(&self, a: usize, b: usize) -> bool {
+        a == b || self.parent[a] == Some(b) || self.parent[b] == Some(a)
+    }
+}
+
 /// A kinematic tree from a URDF, with the `urdf_rs` description kept for geometry.
 #[derive(Debug, Clone)]
 pub struct Chain {
@@ -183,6 +201,30 @@ impl Chain {
         Ok(Chain { file: file.to_owned(), dir: dir.to_owned(), links, variables, urdf })
     }
 
+    /// The tree's rigid bodies: links joined by fixed joints form one group.
+    pub fn rigid_groups(&self) -> RigidGroups {
+        let mut group = vec![0usize; self.links.len()];
+        let mut count = 0;
+        for (i, l) in self.links.iter().enumerate() {
+            group[i] = match (l.parent, l.motion) {
+                (Some(p), Motion::Fixed) => group[p],
+                _ => {
+                    count += 1;
+                    count - 1
+                }
+            };
+        }
+        let mut parent = vec![None; count];
+        for (i, l) in self.links.iter().enumerate() {
+            if let Some(p) = l.parent
+                && group[p] != group[i]
+            {
+                parent[group[i]] = Some(group[p]);
+            }
+        }
+        RigidGroups { group, parent }
+    }
+
     /// Index of the link called `name`.
     pub fn link_index(&self, name: &str) -> Option<usize> {
         self.links.iter().position(|l| l.name == name)
@@ -278,4 +320,35 @@ fn motion_of(
             });
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TREE: &str = r#"<robot name="t">
+      <link name="a"/><link name="b"/><link name="c"/><link name="d"/>
+      <joint name="ab" type="fixed"><parent link="a"/><child link="b"/></joint>
+      <joint name="bc" type="revolute"><parent link="b"/><child link="c"/><axis xyz="0 0 1"/>
+        <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+      <joint name="cd" type="prismatic"><parent link="c"/><child link="d"/><axis xyz="1 0 0"/>
+        <mimic joint="bc" multiplier="2" offset="0.1"/>
+        <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+    </robot>"#;
+
+    #[test]
+    fn groups_merge_fixed_links_and_mimic_follows_its_joint() {
+        let chain = Chain::parse(TREE, Path::new("t.urdf"), Path::new(".")).unwrap();
+        assert_eq!(chain.variables.len(), 1, "the mimic joint is not a variable");
+        let g = chain.rigid_groups();
+        let [a, b, c, d] = ["a", "b", "c", "d"].map(|n| g.group[chain.link_index(n).unwrap()]);
+        assert_eq!(a, b);
+        assert!(a != c && c != d && a != d);
+        assert!(g.adjacent(a, c) && g.adjacent(c, d) && !g.adjacent(a, d));
+        let mut poses = Vec::new();
+        chain.forward(&[0.5], &mut poses);
+        // d slides along x by 2·0.5 + 0.1, in c's frame turned 0.5 about z.
+        let p = poses[chain.link_index("d").unwrap()].translation.vector;
+        assert!((p - Vec3::new(1.1 * 0.5f64.cos(), 1.1 * 0.5f64.sin(), 0.0)).norm() < 1e-12);
+    }
 }

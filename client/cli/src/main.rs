@@ -5,6 +5,7 @@
 
 mod bench;
 mod demo;
+mod grasps;
 
 use std::path::PathBuf;
 
@@ -37,6 +38,11 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
+    /// Build or inspect grasp databases.
+    Grasps {
+        #[command(subcommand)]
+        command: GraspsCommand,
+    },
     /// Time IK, FK and collision checks on this machine (medians; build with --release).
     Bench,
     /// Fit capsules enclosing a URDF's collision geometry and print them as URDF
@@ -53,11 +59,45 @@ enum Command {
     },
 }
 
+#[derive(Subcommand)]
+enum GraspsCommand {
+    /// Annotate antipodal grasps on an object and write `OUT/grasps/<cell>.<object>.grasps`.
+    Build {
+        #[arg(long)]
+        cell: Option<PathBuf>,
+        #[arg(long, default_value = "stick")]
+        object: String,
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Sampler seed.
+        #[arg(long, default_value_t = repose_planner::grasp::AnnotationSettings::default().seed)]
+        seed: u64,
+        /// Surface points sampled.
+        #[arg(long, default_value_t = repose_planner::grasp::AnnotationSettings::default().contact_samples)]
+        samples: usize,
+        /// Rotation step about the jaw axis, degrees.
+        #[arg(long, default_value_t = repose_planner::grasp::AnnotationSettings::default().rotation_step_deg)]
+        step: f64,
+    },
+    /// Print counts, the width histogram and per-rotation counts of a database.
+    Inspect { file: PathBuf },
+}
+
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Demo { cell, object, out } => demo::run(cell.as_deref(), &object, &out),
         Command::Bench => bench::run(),
+        Command::Grasps { command: GraspsCommand::Build { cell, object, out, seed, samples, step } } => {
+            let settings = repose_planner::grasp::AnnotationSettings {
+                seed,
+                contact_samples: samples,
+                rotation_step_deg: step,
+                ..Default::default()
+            };
+            grasps::run_build(cell.as_deref(), &object, &settings, &out)
+        }
+        Command::Grasps { command: GraspsCommand::Inspect { file } } => grasps::run_inspect(&file),
         Command::FitCapsules { urdf, groups, margin } => fit_capsules(&urdf, &groups, margin),
     };
     match result {

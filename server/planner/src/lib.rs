@@ -21,10 +21,13 @@
 pub mod bench;
 pub mod bounding;
 pub mod cell;
+pub mod codec;
 pub mod collision;
+pub mod grasp;
 pub mod math;
 pub mod mesh;
 pub mod robot;
+pub mod surface;
 
 pub use cell::Cell;
 pub use collision::{CollisionModel, CollisionReport, CollisionSettings, Held, ObjectGeometry, Scratch};

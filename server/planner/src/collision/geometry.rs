@@ -113,6 +113,22 @@ impl Geometry {
         }
     }
 
+    /// The same geometry expressed in another carrier frame: `new_from_old · self`.
+    pub fn transformed(&self, new_from_old: &Iso) -> Geometry {
+        let t = new_from_old;
+        match self {
+            Geometry::Capsule { a, b, radius } => Geometry::Capsule { a: t * a, b: t * b, radius: *radius },
+            Geometry::Sphere { center, radius } => Geometry::Sphere { center: t * center, radius: *radius },
+            Geometry::Box { pose, half } => Geometry::Box { pose: t * pose, half: *half },
+            Geometry::Cylinder { pose, radius, half_length } => {
+                Geometry::Cylinder { pose: t * pose, radius: *radius, half_length: *half_length }
+            }
+            Geometry::Hull { pose, hull, vertices } => {
+                Geometry::Hull { pose: t * pose, hull: hull.clone(), vertices: vertices.clone() }
+            }
+        }
+    }
+
     /// This geometry carried by a frame at `frame` (world), ready for queries.
     #[inline]
     pub fn placed(&self, frame: &Iso) -> Placed {

@@ -363,6 +363,26 @@ impl CollisionModel {
         })
     }
 
+    /// The hand: every body rigidly attached to the flange (wrist, coupling, palm)
+    /// and the two fingers at jaw `width`, expressed in the TCP frame. Grasp
+    /// annotation tests these against the object alone.
+    pub fn hand_geometry(&self, robot: &RobotModel, width: f64) -> Vec<(String, Geometry)> {
+        let mut poses = Vec::new();
+        robot.link_poses(&[0.0; 6], &mut poses);
+        let tcp_inv = (poses[robot.flange_link] * robot.flange_from_tcp).inverse();
+        let flange_group =
+            self.bodies.iter().find(|b| matches!(b.carrier, Carrier::Finger(_))).map(|b| b.group);
+        let width = width.clamp(self.stroke[0], self.stroke[1]);
+        self.bodies
+            .iter()
+            .filter(|b| Some(b.group) == flange_group)
+            .map(|b| match b.carrier {
+                Carrier::Link(l) => (b.name.clone(), b.geometry.transformed(&(tcp_inv * poses[l]))),
+                Carrier::Finger(side) => (b.name.clone(), finger_geometry(&self.finger, side, width)),
+            })
+            .collect()
+    }
+
     /// Index of the robot body called `name`.
     pub fn body_index(&self, name: &str) -> Option<usize> {
         self.bodies.iter().position(|b| b.name == name)

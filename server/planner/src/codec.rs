@@ -1,0 +1,171 @@
+//! The one place where repose encodes data to bytes: bincode 2 (serde, standard
+//! configuration) inside a framed, checksummed container, written atomically.
+//!
+//! Frame: `magic (8) | format version (u32 LE) | payload length (u64 LE) |
+//! SHA-256 of the payload (32) | payload`. A reader rejects a wrong magic, an unknown
+//! version, a truncated or over-long file, and a payload whose checksum differs,
+//! each with its own error; nothing half-written is ever at the final path (write
+//! to a temporary file in the same directory, flush, rename).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use sha2::{Digest, Sha256};
+
+/// Header size: magic + version + length + checksum.
+const HEADER: usize = 8 + 4 + 8 + 32;
+
+/// Why bytes could not be read back.
+#[derive(Debug, thiserror::Error)]
+pub enum CodecError {
+    #[error("{path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
+    #[error("{path}: not a {expected} file (wrong magic bytes)")]
+    Magic { path: PathBuf, expected: &'static str },
+    #[error("{path}: format version {found}, this build reads version {supported}")]
+    Version { path: PathBuf, found: u32, supported: u32 },
+    #[error("{path}: truncated: {found} bytes, the header announces {expected}")]
+    Truncated { path: PathBuf, found: usize, expected: usize },
+    #[error("{path}: corrupt: the payload checksum does not match")]
+    Checksum { path: PathBuf },
+    #[error("{path}: cannot decode the payload: {message}")]
+    Decode { path: PathBuf, message: String },
+    #[error("cannot encode: {0}")]
+    Encode(String),
+}
+
+/// What a framed file is: its magic bytes, a name for messages, its version.
+#[derive(Debug, Clone, Copy)]
+pub struct Format {
+    pub magic: [u8; 8],
+    pub name: &'static str,
+    pub version: u32,
+}
+
+fn config() -> bincode::config::Configuration {
+    bincode::config::standard()
+}
+
+/// Encodes `value` as a bare bincode payload (no frame): for digests and wire use.
+pub fn to_bytes<T: Serialize>(value: &T) -> Result<Vec<u8>, CodecError> {
+    bincode::serde::encode_to_vec(value, config()).map_err(|e| CodecError::Encode(e.to_string()))
+}
+
+/// SHA-256 of some bytes, as lower-case hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Encodes `value` in the frame of `format`.
+pub fn encode_framed<T: Serialize>(format: &Format, value: &T) -> Result<Vec<u8>, CodecError> {
+    let payload = to_bytes(value)?;
+    let mut out = Vec::with_capacity(HEADER + payload.len());
+    out.extend_from_slice(&format.magic);
+    out.extend_from_slice(&format.version.to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&Sha256::digest(&payload));
+    out.extend_from_slice(&payload);
+    Ok(out)
+}
+
+/// Decodes a framed value; `path` names the source in errors.
+pub fn decode_framed<T: DeserializeOwned>(
+    format: &Format,
+    bytes: &[u8],
+    path: &Path,
+) -> Result<T, CodecError> {
+    let path_buf = || path.to_owned();
+    if bytes.len() < 8 || bytes[..8] != format.magic {
+        return Err(CodecError::Magic { path: path_buf(), expected: format.name });
+    }
+    if bytes.len() < HEADER {
+        return Err(CodecError::Truncated { path: path_buf(), found: bytes.len(), expected: HEADER });
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    if version != format.version {
+        return Err(CodecError::Version { path: path_buf(), found: version, supported: format.version });
+    }
+    let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes")) as usize;
+    let expected = HEADER.saturating_add(len);
+    if bytes.len() != expected {
+        return Err(CodecError::Truncated { path: path_buf(), found: bytes.len(), expected });
+    }
+    let payload = &bytes[HEADER..];
+    if Sha256::digest(payload).as_slice() != &bytes[20..52] {
+        return Err(CodecError::Checksum { path: path_buf() });
+    }
+    let (value, used) = bincode::serde::decode_from_slice(payload, config())
+        .map_err(|e| CodecError::Decode { path: path_buf(), message: e.to_string() })?;
+    if used != payload.len() {
+        return Err(CodecError::Decode {
+            path: path_buf(),
+            message: format!("{} trailing bytes", payload.len() - used),
+        });
+    }
+    Ok(value)
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, synced, then
+/// renamed over the target.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CodecError> {
+    let io = |error| CodecError::Io { path: path.to_owned(), error };
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}
+
+/// Reads a framed file.
+pub fn read_framed<T: DeserializeOwned>(format: &Format, path: &Path) -> Result<T, CodecError> {
+    let bytes = std::fs::read(path).map_err(|error| CodecError::Io { path: path.to_owned(), error })?;
+    decode_framed(format, &bytes, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const F: Format = Format { magic: *b"REPOTEST", name: "test", version: 3 };
+
+    #[test]
+    fn frame_round_trips_and_rejects_damage() {
+        let value = (vec![1.5f64, -2.0, 3.25], "grasp".to_string(), 42u32);
+        let bytes = encode_framed(&F, &value).unwrap();
+        let p = Path::new("x");
+        let back: (Vec<f64>, String, u32) = decode_framed(&F, &bytes, p).unwrap();
+        assert_eq!(back, value);
+        assert!(matches!(
+            decode_framed::<(Vec<f64>, String, u32)>(&F, &bytes[..bytes.len() - 1], p),
+            Err(CodecError::Truncated { .. })
+        ));
+        let mut flipped = bytes.clone();
+        *flipped.last_mut().unwrap() ^= 1;
+        assert!(matches!(
+            decode_framed::<(Vec<f64>, String, u32)>(&F, &flipped, p),
+            Err(CodecError::Checksum { .. })
+        ));
+        let mut magic = bytes.clone();
+        magic[0] = b'X';
+        assert!(matches!(
+            decode_framed::<(Vec<f64>, String, u32)>(&F, &magic, p),
+            Err(CodecError::Magic { .. })
+        ));
+        let other = Format { version: 4, ..F };
+        assert!(matches!(
+            decode_framed::<(Vec<f64>, String, u32)>(&other, &bytes, p),
+            Err(CodecError::Version { found: 3, .. })
+        ));
+    }
+}

@@ -26,6 +26,7 @@ pub mod collision;
 pub mod grasp;
 pub mod math;
 pub mod mesh;
+pub mod placement;
 pub mod robot;
 pub mod surface;
 

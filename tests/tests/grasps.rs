@@ -158,3 +158,68 @@ fn files_round_trip_and_damage_is_rejected() {
     assert_ne!(digest(&cell2, "duckboard", &s).unwrap(), expected);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn mesh_objects_are_annotated_from_their_triangles() {
+    // A 40 mm cube as an STL mesh (both windings mixed: normals are re-derived).
+    let dir = std::env::temp_dir().join(format!("repose-grasp-mesh-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("cube.stl");
+    let h = 0.02;
+    let c: Vec<[f32; 3]> = (0..8)
+        .map(|k| {
+            [
+                if k & 1 != 0 { h } else { -h },
+                if k & 2 != 0 { h } else { -h },
+                if k & 4 != 0 { h } else { -h },
+            ]
+        })
+        .collect();
+    let quads = [[0, 2, 6, 4], [1, 5, 7, 3], [0, 4, 5, 1], [2, 3, 7, 6], [0, 1, 3, 2], [4, 6, 7, 5]];
+    let mut tris = Vec::new();
+    for (k, q) in quads.iter().enumerate() {
+        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+            let t = if k % 2 == 0 { t } else { [t[0], t[2], t[1]] };
+            tris.push(stl_io::Triangle {
+                normal: stl_io::Normal::new([0.0; 3]),
+                vertices: t.map(|i: usize| stl_io::Vertex::new(c[i])),
+            });
+        }
+    }
+    stl_io::write_stl(&mut std::fs::File::create(&path).unwrap(), tris.iter()).unwrap();
+    let (cell, robot) = default_robot();
+    let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default()).unwrap();
+    let object = repose_planner::cell::ObjectSection {
+        name: "cube".into(),
+        shape: repose_planner::cell::ShapeSpec::Mesh { path: path.clone(), scale: 1.0 },
+        mass: 0.1,
+        com: [0.0; 3],
+        friction: 0.5,
+    };
+    let grasps = repose_planner::grasp::annotate(
+        &object,
+        &cell.spec.gripper,
+        &robot,
+        &collision,
+        &AnnotationSettings::default(),
+    )
+    .unwrap();
+    assert!(grasps.len() > 100, "{} grasps", grasps.len());
+    let surface = Surface::new(&object.shape).unwrap();
+    for g in &grasps {
+        let [n, m] = g.normals.map(Vec3::from);
+        // Outward face normals of a cube: axis-aligned and opposite.
+        assert!(
+            (n + m).norm() < 1e-5 && n.iter().filter(|x| x.abs() > 0.999).count() == 1,
+            "normals {n:?} {m:?}"
+        );
+        for p in g.contacts {
+            assert!(surface.distance(&Pt3::from(p)) < 1e-4);
+            // The contact's face is the one its normal names.
+            let k = (0..3).max_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs())).unwrap();
+            assert!((p[k].abs() - h as f64).abs() < 1e-5);
+        }
+        assert!((g.width - 0.04).abs() < 1e-5);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

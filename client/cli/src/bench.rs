@@ -81,11 +81,32 @@ pub fn run() -> Result<()> {
             }),
         ),
     ];
+    let cell = repose_planner::bench::bench_cell();
+    let settings = repose_planner::grasp::AnnotationSettings::default();
+    let mut annotation = Vec::new();
+    for name in ["stick", "duckboard"] {
+        let object = cell.object(name).expect("builtin object");
+        let mut count = 0;
+        let ns = median_ns(11, 1, |_| {
+            count =
+                repose_planner::grasp::annotate(object, &cell.spec.gripper, &w.robot, &w.model, &settings)
+                    .expect("annotation")
+                    .len();
+        });
+        annotation.push((name, count, ns));
+    }
     println!("{:<22} {:>12} {:>12}", "workload", "median", "target");
     for (name, target, ns) in rows {
         let target = if target.is_nan() { "-".to_owned() } else { format!("≤ {:.2} µs", target / 1e3) };
         println!("{name:<22} {:>9.3} µs {target:>12}", ns / 1e3);
     }
     println!("({} configurations with the TCP above the table; stick held; one box obstacle)", n);
+    for (name, count, ns) in annotation {
+        println!(
+            "annotate {name:<13} {:>9.2} ms  ({count} grasps, {} surface samples)",
+            ns / 1e6,
+            settings.contact_samples
+        );
+    }
     Ok(())
 }

@@ -147,12 +147,24 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
         object_pose: iso_to_wire(&object_pose),
         grasps,
     };
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let path = out.join("demo.json");
     let tmp = out.join("demo.json.tmp");
     std::fs::write(&tmp, serde_json::to_string_pretty(&report)?)
         .with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, &path).with_context(|| format!("renaming to {}", path.display()))?;
     println!("wrote {}", path.display());
+
+    // Grasp databases and stable placements of every object of the cell.
+    let settings = repose_planner::grasp::AnnotationSettings::default();
+    let placement_settings = repose_planner::placement::PlacementSettings::default();
+    for o in &cell.spec.objects {
+        let (db, seconds, path) = crate::grasps::build(&cell, &o.name, &settings, out)?;
+        crate::grasps::print_summary(&db);
+        println!("  annotated in {:.1} ms; wrote {}", seconds * 1e3, path.display());
+        let placements = repose_planner::placement::stable_placements(o, &placement_settings)?;
+        let path = out.join("placements").join(format!("{}.{}.json", cell.spec.name, o.name));
+        repose_planner::codec::write_atomic(&path, serde_json::to_string_pretty(&placements)?.as_bytes())?;
+        println!("{}: {} stable placements; wrote {}", o.name, placements.len(), path.display());
+    }
     Ok(())
 }

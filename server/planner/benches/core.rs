@@ -64,5 +64,22 @@ fn collision(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, kinematics, collision);
+fn grasps(c: &mut Criterion) {
+    use repose_planner::grasp::{AnnotationSettings, annotate};
+    use repose_planner::placement::{PlacementSettings, stable_placements};
+    let w = CheckWorkload::new();
+    let cell = repose_planner::bench::bench_cell();
+    let settings = AnnotationSettings::default();
+    for name in ["stick", "duckboard"] {
+        let object = cell.object(name).expect("object");
+        c.bench_function(&format!("annotate_{name}"), |b| {
+            b.iter(|| black_box(annotate(object, &cell.spec.gripper, &w.robot, &w.model, &settings).unwrap()))
+        });
+        c.bench_function(&format!("placements_{name}"), |b| {
+            b.iter(|| black_box(stable_placements(object, &PlacementSettings::default()).unwrap()))
+        });
+    }
+}
+
+criterion_group!(benches, kinematics, collision, grasps);
 criterion_main!(benches);

@@ -148,10 +148,7 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
         grasps,
     };
     let path = out.join("demo.json");
-    let tmp = out.join("demo.json.tmp");
-    std::fs::write(&tmp, serde_json::to_string_pretty(&report)?)
-        .with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, &path).with_context(|| format!("renaming to {}", path.display()))?;
+    repose_planner::codec::write_atomic(&path, serde_json::to_string_pretty(&report)?.as_bytes())?;
     println!("wrote {}", path.display());
 
     // Grasp databases and stable placements of every object of the cell.

@@ -112,7 +112,10 @@ fn the_stick_has_end_and_middle_grasps_in_rotation_families() {
             }
             let expect = (g.rotation as f64 - members[0].rotation as f64) * step;
             let wrapped = (angle * axis.y.signum() - expect).rem_euclid(std::f64::consts::TAU);
-            assert!(!(1e-6..=std::f64::consts::TAU - 1e-6).contains(&wrapped), "family step off by {wrapped}");
+            assert!(
+                !(1e-6..=std::f64::consts::TAU - 1e-6).contains(&wrapped),
+                "family step off by {wrapped}"
+            );
         }
         multi += (members.len() > 1) as usize;
     }

@@ -25,6 +25,7 @@ pub mod codec;
 pub mod collision;
 pub mod grasp;
 pub mod math;
+pub mod mechanics;
 pub mod mesh;
 pub mod placement;
 pub mod robot;

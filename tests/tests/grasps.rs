@@ -48,9 +48,16 @@ fn every_grasp_passes_an_independent_antipodal_check() {
                 "{object} grasp {}: outside the cones",
                 grasp.id
             );
-            // The TCP is between the pads, its y along the jaw, its frame orthonormal.
+            // The contacts' midpoint is on the TCP's approach axis, at one of the
+            // configured offsets towards the fingertips (so within the pads), its y
+            // along the jaw, its frame orthonormal.
             let (c, y, z) = tcp_axes(grasp);
-            assert!((c - nalgebra::center(&p, &q)).norm() < 1e-9);
+            let ahead = nalgebra::center(&p, &q) - c;
+            assert!(
+                settings.contact_offsets.iter().any(|o| (ahead - z * *o).norm() < 1e-9),
+                "contacts {ahead:?} off the pads"
+            );
+            assert!(settings.contact_offsets.iter().all(|o| o.abs() <= g.pad_size[1] / 2.0));
             assert!(((q - p).normalize() - y).norm() < 1e-9);
             assert!(y.dot(&z).abs() < 1e-9);
             assert!((grasp.width - (q - p).norm()).abs() < 1e-12);
@@ -82,7 +89,8 @@ fn the_stick_has_end_and_middle_grasps_in_rotation_families() {
     let (mut ends, mut middle, mut axial) = (0, 0, 0);
     let mut families = std::collections::BTreeMap::<u32, Vec<&Grasp>>::new();
     for g in &db.grasps {
-        let (c, y, z) = tcp_axes(g);
+        let (_, y, z) = tcp_axes(g);
+        let c = g.grasp_point();
         if c.x.abs() > half - 0.04 {
             ends += 1
         } else if c.x.abs() < 0.2 {

@@ -5,6 +5,7 @@
 
 mod bench;
 mod demo;
+mod graph;
 mod grasps;
 
 use std::path::PathBuf;
@@ -42,6 +43,15 @@ enum Command {
     Grasps {
         #[command(subcommand)]
         command: GraspsCommand,
+    },
+    /// Build the regrasp + drooping graph of an object and write `OUT/graphs/<cell>.<object>.graph`.
+    Graph {
+        #[arg(long)]
+        cell: Option<PathBuf>,
+        #[arg(long, default_value = "stick")]
+        object: String,
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
     },
     /// Time IK, FK and collision checks on this machine (medians; build with --release).
     Bench,
@@ -88,6 +98,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Demo { cell, object, out } => demo::run(cell.as_deref(), &object, &out),
         Command::Bench => bench::run(),
+        Command::Graph { cell, object, out } => graph::run(cell.as_deref(), &object, &out),
         Command::Grasps { command: GraspsCommand::Build { cell, object, out, seed, samples, step } } => {
             let settings = repose_planner::grasp::AnnotationSettings {
                 seed,

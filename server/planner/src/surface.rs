@@ -177,6 +177,22 @@ impl Surface {
         count
     }
 
+    /// For a cylinder's side, the point at the same axial position whose angle
+    /// about the axis is the nearest multiple of `step` (radians), with its normal;
+    /// anything else unchanged. Contact pairs of an axisymmetric object at all
+    /// angles are equivalent up to a roll; quantising aligns their jaw axes with
+    /// the placements (which roll in the same steps).
+    pub fn snap_about_axis(&self, p: &Pt3, n: &Vec3, step: f64) -> (Pt3, Vec3) {
+        match &self.sampler {
+            Sampler::Cylinder { radius, .. } if n.x.abs() < 0.5 && step > 0.0 => {
+                let a = (n.z.atan2(n.y) / step).round() * step;
+                let n = Vec3::new(0.0, a.cos(), a.sin());
+                (Pt3::new(p.x, radius * n.y, radius * n.z), n)
+            }
+            _ => (*p, *n),
+        }
+    }
+
     /// From the surface point `p`, travel along `dir` (unit) through the object to
     /// the next surface crossing: that point and its outward normal.
     pub fn exit(&self, p: &Pt3, dir: &Vec3) -> Option<(Pt3, Vec3)> {

@@ -9,8 +9,10 @@
 //!    accepts almost any pair; the test suite re-checks every stored grasp.)
 //! 4. Keep it only if the width fits the stroke with a margin each side.
 //! 5. Drop near-duplicate pairs (same centre and jaw axis up to sign).
-//! 6. Turn the gripper about `y` in steps; keep each rotation whose hand (wrist,
-//!    palm, fingers slightly open) is collision-free with the object.
+//! 6. Turn the gripper about `y` (through the contacts) in steps, with the contacts
+//!    at the pad centre or nearer the fingertips (`contact_offsets`); keep each
+//!    rotation whose hand (wrist, palm, fingers slightly open) is collision-free
+//!    with the object.
 
 use std::collections::HashMap;
 
@@ -45,6 +47,13 @@ pub struct AnnotationSettings {
     /// `dedup_angle_deg` are duplicates, metres.
     pub dedup_distance: f64,
     pub dedup_angle_deg: f64,
+    /// Where the contacts sit along the pads, measured from the pad centre towards
+    /// the fingertips, metres: one grasp family per offset. An offset lets the
+    /// fingertips clear the table when taking a thin object lying on it.
+    pub contact_offsets: [f64; 2],
+    /// Cylinders: contact angles about the axis are multiples of this, degrees
+    /// (0: free). See [`Surface::snap_about_axis`].
+    pub axis_angle_step_deg: f64,
 }
 
 impl Default for AnnotationSettings {
@@ -58,6 +67,8 @@ impl Default for AnnotationSettings {
             open_clearance: 0.002,
             dedup_distance: 0.004,
             dedup_angle_deg: 5.0,
+            contact_offsets: [0.0, 0.012],
+            axis_angle_step_deg: 15.0,
         }
     }
 }
@@ -144,6 +155,7 @@ pub fn annotate(
     let cos_dup = s.dedup_angle_deg.to_radians().cos();
     for _ in 0..s.contact_samples {
         let (p, n) = surface.sample(&mut rng);
+        let (p, n) = surface.snap_about_axis(&p, &n, s.axis_angle_step_deg.to_radians());
         let Some((q, m)) = surface.exit(&p, &-n) else { continue };
         let w = (q - p).norm();
         if w < wmin || w > wmax {
@@ -176,36 +188,50 @@ pub fn annotate(
     let com = Vec3::from(object.com);
     let step = s.rotation_step_deg.to_radians();
     let mut grasps = Vec::new();
-    for (family, pair) in pairs.iter().enumerate() {
+    let offsets: Vec<f64> = {
+        let mut o = s.contact_offsets.to_vec();
+        o.dedup();
+        o
+    };
+    let half_pad = gripper.pad_size[1] / 2.0;
+    let mut family = 0u32;
+    for pair in &pairs {
         let w = (pair.q - pair.p).norm();
         let y = pair.axis();
         let center = pair.center();
         let hand_open = collision.hand_geometry(robot, w + 2.0 * s.open_clearance);
         let z0 = reference_approach(&y);
-        for k in 0..s.rotations() {
-            let z = Rot::from_axis_angle(&nalgebra::Unit::new_normalize(y), k as f64 * step) * z0;
-            let x = y.cross(&z);
-            let rot = Rot::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
-                nalgebra::Matrix3::from_columns(&[x, y, z]),
-            ));
-            let object_from_tcp = Iso::from_parts(nalgebra::Translation3::from(center.coords), rot);
-            let blocked = hand_open.iter().any(|(_, g): &(String, Geometry)| {
-                overlaps(&g.placed(&object_from_tcp), &object_placed, 0.0)
-            });
-            if blocked {
-                continue;
+        for &offset in offsets.iter().filter(|o| o.abs() <= half_pad) {
+            let mut any = false;
+            for k in 0..s.rotations() {
+                let z = Rot::from_axis_angle(&nalgebra::Unit::new_normalize(y), k as f64 * step) * z0;
+                let x = y.cross(&z);
+                let rot = Rot::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+                    nalgebra::Matrix3::from_columns(&[x, y, z]),
+                ));
+                // The contacts sit `offset` ahead of the TCP along the approach.
+                let object_from_tcp =
+                    Iso::from_parts(nalgebra::Translation3::from(center.coords - z * offset), rot);
+                let blocked = hand_open.iter().any(|(_, g): &(String, Geometry)| {
+                    overlaps(&g.placed(&object_from_tcp), &object_placed, 0.0)
+                });
+                if blocked {
+                    continue;
+                }
+                any = true;
+                grasps.push(Grasp {
+                    id: grasps.len() as u32,
+                    family,
+                    rotation: k as u16,
+                    tcp: iso_to_wire(&object_from_tcp),
+                    width: w,
+                    contacts: [pair.p.coords.into(), pair.q.coords.into()],
+                    normals: [pair.n.into(), pair.m.into()],
+                    lever: (com - center.coords).into(),
+                    quality: pair.quality,
+                });
             }
-            grasps.push(Grasp {
-                id: grasps.len() as u32,
-                family: family as u32,
-                rotation: k as u16,
-                tcp: iso_to_wire(&object_from_tcp),
-                width: w,
-                contacts: [pair.p.coords.into(), pair.q.coords.into()],
-                normals: [pair.n.into(), pair.m.into()],
-                lever: (com - center.coords).into(),
-                quality: pair.quality,
-            });
+            family += any as u32;
         }
     }
     Ok(grasps)

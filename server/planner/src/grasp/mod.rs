@@ -21,7 +21,7 @@ pub use db::{GraspDb, GraspDbError};
 pub struct Grasp {
     /// Index in the database.
     pub id: u32,
-    /// The contact pair this grasp belongs to.
+    /// The rotation family: one contact pair at one contact offset on the pads.
     pub family: u32,
     /// Rotation about the jaw axis: `rotation · step` from the family's reference
     /// approach direction.
@@ -34,7 +34,8 @@ pub struct Grasp {
     pub contacts: [[f64; 3]; 2],
     /// Outward surface normals at the contacts.
     pub normals: [[f64; 3]; 2],
-    /// From the grasp point (the TCP) to the object's centre of mass, object frame.
+    /// From the grasp point (the midpoint of the contacts, on the jaw axis) to the
+    /// object's centre of mass, object frame.
     pub lever: [f64; 3],
     /// Quality in [0, 1]: 1 when both contact normals lie on the jaw axis, 0 at the
     /// edge of the friction cone used for annotation.
@@ -45,6 +46,13 @@ impl Grasp {
     /// TCP pose in the object frame.
     pub fn object_from_tcp(&self) -> crate::math::Iso {
         crate::math::iso_from_wire(&self.tcp)
+    }
+
+    /// The grasp point: midpoint of the contacts, object frame (the jaw axis
+    /// passes through it; the TCP may sit behind it along the approach).
+    pub fn grasp_point(&self) -> crate::math::Pt3 {
+        let [p, q] = self.contacts.map(crate::math::Pt3::from);
+        nalgebra::center(&p, &q)
     }
 
     /// Distance from the grasp point to the COM across the jaw axis: the arm of the

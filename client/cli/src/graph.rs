@@ -1,0 +1,47 @@
+//! `repose graph`: build the combined regrasp + drooping graph of an object and
+//! report its size and build time.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use repose_planner::graph::{Graph, GraphSettings, build};
+use repose_planner::grasp::AnnotationSettings;
+use repose_planner::grasp::db::GraspDb;
+use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
+
+/// Builds the grasp database and the graph; returns both and the graph build time.
+pub fn build_graph(cell: &Cell, object: &str, settings: &GraphSettings) -> Result<(GraspDb, Graph, f64)> {
+    let robot = RobotModel::from_cell(cell).context("building the robot model")?;
+    let collision = CollisionModel::new(cell, &robot, CollisionSettings::default())?;
+    let db = GraspDb::build(cell, &robot, &collision, object, &AnnotationSettings::default())?;
+    let start = Instant::now();
+    let graph = build(cell, &robot, &collision, &db, settings)?;
+    Ok((db, graph, start.elapsed().as_secs_f64()))
+}
+
+pub fn print_stats(graph: &Graph, grasps: usize, seconds: f64) {
+    let s = graph.stats();
+    println!(
+        "{}: {} grasps x {} object poses -> {} held nodes + {} hubs, {} edges {:?}; {:.1} MB encoded; built in {:.2} s",
+        graph.object,
+        grasps,
+        s.poses,
+        s.held_nodes,
+        s.hub_nodes,
+        graph.edges.len(),
+        s.edges_by_primitive,
+        s.encoded_bytes as f64 / 1e6,
+        seconds
+    );
+}
+
+pub fn run(cell: Option<&Path>, object: &str, out: &Path) -> Result<()> {
+    let cell = crate::grasps::load_cell(cell)?;
+    let (db, graph, seconds) = build_graph(&cell, object, &GraphSettings::default())?;
+    print_stats(&graph, db.grasps.len(), seconds);
+    let path = out.join("graphs").join(format!("{}.{object}.graph", cell.spec.name));
+    graph.save(&path)?;
+    println!("wrote {}", path.display());
+    Ok(())
+}

@@ -1,0 +1,403 @@
+//! Building the graph: poses, reachable collision-free nodes (in parallel, with
+//! cheap rejections before IK), then edges from neighbourhoods, rotation families
+//! and the mechanics.
+
+use std::collections::HashMap;
+
+use rayon::prelude::*;
+
+use super::poses::{ObjectPose, PoseKind, half_length, object_poses};
+use super::{Edge, Graph, GraphSettings, Node, Primitive};
+use crate::cell::Cell;
+use crate::collision::{CollisionModel, Geometry, Held, ObjectGeometry, Scratch};
+use crate::grasp::{Grasp, GraspDb};
+use crate::math::{Iso, Pt3, Rot, Vec3};
+use crate::mechanics::Mechanics;
+use crate::placement::{PlacementSettings, stable_placements};
+use crate::robot::{Joints, RobotModel};
+
+/// Why a graph could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum GraphError {
+    #[error("no object `{0}` in the cell")]
+    UnknownObject(String),
+    #[error("the grasp database is for `{found}`, not `{expected}`")]
+    WrongDatabase { found: String, expected: String },
+    #[error("graph settings: {0}")]
+    Settings(String),
+    #[error(transparent)]
+    Placement(#[from] crate::placement::PlacementError),
+    #[error(transparent)]
+    Collision(#[from] crate::collision::CollisionError),
+    #[error(transparent)]
+    Codec(#[from] crate::codec::CodecError),
+}
+
+/// Everything node checks need, shared by the build and by queries.
+pub struct World<'a> {
+    pub cell: &'a Cell,
+    pub robot: &'a RobotModel,
+    pub collision: &'a CollisionModel,
+    pub object: ObjectGeometry,
+    pub grasps: &'a [Grasp],
+    /// Hand bodies (TCP frame) at each grasp's width are built on demand; the
+    /// fully open hand is a conservative stand-in for the table pre-check.
+    hand_open: Vec<Geometry>,
+    /// Farthest TCP distance from the shoulder the arm reaches, metres.
+    reach: f64,
+    shoulder: Pt3,
+    pub home: Joints,
+}
+
+impl<'a> World<'a> {
+    pub fn new(
+        cell: &'a Cell,
+        robot: &'a RobotModel,
+        collision: &'a CollisionModel,
+        object: &str,
+        grasps: &'a [Grasp],
+        home: Joints,
+    ) -> Result<World<'a>, GraphError> {
+        let section = cell.object(object).ok_or_else(|| GraphError::UnknownObject(object.to_owned()))?;
+        let dh = &cell.spec.robot.ur_dh;
+        let tcp = robot.flange_from_tcp.translation.vector.norm();
+        Ok(World {
+            cell,
+            robot,
+            collision,
+            object: ObjectGeometry::from_section(section)?,
+            grasps,
+            hand_open: collision
+                .hand_geometry(robot, cell.spec.gripper.stroke[1])
+                .into_iter()
+                .map(|(_, g)| g)
+                .collect(),
+            reach: (dh.a2.abs() + dh.a3.abs()).hypot(dh.d4 + dh.d6) + dh.d5 + tcp,
+            shoulder: robot.world_from_base * Pt3::new(0.0, 0.0, dh.d1),
+            home,
+        })
+    }
+
+    /// The arm configuration holding the object at `object_pose` by grasp `g`:
+    /// reachable, within limits, collision-free (object–table contact allowed), the
+    /// branch nearest the home configuration. Cheap rejections first.
+    pub fn solve(&self, object_pose: &Iso, g: &Grasp, scratch: &mut Scratch) -> Option<Joints> {
+        let tcp = object_pose * g.object_from_tcp();
+        if (Pt3::from(tcp.translation.vector) - self.shoulder).norm() > self.reach {
+            return None;
+        }
+        let top = self.collision.table_top;
+        if self.hand_open.iter().any(|h| h.placed(&tcp).lowest_point().z < top - 1e-3) {
+            return None;
+        }
+        let held = Held { object: &self.object, tcp_from_object: tcp.inverse() * object_pose };
+        let mut sols: Vec<Joints> = self.robot.ik_near(&tcp, &self.home).as_slice().to_vec();
+        sols.sort_by(|a, b| {
+            crate::robot::ur::joint_distance2(a, &self.home)
+                .total_cmp(&crate::robot::ur::joint_distance2(b, &self.home))
+        });
+        sols.into_iter().find(|q| self.collision.is_free(self.robot, q, g.width, Some(&held), scratch))
+    }
+}
+
+/// Builds the graph of `db`'s object in `cell`.
+pub fn build(
+    cell: &Cell,
+    robot: &RobotModel,
+    collision: &CollisionModel,
+    db: &GraspDb,
+    settings: &GraphSettings,
+) -> Result<Graph, GraphError> {
+    let s = settings;
+    let object = cell.object(&db.object).ok_or_else(|| GraphError::UnknownObject(db.object.clone()))?;
+    let step = db.settings.rotation_step_deg;
+    let k = s.pitch_step_deg / step;
+    if (k - k.round()).abs() > 1e-9 || k < 0.5 {
+        return Err(GraphError::Settings(format!(
+            "pitch step {}° is not a multiple of the grasp rotation step {step}°",
+            s.pitch_step_deg
+        )));
+    }
+    let rot_per_pitch = k.round() as i32;
+    let rotations = db.settings.rotations() as i32;
+    let mechanics = Mechanics::new(cell, object, s.mechanics);
+    let placements = stable_placements(
+        object,
+        &PlacementSettings { roll_step_deg: s.roll_step_deg, ..Default::default() },
+    )?;
+    // Bouquets pivot from placements whose long axis lies flat and whose pitch
+    // axis (horizontal, across the long axis) is the jaw axis of grasps holding the
+    // far end: only those can droop. An axisymmetric object needs one roll only.
+    let com = Pt3::from(object.com);
+    let droopers = |i: usize| {
+        let r = crate::math::iso_from_wire(&placements[i].pose).rotation;
+        let u = r * Vec3::x();
+        if u.z.abs() > 1e-9 {
+            return 0;
+        }
+        let a = r.inverse() * u.cross(&Vec3::z()).normalize();
+        db.grasps
+            .iter()
+            .filter(|g| {
+                let y = g.object_from_tcp().rotation * Vec3::y();
+                y.dot(&a).abs() > 0.5f64.to_radians().cos() && g.grasp_point().x - com.x >= s.droop_min_lever
+            })
+            .count()
+    };
+    let mut bases: Vec<usize> = (0..placements.len()).filter(|&i| droopers(i) > 0).collect();
+    if matches!(object.shape, crate::cell::ShapeSpec::Cylinder { .. }) {
+        bases.truncate(1);
+    }
+    let (points, poses) = object_poses(cell, object, &placements, &bases, s);
+    let world = World::new(cell, robot, collision, &db.object, &db.grasps, s.home)?;
+
+    // Nodes, one pose per task.
+    let per_pose: Vec<Vec<(u32, Joints)>> = poses
+        .par_iter()
+        .map_init(Scratch::default, |scratch, pose| {
+            let iso = pose.iso();
+            let tilted = matches!(pose.kind, PoseKind::Bouquet { pitch, .. } if pitch > 0);
+            db.grasps
+                .iter()
+                .filter(|g| !tilted || g.grasp_point().x - com.x >= s.droop_min_lever)
+                .filter_map(|g| world.solve(&iso, g, scratch).map(|q| (g.id, q)))
+                .collect()
+        })
+        .collect();
+    let mut nodes = Vec::new();
+    let mut index: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut pose_offsets = Vec::with_capacity(poses.len() + 1);
+    for (p, list) in per_pose.iter().enumerate() {
+        pose_offsets.push(nodes.len() as u32);
+        for &(g, joints) in list {
+            index.insert((p as u32, g), nodes.len() as u32);
+            nodes.push(Node::Held { pose: p as u32, grasp: g, joints });
+        }
+    }
+    pose_offsets.push(nodes.len() as u32);
+    // Hubs.
+    let mut released = HashMap::new();
+    for (p, pose) in poses.iter().enumerate() {
+        if pose.is_flat() && !per_pose[p].is_empty() {
+            released.insert(p as u32, nodes.len() as u32);
+            nodes.push(Node::Released { pose: p as u32 });
+        }
+    }
+    let holds: Vec<bool> = db
+        .grasps
+        .iter()
+        .map(|g| {
+            let c = g.grasp_point();
+            // At any orientation: the whole lever, not just today's horizontal part.
+            let lever = (com - c).norm();
+            mechanics.within_payload()
+                && mechanics.weight() * lever * s.mechanics.hold_safety <= mechanics.firm.torsional_capacity()
+                && mechanics.weight() * s.mechanics.hold_safety <= mechanics.firm.tangential_capacity()
+        })
+        .collect();
+    let mut lifted = HashMap::new();
+    for (g, h) in holds.iter().enumerate() {
+        if *h {
+            lifted.insert(g as u32, nodes.len() as u32);
+            nodes.push(Node::Lifted { grasp: g as u32 });
+        }
+    }
+
+    // Pose neighbourhoods: same family, next grid point or next yaw.
+    let mut by_key: HashMap<(PoseKind, u16, u16), u32> = HashMap::new();
+    for (i, p) in poses.iter().enumerate() {
+        by_key.insert((p.kind, p.point, p.yaw), i as u32);
+    }
+    let near_points: Vec<Vec<u16>> = points
+        .iter()
+        .map(|a| {
+            (0..points.len() as u16)
+                .filter(|&j| {
+                    let b = points[j as usize];
+                    let d = (a[0] - b[0]).hypot(a[1] - b[1]);
+                    d > 1e-9 && d <= 1.5 * s.grid_spacing
+                })
+                .collect()
+        })
+        .collect();
+    let yaws = s.yaw_steps as u16;
+    let family_members: HashMap<(u32, u16), u32> =
+        db.grasps.iter().map(|g| ((g.family, g.rotation), g.id)).collect();
+    let mut nodes_of_grasp: Vec<Vec<u32>> = vec![Vec::new(); db.grasps.len()];
+    for (n, node) in nodes.iter().enumerate() {
+        if let Node::Held { grasp, .. } = node {
+            nodes_of_grasp[*grasp as usize].push(n as u32);
+        }
+    }
+    let c = &s.costs;
+    let adjacency: Vec<Vec<Edge>> = (0..nodes.len())
+        .into_par_iter()
+        .map(|n| {
+            let mut out = Vec::new();
+            match nodes[n] {
+                Node::Held { pose, grasp, .. } => {
+                    let p = &poses[pose as usize];
+                    let mut neighbours: Vec<u32> = near_points[p.point as usize]
+                        .iter()
+                        .filter_map(|&q| by_key.get(&(p.kind, q, p.yaw)).copied())
+                        .collect();
+                    for dy in [1, yaws - 1] {
+                        if yaws > 1 {
+                            neighbours.extend(by_key.get(&(p.kind, p.point, (p.yaw + dy) % yaws)).copied());
+                        }
+                    }
+                    for q in neighbours {
+                        if let Some(&to) = index.get(&(q, grasp)) {
+                            let d = (p.iso().translation.vector - poses[q as usize].iso().translation.vector)
+                                .norm();
+                            out.push(Edge {
+                                to,
+                                cost: (c.slide + c.slide_per_metre * d) as f32,
+                                primitive: Primitive::Slide,
+                            });
+                        }
+                    }
+                    if let PoseKind::Bouquet { base, pitch } = p.kind {
+                        let g = &db.grasps[grasp as usize];
+                        for next in [pitch as i32 - 1, pitch as i32 + 1] {
+                            if next < 0 || next > s.pitch_steps() as i32 {
+                                continue;
+                            }
+                            let Some(&q) =
+                                by_key.get(&(PoseKind::Bouquet { base, pitch: next as u16 }, p.point, p.yaw))
+                            else {
+                                continue;
+                            };
+                            for dr in [-rot_per_pitch, rot_per_pitch] {
+                                let r = (g.rotation as i32 + dr).rem_euclid(rotations) as u16;
+                                let Some(&g2) = family_members.get(&(g.family, r)) else { continue };
+                                let Some(&to) = index.get(&(q, g2)) else { continue };
+                                if droop_valid(
+                                    p,
+                                    &poses[q as usize],
+                                    g,
+                                    &db.grasps[g2 as usize],
+                                    &com,
+                                    &mechanics,
+                                ) {
+                                    out.push(Edge { to, cost: c.droop as f32, primitive: Primitive::Droop });
+                                }
+                            }
+                        }
+                    }
+                    if let Some(&hub) = released.get(&pose) {
+                        out.push(Edge {
+                            to: hub,
+                            cost: (c.regrasp / 2.0) as f32,
+                            primitive: Primitive::Release,
+                        });
+                    }
+                    if let Some(&hub) = lifted.get(&grasp) {
+                        out.push(Edge {
+                            to: hub,
+                            cost: (c.transfer / 2.0) as f32,
+                            primitive: Primitive::Lift,
+                        });
+                    }
+                }
+                Node::Released { pose } => {
+                    for &(g, _) in &per_pose[pose as usize] {
+                        out.push(Edge {
+                            to: index[&(pose, g)],
+                            cost: (c.regrasp / 2.0) as f32,
+                            primitive: Primitive::Regrasp,
+                        });
+                    }
+                }
+                Node::Lifted { grasp } => {
+                    // Every node of this grasp (the object may be placed anywhere it reaches).
+                    out.extend(nodes_of_grasp[grasp as usize].iter().map(|&to| Edge {
+                        to,
+                        cost: (c.transfer / 2.0) as f32,
+                        primitive: Primitive::Place,
+                    }));
+                }
+            }
+            out
+        })
+        .collect();
+    let mut offsets = Vec::with_capacity(nodes.len() + 1);
+    let mut edges = Vec::new();
+    for list in adjacency {
+        offsets.push(edges.len() as u32);
+        edges.extend(list);
+    }
+    offsets.push(edges.len() as u32);
+
+    let digest = graph_digest(cell, &db.digest, &db.object, s)?;
+    Ok(Graph {
+        object: db.object.clone(),
+        digest,
+        settings: *s,
+        points,
+        poses,
+        nodes,
+        offsets,
+        pose_offsets,
+        edges,
+    })
+}
+
+/// SHA-256 of the graph's inputs: the cell (spec and robot description), the
+/// object, the grasp database digest and the settings.
+pub fn graph_digest(
+    cell: &Cell,
+    grasp_digest: &str,
+    object: &str,
+    s: &GraphSettings,
+) -> Result<String, GraphError> {
+    let input = (
+        "repose-graph/1",
+        crate::codec::sha256_hex(&crate::codec::to_bytes(&cell.spec)?),
+        crate::codec::sha256_hex(cell.urdf_text.as_bytes()),
+        object,
+        grasp_digest,
+        s,
+    );
+    Ok(crate::codec::sha256_hex(&crate::codec::to_bytes(&input)?))
+}
+
+/// The droop from bouquet pose `a` (grasp `ga`) to `b` (grasp `gb`): the TCP keeps
+/// its world orientation, the jaw axis is level, and the mechanics allow the
+/// in-hand rotation at every intermediate angle.
+pub fn droop_valid(a: &ObjectPose, b: &ObjectPose, ga: &Grasp, gb: &Grasp, com: &Pt3, m: &Mechanics) -> bool {
+    let (ia, ib) = (a.iso(), b.iso());
+    let (ta, tb) = (ia * ga.object_from_tcp(), ib * gb.object_from_tcp());
+    if ta.rotation.angle_to(&tb.rotation) > 0.5f64.to_radians() {
+        return false;
+    }
+    let jaw = ta.rotation * Vec3::y();
+    if !m.jaw_level(&jaw) {
+        return false;
+    }
+    let contact = Pt3::from(a.contact);
+    let long = ia.rotation * Vec3::x();
+    let axis = long.cross(&Vec3::z());
+    let Some(axis) = nalgebra::Unit::try_new(axis, 1e-9) else { return false };
+    // Signed pitch from a to b about the bouquet axis.
+    let lb = ib.rotation * Vec3::x();
+    let delta = long.cross(&lb).dot(&axis).atan2(long.dot(&lb));
+    let up = delta > 0.0;
+    let center = ga.grasp_point();
+    (0..=6).all(|k| {
+        let t = delta * k as f64 / 6.0;
+        let turn =
+            Iso::from_parts(nalgebra::Translation3::from(contact.coords), Rot::from_axis_angle(&axis, t))
+                * Iso::translation(-contact.x, -contact.y, -contact.z);
+        let pose = turn * ia;
+        let (gp, cp) = (pose * center, pose * com);
+        let horizontal = Vec3::new(gp.x - contact.x, gp.y - contact.y, 0.0);
+        let Some(h) = horizontal.try_normalize(1e-9) else { return false };
+        m.droop_state((gp - contact).dot(&h), gp.z - contact.z, (cp - contact).dot(&h), up).is_some()
+    })
+}
+
+/// Half the object's long extent (re-exported for queries).
+pub fn object_half_length(cell: &Cell, object: &str) -> f64 {
+    cell.object(object).map(half_length).unwrap_or(0.0)
+}

@@ -1,0 +1,205 @@
+//! The combined regrasp + drooping graph (paper §IV-A).
+//!
+//! Nodes are (object pose, grasp) pairs that the arm reaches collision-free, plus
+//! two kinds of hub: a *release* hub per flat pose (the object lying there
+//! ungrasped: release and regrasp go through it) and a *lifted* hub per grasp (the
+//! object held up in the air: lifted transfers go through it, only for grasps that
+//! hold the object). Edges:
+//!
+//! * `Slide`: same grasp, neighbouring poses of one family (same placement or same
+//!   bouquet pitch; next grid point within 1.5 spacings, or next yaw), the object
+//!   kept on the table. On tilted bouquet poses this is the paper's translation edge.
+//! * `Droop`: one bouquet (point, yaw), next pitch, the grasp's neighbour in its
+//!   rotation family, the TCP orientation unchanged in the world (checked), and the
+//!   mechanics ([`crate::mechanics`]) saying the droop happens (up) or does not jam
+//!   (down) at every intermediate angle.
+//! * `Release` / `Regrasp`: node ↔ release hub of a flat pose.
+//! * `Lift` / `Place`: node ↔ lifted hub of its grasp, where the grasp holds the
+//!   object at any orientation with the safety factor.
+//!
+//! Costs favour few adjustments: a regrasp (release + regrasp) costs most.
+
+pub mod build;
+pub mod poses;
+pub mod search;
+
+use serde::{Deserialize, Serialize};
+
+pub use build::{GraphError, build};
+pub use poses::{ObjectPose, PoseKind};
+pub use search::{Mode, Plan, PlanStep, SearchError};
+
+use crate::mechanics::MechanicsSettings;
+use crate::robot::Joints;
+
+/// Sampling and cost settings of the graph; all enter its digest.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraphSettings {
+    /// Grid spacing of placement points, metres.
+    pub grid_spacing: f64,
+    /// Radial band around the robot base where grid points lie, metres.
+    pub reach: [f64; 2],
+    /// Grid points must lie at least this far in front of the base (x), metres.
+    pub min_forward: f64,
+    /// Yaws per grid point.
+    pub yaw_steps: usize,
+    /// Bouquet pitch step (a whole multiple of the grasps' rotation step), degrees.
+    pub pitch_step_deg: f64,
+    /// Highest bouquet pitch, degrees.
+    pub max_pitch_deg: f64,
+    /// Rolling-family step of the flat placements used, degrees.
+    pub roll_step_deg: f64,
+    /// Include flat placements at grid points (the regrasp component).
+    pub include_flat: bool,
+    /// Bouquet grasps hold the far end: at least this far beyond the COM, metres.
+    pub droop_min_lever: f64,
+    /// Jaw width margin added when checking a held configuration, metres.
+    pub mechanics: MechanicsSettings,
+    pub costs: Costs,
+    /// IK seed when choosing a node's branch.
+    pub home: Joints,
+}
+
+/// Edge costs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Costs {
+    pub slide: f64,
+    /// Per metre of slide.
+    pub slide_per_metre: f64,
+    pub droop: f64,
+    /// Release + regrasp (split over the two edges).
+    pub regrasp: f64,
+    /// Lift + place (split over the two edges).
+    pub transfer: f64,
+}
+
+impl Default for GraphSettings {
+    fn default() -> Self {
+        GraphSettings {
+            grid_spacing: 0.1,
+            reach: [0.2, 0.45],
+            min_forward: 0.0,
+            yaw_steps: 8,
+            pitch_step_deg: 15.0,
+            max_pitch_deg: 75.0,
+            roll_step_deg: 90.0,
+            include_flat: true,
+            droop_min_lever: 0.05,
+            mechanics: MechanicsSettings::default(),
+            costs: Costs { slide: 1.0, slide_per_metre: 2.0, droop: 1.5, regrasp: 12.0, transfer: 4.0 },
+            home: [0.0, -1.9, 1.9, -1.57, -1.57, 0.0],
+        }
+    }
+}
+
+impl GraphSettings {
+    pub fn pitch_steps(&self) -> usize {
+        (self.max_pitch_deg / self.pitch_step_deg).round() as usize
+    }
+}
+
+/// What an edge does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Primitive {
+    Slide,
+    Droop,
+    Release,
+    Regrasp,
+    Lift,
+    Place,
+}
+
+/// A graph node.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Node {
+    /// Object at pose `pose` held by grasp `grasp`, arm at `joints`.
+    Held { pose: u32, grasp: u32, joints: Joints },
+    /// Object resting at flat pose `pose`, not held.
+    Released { pose: u32 },
+    /// Object lifted in grasp `grasp`.
+    Lifted { grasp: u32 },
+}
+
+/// An edge in compressed adjacency.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Edge {
+    pub to: u32,
+    pub cost: f32,
+    pub primitive: Primitive,
+}
+
+/// The built graph.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Graph {
+    pub object: String,
+    /// SHA-256 of the inputs: cell, object, grasp database, settings.
+    pub digest: String,
+    pub settings: GraphSettings,
+    pub points: Vec<[f64; 2]>,
+    pub poses: Vec<ObjectPose>,
+    pub nodes: Vec<Node>,
+    /// `edges[offsets[n]..offsets[n + 1]]` leave node `n`.
+    pub offsets: Vec<u32>,
+    /// Held nodes of pose `p` are `pose_offsets[p]..pose_offsets[p + 1]`, by grasp.
+    pub pose_offsets: Vec<u32>,
+    pub edges: Vec<Edge>,
+}
+
+/// Counts by kind.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GraphStats {
+    pub poses: usize,
+    pub held_nodes: usize,
+    pub hub_nodes: usize,
+    pub edges_by_primitive: std::collections::BTreeMap<String, usize>,
+    /// Bytes of the encoded graph.
+    pub encoded_bytes: usize,
+}
+
+/// The graph file format.
+pub const FORMAT: crate::codec::Format =
+    crate::codec::Format { magic: *b"REPOSEGR", name: "repose graph", version: 1 };
+
+impl Graph {
+    pub fn out_edges(&self, n: u32) -> &[Edge] {
+        &self.edges[self.offsets[n as usize] as usize..self.offsets[n as usize + 1] as usize]
+    }
+
+    /// The held node of (pose, grasp), if the arm reaches it.
+    pub fn node_of(&self, pose: u32, grasp: u32) -> Option<u32> {
+        let (a, b) = (self.pose_offsets[pose as usize], self.pose_offsets[pose as usize + 1]);
+        let slice = &self.nodes[a as usize..b as usize];
+        slice
+            .binary_search_by_key(
+                &grasp,
+                |n| if let Node::Held { grasp, .. } = n { *grasp } else { u32::MAX },
+            )
+            .ok()
+            .map(|i| a + i as u32)
+    }
+
+    pub fn stats(&self) -> GraphStats {
+        let mut s = GraphStats { poses: self.poses.len(), ..Default::default() };
+        for n in &self.nodes {
+            match n {
+                Node::Held { .. } => s.held_nodes += 1,
+                _ => s.hub_nodes += 1,
+            }
+        }
+        for e in &self.edges {
+            *s.edges_by_primitive.entry(format!("{:?}", e.primitive)).or_default() += 1;
+        }
+        s.encoded_bytes = crate::codec::to_bytes(self).map(|b| b.len()).unwrap_or(0);
+        s
+    }
+
+    pub fn save(&self, path: &std::path::Path) -> Result<(), crate::codec::CodecError> {
+        crate::codec::write_atomic(path, &crate::codec::encode_framed(&FORMAT, self)?)
+    }
+
+    pub fn load(path: &std::path::Path) -> Result<Graph, crate::codec::CodecError> {
+        crate::codec::read_framed(&FORMAT, path)
+    }
+}

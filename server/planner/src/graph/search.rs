@@ -1,0 +1,326 @@
+//! Search: from an object resting at a start pose to a goal pose, through the
+//! graph, in one of three modes; start and goal need not be graph poses (they are
+//! connected on the fly), and edges a later motion check rejects can be excluded
+//! for a lazy re-search.
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap, HashSet};
+
+use serde::{Deserialize, Serialize};
+
+use super::build::World;
+use super::{Graph, Node, PoseKind, Primitive};
+use crate::collision::Scratch;
+use crate::math::{Iso, iso_to_wire};
+use crate::robot::Joints;
+
+/// Which adjustments the search may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Mode {
+    /// Stable placements only: slide, lifted transfer, release and regrasp.
+    RegraspOnly,
+    /// Bouquet poses only: one initial grasp, then slides (translations) and droops.
+    DroopOnly,
+    /// Everything.
+    Combined,
+}
+
+/// Why a search failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SearchError {
+    #[error("no reachable collision-free grasp at the start pose")]
+    StartUnreachable,
+    #[error("no reachable collision-free grasp at the goal pose")]
+    GoalUnreachable,
+    #[error("no path from start to goal in mode {0:?}")]
+    NoPath(Mode),
+}
+
+/// One step of a plan: the primitive that leads to this state, and the state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanStep {
+    pub primitive: Option<Primitive>,
+    pub object: repose_proto::Pose,
+    pub grasp: Option<u32>,
+    pub joints: Option<Joints>,
+    /// The node in the graph (`None` for the connected start and goal states).
+    pub node: Option<u32>,
+}
+
+/// A found plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub mode: Mode,
+    pub cost: f64,
+    pub steps: Vec<PlanStep>,
+}
+
+impl Plan {
+    /// The primitives along the plan, runs of slides merged: the paper's sequence
+    /// of critical poses (`Grasp` ≡ the initial regrasp edge).
+    pub fn primitives(&self) -> Vec<Primitive> {
+        let mut out: Vec<Primitive> = Vec::new();
+        for p in self.steps.iter().filter_map(|s| s.primitive) {
+            if !(p == Primitive::Slide && out.last() == Some(&Primitive::Slide)) {
+                out.push(p);
+            }
+        }
+        out
+    }
+
+    /// The steps where the primitive changes (and the last): critical poses.
+    pub fn critical(&self) -> Vec<&PlanStep> {
+        let mut out: Vec<&PlanStep> = Vec::new();
+        for (i, s) in self.steps.iter().enumerate() {
+            let next = self.steps.get(i + 1).and_then(|n| n.primitive);
+            if i == 0
+                || i + 1 == self.steps.len()
+                || next != s.primitive
+                || s.grasp != self.steps[i - 1].grasp
+            {
+                out.push(s);
+            }
+        }
+        out
+    }
+
+    /// Number of release–regrasp pairs.
+    pub fn regrasps(&self) -> usize {
+        self.steps.iter().filter(|s| s.primitive == Some(Primitive::Release)).count()
+    }
+}
+
+#[derive(Clone, Copy, PartialEq)]
+struct Item {
+    cost: f64,
+    node: u32,
+}
+impl Eq for Item {}
+impl Ord for Item {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.cost.total_cmp(&self.cost).then(self.node.cmp(&o.node))
+    }
+}
+impl PartialOrd for Item {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// A query state attached to the graph: (pose, grasp, joints).
+struct Terminal {
+    grasp: u32,
+    joints: Joints,
+}
+
+fn node_allowed(graph: &Graph, n: u32, mode: Mode) -> bool {
+    match (mode, graph.nodes[n as usize]) {
+        (Mode::Combined, _) => true,
+        (Mode::RegraspOnly, Node::Held { pose, .. }) => {
+            !matches!(graph.poses[pose as usize].kind, PoseKind::Bouquet { pitch, .. } if pitch > 0)
+        }
+        (Mode::RegraspOnly, _) => true,
+        (Mode::DroopOnly, Node::Held { pose, .. }) => {
+            matches!(graph.poses[pose as usize].kind, PoseKind::Bouquet { .. })
+        }
+        (Mode::DroopOnly, _) => false,
+    }
+}
+
+fn edge_allowed(p: Primitive, mode: Mode) -> bool {
+    match mode {
+        Mode::Combined => true,
+        Mode::RegraspOnly => p != Primitive::Droop,
+        Mode::DroopOnly => matches!(p, Primitive::Slide | Primitive::Droop),
+    }
+}
+
+/// Graph poses a query pose connects to by a slide: same orientation up to half
+/// a yaw step, within 1.5 grid spacings.
+fn near_poses(graph: &Graph, pose: &Iso) -> Vec<(u32, f64)> {
+    let s = &graph.settings;
+    let yaw_tol = std::f64::consts::PI / s.yaw_steps as f64 + 0.5f64.to_radians();
+    graph
+        .poses
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| {
+            let iso = p.iso();
+            let d = (iso.translation.vector - pose.translation.vector).norm();
+            (d <= 1.5 * s.grid_spacing && iso.rotation.angle_to(&pose.rotation) <= yaw_tol)
+                .then_some((i as u32, d))
+        })
+        .collect()
+}
+
+fn terminals(world: &World, pose: &Iso) -> Vec<Terminal> {
+    use rayon::prelude::*;
+    world
+        .grasps
+        .par_iter()
+        .map_init(Scratch::default, |scratch, g| {
+            world.solve(pose, g, scratch).map(|joints| Terminal { grasp: g.id, joints })
+        })
+        .flatten()
+        .collect()
+}
+
+/// Plans from the object resting (not held) at `start` to the object at `goal`,
+/// never using an edge in `blocked` (pairs of graph node ids).
+pub fn plan(
+    graph: &Graph,
+    world: &World,
+    start: &Iso,
+    goal: &Iso,
+    mode: Mode,
+    blocked: &HashSet<(u32, u32)>,
+) -> Result<Plan, SearchError> {
+    let c = &graph.settings.costs;
+    let starts = terminals(world, start);
+    if starts.is_empty() {
+        return Err(SearchError::StartUnreachable);
+    }
+    let goals = terminals(world, goal);
+    if goals.is_empty() {
+        return Err(SearchError::GoalUnreachable);
+    }
+    let n = graph.nodes.len() as u32;
+    // Virtual ids: n = start (object resting at start), n+1.. = start terminals,
+    // then goal terminals.
+    let source = n;
+    let s0 = n + 1;
+    let g0 = s0 + starts.len() as u32;
+    let total = g0 + goals.len() as u32;
+    let grasp_nodes = |grasp: u32, near: &[(u32, f64)]| -> Vec<(u32, f64)> {
+        near.iter().filter_map(|&(p, d)| graph.node_of(p, grasp).map(|node| (node, d))).collect()
+    };
+    let near_start = near_poses(graph, start);
+    let near_goal = near_poses(graph, goal);
+    // Virtual adjacency.
+    let mut virtual_out: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
+    let slide = |d: f64| c.slide + c.slide_per_metre * d;
+    let lifted_hub: HashMap<u32, u32> = graph
+        .nodes
+        .iter()
+        .enumerate()
+        .filter_map(|(i, nd)| if let Node::Lifted { grasp } = nd { Some((*grasp, i as u32)) } else { None })
+        .collect();
+    for (k, t) in starts.iter().enumerate() {
+        let v = s0 + k as u32;
+        virtual_out.entry(source).or_default().push((v, c.regrasp / 2.0, Primitive::Regrasp));
+        let out = virtual_out.entry(v).or_default();
+        for (node, d) in grasp_nodes(t.grasp, &near_start) {
+            out.push((node, slide(d), Primitive::Slide));
+        }
+        if mode != Mode::DroopOnly {
+            if let Some(&hub) = lifted_hub.get(&t.grasp) {
+                out.push((hub, c.transfer / 2.0, Primitive::Lift));
+            }
+            // Release again at the start and take another grasp.
+            out.push((source, c.regrasp / 2.0, Primitive::Release));
+        }
+        // Straight to a goal terminal with the same grasp (a short slide).
+        for (j, gt) in goals.iter().enumerate() {
+            let d = (start.translation.vector - goal.translation.vector).norm();
+            if gt.grasp == t.grasp
+                && d <= 1.5 * graph.settings.grid_spacing
+                && start.rotation.angle_to(&goal.rotation) < 0.6
+            {
+                out.push((g0 + j as u32, slide(d), Primitive::Slide));
+            }
+        }
+    }
+    let mut into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
+    for (j, t) in goals.iter().enumerate() {
+        let v = g0 + j as u32;
+        for (node, d) in grasp_nodes(t.grasp, &near_goal) {
+            into_goal.entry(node).or_default().push((v, slide(d), Primitive::Slide));
+        }
+        if mode != Mode::DroopOnly
+            && let Some(&hub) = lifted_hub.get(&t.grasp)
+        {
+            into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
+        }
+    }
+
+    // Dijkstra.
+    let mut dist = vec![f64::INFINITY; total as usize];
+    let mut prev: Vec<Option<(u32, Primitive)>> = vec![None; total as usize];
+    let mut heap = BinaryHeap::new();
+    dist[source as usize] = 0.0;
+    heap.push(Item { cost: 0.0, node: source });
+    let mut reached = None;
+    while let Some(Item { cost, node }) = heap.pop() {
+        if cost > dist[node as usize] {
+            continue;
+        }
+        if node >= g0 {
+            reached = Some(node);
+            break;
+        }
+        let mut relax = |to: u32, w: f64, p: Primitive, heap: &mut BinaryHeap<Item>| {
+            let nc = cost + w;
+            if nc < dist[to as usize] {
+                dist[to as usize] = nc;
+                prev[to as usize] = Some((node, p));
+                heap.push(Item { cost: nc, node: to });
+            }
+        };
+        if node < n {
+            for e in graph.out_edges(node) {
+                if edge_allowed(e.primitive, mode)
+                    && node_allowed(graph, e.to, mode)
+                    && !blocked.contains(&(node, e.to))
+                {
+                    relax(e.to, e.cost as f64, e.primitive, &mut heap);
+                }
+            }
+            if let Some(list) = into_goal.get(&node) {
+                for &(to, w, p) in list {
+                    relax(to, w, p, &mut heap);
+                }
+            }
+        } else if let Some(list) = virtual_out.get(&node) {
+            for &(to, w, p) in list {
+                if to >= n || node_allowed(graph, to, mode) {
+                    relax(to, w, p, &mut heap);
+                }
+            }
+        }
+    }
+    let end = reached.ok_or(SearchError::NoPath(mode))?;
+
+    // Unwind.
+    let mut chain = vec![(end, None)];
+    let mut cur = end;
+    while let Some((p, prim)) = prev[cur as usize] {
+        chain.last_mut().expect("non-empty").1 = Some(prim);
+        chain.push((p, None));
+        cur = p;
+    }
+    chain.reverse();
+    let steps = chain
+        .into_iter()
+        .map(|(v, primitive)| {
+            let (object, grasp, joints, node) = if v < n {
+                match graph.nodes[v as usize] {
+                    Node::Held { pose, grasp, joints } => {
+                        (graph.poses[pose as usize].iso(), Some(grasp), Some(joints), Some(v))
+                    }
+                    Node::Released { pose } => (graph.poses[pose as usize].iso(), None, None, Some(v)),
+                    Node::Lifted { grasp } => (Iso::identity(), Some(grasp), None, Some(v)),
+                }
+            } else if v == source {
+                (*start, None, None, None)
+            } else if v < g0 {
+                let t = &starts[(v - s0) as usize];
+                (*start, Some(t.grasp), Some(t.joints), None)
+            } else {
+                let t = &goals[(v - g0) as usize];
+                (*goal, Some(t.grasp), Some(t.joints), None)
+            };
+            PlanStep { primitive, object: iso_to_wire(&object), grasp, joints, node }
+        })
+        .collect::<Vec<_>>();
+    Ok(Plan { mode, cost: dist[end as usize], steps })
+}

@@ -4,9 +4,11 @@
 //! commands that talk to a server over Zenoh come with the service.
 
 mod bench;
+mod capability;
 mod demo;
 mod graph;
 mod grasps;
+mod plan;
 
 use std::path::PathBuf;
 
@@ -53,6 +55,27 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
+    /// Plan a named scenario (`assets/scenarios/NAME.toml`) or a scenario file.
+    Plan {
+        #[arg(long)]
+        scenario: String,
+        /// regrasp-only, droop-only or combined (default: the scenario's).
+        #[arg(long)]
+        mode: Option<String>,
+    },
+    /// Solve a seeded set of random tasks per object in each mode and print the
+    /// solvable fractions (the README's capability table).
+    Capability {
+        #[arg(long = "object", default_values_t = ["stick".to_string(), "duckboard".to_string()])]
+        objects: Vec<String>,
+        #[arg(long, default_value_t = 200)]
+        tasks: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Also print one task per distinct primitive sequence.
+        #[arg(long)]
+        examples: bool,
+    },
     /// Time IK, FK and collision checks on this machine (medians; build with --release).
     Bench,
     /// Fit capsules enclosing a URDF's collision geometry and print them as URDF
@@ -98,6 +121,10 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Demo { cell, object, out } => demo::run(cell.as_deref(), &object, &out),
         Command::Bench => bench::run(),
+        Command::Capability { objects, tasks, seed, examples } => {
+            capability::run(&objects, tasks, seed, examples)
+        }
+        Command::Plan { scenario, mode } => plan::run(&scenario, mode.as_deref()),
         Command::Graph { cell, object, out } => graph::run(cell.as_deref(), &object, &out),
         Command::Grasps { command: GraspsCommand::Build { cell, object, out, seed, samples, step } } => {
             let settings = repose_planner::grasp::AnnotationSettings {

@@ -30,6 +30,7 @@ pub mod mechanics;
 pub mod mesh;
 pub mod placement;
 pub mod robot;
+pub mod scenario;
 pub mod surface;
 
 pub use cell::Cell;

@@ -94,7 +94,8 @@ impl Grip {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MechanicsSettings {
-    /// Safety factor on holding (torque and weight) in lifted transfers.
+    /// Safety factor on holding (torque and weight) in lifted transfers: 2, since
+    /// pad friction and torsional friction are estimates good to some 30 %.
     pub hold_safety: f64,
     /// Grip force during drooping, N (the gripper's minimum: the softest grip).
     pub droop_force: f64,
@@ -109,7 +110,7 @@ pub struct MechanicsSettings {
 impl Default for MechanicsSettings {
     fn default() -> Self {
         MechanicsSettings {
-            hold_safety: 1.5,
+            hold_safety: 2.0,
             droop_force: 20.0,
             max_jaw_tilt_deg: 10.0,
             jam_margin: 0.9,
@@ -340,9 +341,11 @@ mod tests {
         // Near the COM: holds firmly, and a soft grasp does not droop.
         assert!(m.holds_lifted(&Pt3::new(0.02, 0.0, 0.0), &Pt3::origin(), &jaw));
         assert!(!m.droops_free(&Pt3::new(0.02, 0.0, 0.0), &Pt3::origin(), &jaw));
-        // At the end, horizontal: 0.82 N·m against 1.41 N·m firm capacity / 1.5
-        // holds; a soft grip (0.12 N·m) droops.
-        assert!(m.holds_lifted(&Pt3::new(0.30, 0.0, 0.0), &Pt3::origin(), &jaw));
+        // At the end, horizontal: 0.82 N·m × 2 (safety) against 1.41 N·m firm
+        // capacity does not hold; 0.1 m from the COM (0.27 N·m) does; a soft grip
+        // (0.12 N·m) droops at the end.
+        assert!(!m.holds_lifted(&Pt3::new(0.30, 0.0, 0.0), &Pt3::origin(), &jaw));
+        assert!(m.holds_lifted(&Pt3::new(0.10, 0.0, 0.0), &Pt3::origin(), &jaw));
         assert!(m.droops_free(&Pt3::new(0.30, 0.0, 0.0), &Pt3::origin(), &jaw));
         // The duck-board held at an end does not hold.
         let cell = Cell::builtin();

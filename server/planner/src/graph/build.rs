@@ -258,6 +258,19 @@ pub fn build(
                         }
                     }
                     if let PoseKind::Bouquet { base, pitch } = p.kind {
+                        // Translation across pitch: the same grasp, the object turned
+                        // rigidly about its table contact (the table shares the load).
+                        for next in [pitch as i32 - 1, pitch as i32 + 1] {
+                            if next < 0 || next > s.pitch_steps() as i32 {
+                                continue;
+                            }
+                            if let Some(&q) =
+                                by_key.get(&(PoseKind::Bouquet { base, pitch: next as u16 }, p.point, p.yaw))
+                                && let Some(&to) = index.get(&(q, grasp))
+                            {
+                                out.push(Edge { to, cost: c.pivot as f32, primitive: Primitive::Slide });
+                            }
+                        }
                         let g = &db.grasps[grasp as usize];
                         for next in [pitch as i32 - 1, pitch as i32 + 1] {
                             if next < 0 || next > s.pitch_steps() as i32 {
@@ -335,6 +348,8 @@ pub fn build(
         digest,
         settings: *s,
         points,
+        placements,
+        bouquet_bases: bases,
         poses,
         nodes,
         offsets,

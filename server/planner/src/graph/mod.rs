@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 
 pub use build::{GraphError, build};
 pub use poses::{ObjectPose, PoseKind};
-pub use search::{Mode, Plan, PlanStep, SearchError};
+pub use search::{Mode, Plan, PlanStep, Query, SearchError};
 
 use crate::mechanics::MechanicsSettings;
 use crate::robot::Joints;
@@ -68,6 +68,10 @@ pub struct Costs {
     pub slide: f64,
     /// Per metre of slide.
     pub slide_per_metre: f64,
+    /// Turning the object about its table contact with the grasp unchanged (a
+    /// slide across bouquet pitches): the wrist reorients while the far end slides,
+    /// so it costs more than a droop, which keeps the TCP orientation.
+    pub pivot: f64,
     pub droop: f64,
     /// Release + regrasp (split over the two edges).
     pub regrasp: f64,
@@ -84,11 +88,18 @@ impl Default for GraphSettings {
             yaw_steps: 8,
             pitch_step_deg: 15.0,
             max_pitch_deg: 75.0,
-            roll_step_deg: 90.0,
+            roll_step_deg: 30.0,
             include_flat: true,
             droop_min_lever: 0.05,
             mechanics: MechanicsSettings::default(),
-            costs: Costs { slide: 1.0, slide_per_metre: 2.0, droop: 1.5, regrasp: 12.0, transfer: 4.0 },
+            costs: Costs {
+                slide: 1.0,
+                slide_per_metre: 2.0,
+                pivot: 2.5,
+                droop: 1.5,
+                regrasp: 12.0,
+                transfer: 4.0,
+            },
             home: [0.0, -1.9, 1.9, -1.57, -1.57, 0.0],
         }
     }
@@ -138,6 +149,10 @@ pub struct Graph {
     pub digest: String,
     pub settings: GraphSettings,
     pub points: Vec<[f64; 2]>,
+    /// The stable placements the poses use (rolling step `settings.roll_step_deg`).
+    pub placements: Vec<crate::placement::Placement>,
+    /// Indices (in `placements`) of the bouquets' base placements.
+    pub bouquet_bases: Vec<usize>,
     pub poses: Vec<ObjectPose>,
     pub nodes: Vec<Node>,
     /// `edges[offsets[n]..offsets[n + 1]]` leave node `n`.

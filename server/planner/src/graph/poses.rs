@@ -112,6 +112,63 @@ pub fn half_length(object: &ObjectSection) -> f64 {
     }
 }
 
+/// The world pose of `placement` with its COM over `(x, y)` turned by `yaw`.
+pub fn placement_pose(cell: &Cell, placement: &Placement, x: f64, y: f64, yaw: f64) -> Iso {
+    Iso::from_parts(
+        nalgebra::Translation3::new(x, y, cell.spec.table.top_z),
+        Rot::from_axis_angle(&Vec3::z_axis(), yaw),
+    ) * iso_from_wire(&placement.pose)
+}
+
+/// The world pose of `placement` pivoted by `pitch` about the table contact of its
+/// −x end, that contact at `(x, y)`, turned by `yaw` about the vertical through it.
+pub fn bouquet_pose(
+    cell: &Cell,
+    object: &ObjectSection,
+    placement: &Placement,
+    pitch: f64,
+    x: f64,
+    y: f64,
+    yaw: f64,
+) -> (Iso, Pt3) {
+    let (c, u) = pivot(object, placement);
+    let axis = nalgebra::Unit::new_normalize(u.cross(&Vec3::z()));
+    let local = Iso::from_parts(nalgebra::Translation3::from(c.coords), Rot::from_axis_angle(&axis, pitch))
+        * Iso::translation(-c.x, -c.y, -c.z)
+        * iso_from_wire(&placement.pose);
+    let contact_at = Iso::from_parts(
+        nalgebra::Translation3::new(x, y, cell.spec.table.top_z),
+        Rot::from_axis_angle(&Vec3::z_axis(), yaw),
+    ) * Iso::translation(-c.x, -c.y, 0.0);
+    (contact_at * local, contact_at * c)
+}
+
+/// Half extents of the object's bounding box in its own frame.
+pub fn half_extents(object: &ObjectSection) -> Vec3 {
+    match &object.shape {
+        crate::cell::ShapeSpec::Cylinder { radius, length } => Vec3::new(length / 2.0, *radius, *radius),
+        crate::cell::ShapeSpec::Box { size } => Vec3::from(*size) / 2.0,
+        crate::cell::ShapeSpec::Sphere { radius } => Vec3::repeat(*radius),
+        crate::cell::ShapeSpec::Mesh { .. } => Vec3::zeros(),
+    }
+}
+
+/// Whether the object at `world` lies entirely over the table top (its bounding
+/// box's corners within the table's x–y extent): a pose hanging over the edge is
+/// not supported the way the graph assumes.
+pub fn over_table(cell: &Cell, half: &Vec3, world: &Iso) -> bool {
+    let t = &cell.spec.table;
+    (0..8).all(|k| {
+        let c = world
+            * Pt3::new(
+                if k & 1 != 0 { half.x } else { -half.x },
+                if k & 2 != 0 { half.y } else { -half.y },
+                if k & 4 != 0 { half.z } else { -half.z },
+            );
+        (c.x - t.center[0]).abs() <= t.size[0] / 2.0 && (c.y - t.center[1]).abs() <= t.size[1] / 2.0
+    })
+}
+
 /// All object poses of the graph. `flat` are the placements of the regrasp
 /// component, `bouquet_bases` those the bouquets pivot from (by index in `placements`).
 pub fn object_poses(
@@ -122,43 +179,33 @@ pub fn object_poses(
     s: &GraphSettings,
 ) -> (Vec<[f64; 2]>, Vec<ObjectPose>) {
     let points = grid_points(cell, s);
-    let top = cell.spec.table.top_z;
+    let half = half_extents(object);
     let mut poses = Vec::new();
     for (pi, p) in points.iter().enumerate() {
         for yi in 0..s.yaw_steps {
-            let yaw =
-                Rot::from_axis_angle(&Vec3::z_axis(), yi as f64 * std::f64::consts::TAU / s.yaw_steps as f64);
-            let at = Iso::from_parts(nalgebra::Translation3::new(p[0], p[1], top), yaw);
+            let yaw = yi as f64 * std::f64::consts::TAU / s.yaw_steps as f64;
             for (k, pl) in placements.iter().enumerate() {
-                if s.include_flat {
-                    let world = at * iso_from_wire(&pl.pose);
+                let world = placement_pose(cell, pl, p[0], p[1], yaw);
+                if s.include_flat && over_table(cell, &half, &world) {
                     poses.push(ObjectPose {
                         kind: PoseKind::Flat { placement: k as u16 },
                         point: pi as u16,
                         yaw: yi as u16,
                         world: pack(&world),
-                        contact: [f64::NAN; 3],
+                        // The point of the table under the COM.
+                        contact: [p[0], p[1], cell.spec.table.top_z],
                     });
                 }
                 if !bouquet_bases.contains(&k) || !matches!(pl.support, Support::Facet(_) | Support::Roll(_))
                 {
                     continue;
                 }
-                let (c, u) = pivot(object, pl);
-                let axis = nalgebra::Unit::new_normalize(u.cross(&Vec3::z()));
                 for step in 0..=s.pitch_steps() {
                     let pitch = step as f64 * s.pitch_step_deg.to_radians();
-                    // Pivot about the contact, then put the contact on the grid point.
-                    let pivoted = Iso::translation(-c.x, -c.y, -c.z);
-                    let local = Iso::from_parts(
-                        nalgebra::Translation3::from(c.coords),
-                        Rot::from_axis_angle(&axis, pitch),
-                    ) * pivoted
-                        * iso_from_wire(&pl.pose);
-                    let contact_at = Iso::from_parts(nalgebra::Translation3::new(p[0], p[1], top), yaw)
-                        * Iso::translation(-c.x, -c.y, 0.0);
-                    let world = contact_at * local;
-                    let cw = contact_at * c;
+                    let (world, cw) = bouquet_pose(cell, object, pl, pitch, p[0], p[1], yaw);
+                    if !over_table(cell, &half, &world) {
+                        continue;
+                    }
                     poses.push(ObjectPose {
                         kind: PoseKind::Bouquet { base: k as u16, pitch: step as u16 },
                         point: pi as u16,

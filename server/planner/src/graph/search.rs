@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::build::World;
 use super::{Graph, Node, PoseKind, Primitive};
 use crate::collision::Scratch;
-use crate::math::{Iso, iso_to_wire};
+use crate::math::{Iso, Vec3, iso_to_wire};
 use crate::robot::Joints;
 
 /// Which adjustments the search may use.
@@ -165,6 +165,45 @@ fn terminals(world: &World, pose: &Iso) -> Vec<Terminal> {
         .collect()
 }
 
+/// A start and a goal attached to a graph: the reachable grasps at each (computed
+/// once, in parallel) and the graph poses each connects to. Search it in any mode,
+/// as often as a lazy re-search needs.
+pub struct Query<'g> {
+    graph: &'g Graph,
+    start: Iso,
+    goal: Iso,
+    starts: Vec<Terminal>,
+    goals: Vec<Terminal>,
+    near_start: Vec<(u32, f64)>,
+    near_goal: Vec<(u32, f64)>,
+    goal_stable: bool,
+}
+
+impl<'g> Query<'g> {
+    pub fn new(graph: &'g Graph, world: &World, start: &Iso, goal: &Iso) -> Query<'g> {
+        Query {
+            graph,
+            start: *start,
+            goal: *goal,
+            starts: terminals(world, start),
+            goals: terminals(world, goal),
+            near_start: near_poses(graph, start),
+            near_goal: near_poses(graph, goal),
+            goal_stable: is_stable_pose(graph, goal, world.collision.table_top),
+        }
+    }
+
+    /// The grasps reachable at the start and at the goal.
+    pub fn terminal_grasps(&self) -> (Vec<u32>, Vec<u32>) {
+        (self.starts.iter().map(|t| t.grasp).collect(), self.goals.iter().map(|t| t.grasp).collect())
+    }
+
+    /// Searches in `mode`, never using an edge in `blocked` (pairs of graph node ids).
+    pub fn search(&self, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Result<Plan, SearchError> {
+        search_query(self, mode, blocked)
+    }
+}
+
 /// Plans from the object resting (not held) at `start` to the object at `goal`,
 /// never using an edge in `blocked` (pairs of graph node ids).
 pub fn plan(
@@ -175,12 +214,31 @@ pub fn plan(
     mode: Mode,
     blocked: &HashSet<(u32, u32)>,
 ) -> Result<Plan, SearchError> {
+    Query::new(graph, world, start, goal).search(mode, blocked)
+}
+
+/// Whether `pose` rests on one of the graph's stable placements (any yaw, any place).
+pub fn is_stable_pose(graph: &Graph, pose: &Iso, table_top: f64) -> bool {
+    graph.placements.iter().any(|p| {
+        let pl = crate::math::iso_from_wire(&p.pose);
+        let rel = pose.rotation * pl.rotation.inverse();
+        (rel * Vec3::z() - Vec3::z()).norm() < 1e-6
+            && (pose.translation.vector.z - table_top - pl.translation.vector.z).abs() < 1e-4
+    })
+}
+
+fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Result<Plan, SearchError> {
+    let graph = query.graph;
+    // The regrasp component has stable placements only: it cannot end tilted.
+    if mode == Mode::RegraspOnly && !query.goal_stable {
+        return Err(SearchError::NoPath(mode));
+    }
+    let (start, goal) = (&query.start, &query.goal);
     let c = &graph.settings.costs;
-    let starts = terminals(world, start);
+    let (starts, goals) = (&query.starts, &query.goals);
     if starts.is_empty() {
         return Err(SearchError::StartUnreachable);
     }
-    let goals = terminals(world, goal);
     if goals.is_empty() {
         return Err(SearchError::GoalUnreachable);
     }
@@ -194,8 +252,7 @@ pub fn plan(
     let grasp_nodes = |grasp: u32, near: &[(u32, f64)]| -> Vec<(u32, f64)> {
         near.iter().filter_map(|&(p, d)| graph.node_of(p, grasp).map(|node| (node, d))).collect()
     };
-    let near_start = near_poses(graph, start);
-    let near_goal = near_poses(graph, goal);
+    let (near_start, near_goal) = (&query.near_start, &query.near_goal);
     // Virtual adjacency.
     let mut virtual_out: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
     let slide = |d: f64| c.slide + c.slide_per_metre * d;
@@ -209,7 +266,7 @@ pub fn plan(
         let v = s0 + k as u32;
         virtual_out.entry(source).or_default().push((v, c.regrasp / 2.0, Primitive::Regrasp));
         let out = virtual_out.entry(v).or_default();
-        for (node, d) in grasp_nodes(t.grasp, &near_start) {
+        for (node, d) in grasp_nodes(t.grasp, near_start) {
             out.push((node, slide(d), Primitive::Slide));
         }
         if mode != Mode::DroopOnly {
@@ -233,7 +290,7 @@ pub fn plan(
     let mut into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
     for (j, t) in goals.iter().enumerate() {
         let v = g0 + j as u32;
-        for (node, d) in grasp_nodes(t.grasp, &near_goal) {
+        for (node, d) in grasp_nodes(t.grasp, near_goal) {
             into_goal.entry(node).or_default().push((v, slide(d), Primitive::Slide));
         }
         if mode != Mode::DroopOnly
@@ -287,6 +344,18 @@ pub fn plan(
                 }
             }
         }
+    }
+    if reached.is_none() && std::env::var_os("REPOSE_DEBUG").is_some() {
+        let settled = |f: &dyn Fn(&Node) -> bool| {
+            (0..n as usize).filter(|&i| dist[i].is_finite() && f(&graph.nodes[i])).count()
+        };
+        eprintln!(
+            "  no path: reached {} held, {} released hubs, {} lifted hubs; into_goal from {} nodes",
+            settled(&|x| matches!(x, Node::Held { .. })),
+            settled(&|x| matches!(x, Node::Released { .. })),
+            settled(&|x| matches!(x, Node::Lifted { .. })),
+            into_goal.len()
+        );
     }
     let end = reached.ok_or(SearchError::NoPath(mode))?;
 

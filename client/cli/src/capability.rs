@@ -1,0 +1,159 @@
+//! `repose capability`: a fixed, seeded set of random repose tasks per object,
+//! solved in each mode; prints the solvable fraction per mode and the median query
+//! time. Start: a stable pose on the table. Goal: half another stable pose (other
+//! place, yaw or face), half a tilted pose held at one end with the other end on
+//! the table (a bouquet pitch), as in the paper's experiments.
+
+use std::collections::{BTreeMap, HashSet};
+use std::time::Instant;
+
+use anyhow::Result;
+use rand::{Rng, SeedableRng};
+use repose_planner::graph::build::World;
+use repose_planner::graph::poses::{bouquet_pose, placement_pose};
+use repose_planner::graph::{Graph, GraphSettings, Mode, Query};
+use repose_planner::math::Iso;
+use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
+
+/// One sampled task.
+#[derive(Debug, Clone)]
+pub struct Task {
+    pub start: Iso,
+    pub goal: Iso,
+    pub tilted_goal: bool,
+    pub describe: String,
+}
+
+/// The seeded tasks for `graph`'s object.
+pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64) -> Vec<Task> {
+    let object = cell.object(&graph.object).expect("graph object in cell");
+    let s = &graph.settings;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let place = |rng: &mut rand_chacha::ChaCha8Rng| {
+        let r = rng.random_range(s.reach[0] + 0.02..s.reach[1] - 0.03);
+        let a = rng.random_range(-1.4..1.4f64);
+        (r * a.cos(), r * a.sin(), rng.random_range(0.0..std::f64::consts::TAU))
+    };
+    (0..n)
+        .map(|i| {
+            let ps = rng.random_range(0..graph.placements.len());
+            let (x, y, yaw) = place(&mut rng);
+            let start = placement_pose(cell, &graph.placements[ps], x, y, yaw);
+            let tilted_goal = i % 2 == 1 && !graph.bouquet_bases.is_empty();
+            let (gx, gy, gyaw) = place(&mut rng);
+            let (goal, what) = if tilted_goal {
+                let base = graph.bouquet_bases[rng.random_range(0..graph.bouquet_bases.len())];
+                let pitch = rng.random_range(1..=s.pitch_steps().min(4)) as f64 * s.pitch_step_deg;
+                (bouquet_pose(cell, object, &graph.placements[base], pitch.to_radians(), gx, gy, gyaw).0, format!("tilted {pitch:.0}° on placement {base}"))
+            } else {
+                let pg = rng.random_range(0..graph.placements.len());
+                (placement_pose(cell, &graph.placements[pg], gx, gy, gyaw), format!("placement {pg}"))
+            };
+            let describe = format!(
+                "start placement {ps} at ({x:.3}, {y:.3}) yaw {:.0}°; goal {what} at ({gx:.3}, {gy:.3}) yaw {:.0}°",
+                yaw.to_degrees(),
+                gyaw.to_degrees()
+            );
+            Task { start, goal, tilted_goal, describe }
+        })
+        .collect()
+}
+
+pub fn run(objects: &[String], n: usize, seed: u64, examples: bool) -> Result<()> {
+    let cell = Cell::builtin();
+    let settings = GraphSettings::default();
+    println!("| object | tasks | regrasp-only | droop-only | combined | median query (ms) |");
+    println!("| --- | --- | --- | --- | --- | --- |");
+    for object in objects {
+        let (db, graph, _) = crate::graph::build_graph(&cell, object, &settings)?;
+        let robot = RobotModel::from_cell(&cell)?;
+        let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default())?;
+        let world = World::new(&cell, &robot, &collision, object, &db.grasps, settings.home)?;
+        let mut solved: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
+        let mut times = Vec::new();
+        let mut patterns: BTreeMap<String, String> = BTreeMap::new();
+        let mut failures: BTreeMap<String, usize> = BTreeMap::new();
+        let list = tasks(&cell, &graph, n, seed);
+        for t in &list {
+            let q0 = Instant::now();
+            let query = Query::new(&graph, &world, &t.start, &t.goal);
+            for (name, mode) in [
+                ("regrasp-only", Mode::RegraspOnly),
+                ("droop-only", Mode::DroopOnly),
+                ("combined", Mode::Combined),
+            ] {
+                let q = Instant::now();
+                let r = query.search(mode, &HashSet::new());
+                if mode == Mode::Combined {
+                    times.push((q0.elapsed() + q.elapsed() - q.elapsed()).as_secs_f64() * 1e3);
+                }
+                if r.is_err() && mode == Mode::Combined && std::env::var_os("REPOSE_DEBUG").is_some() {
+                    let (a, b) = query.terminal_grasps();
+                    let lifted: HashSet<u32> = graph
+                        .nodes
+                        .iter()
+                        .filter_map(|n| {
+                            if let repose_planner::graph::Node::Lifted { grasp } = n {
+                                Some(*grasp)
+                            } else {
+                                None
+                            }
+                        })
+                        .collect();
+                    let ha: HashSet<u32> = a.iter().copied().filter(|g| lifted.contains(g)).collect();
+                    let hb: HashSet<u32> = b.iter().copied().filter(|g| lifted.contains(g)).collect();
+                    eprintln!(
+                        "{}: start {} ({} hold), goal {} ({} hold), common holding {}",
+                        t.describe,
+                        a.len(),
+                        ha.len(),
+                        b.len(),
+                        hb.len(),
+                        ha.intersection(&hb).count()
+                    );
+                }
+                if let Err(e) = &r {
+                    *failures.entry(format!("{name}: {e}")).or_default() += 1;
+                }
+                let e = solved.entry(name).or_default();
+                e[t.tilted_goal as usize] += r.is_ok() as usize;
+                if let Ok(plan) = r
+                    && mode != Mode::RegraspOnly
+                {
+                    patterns
+                        .entry(format!("{name} {:?}", plan.primitives()))
+                        .or_insert_with(|| t.describe.clone());
+                }
+            }
+        }
+        times.sort_by(f64::total_cmp);
+        let cellf = |name: &str| {
+            let [flat, tilted] = solved[name];
+            format!(
+                "{:.0} % ({flat}/{} stable, {tilted}/{} tilted)",
+                100.0 * (flat + tilted) as f64 / n as f64,
+                n - n / 2,
+                n / 2
+            )
+        };
+        println!(
+            "| {object} | {n} | {} | {} | {} | {:.1} |",
+            cellf("regrasp-only"),
+            cellf("droop-only"),
+            cellf("combined"),
+            times[times.len() / 2]
+        );
+        if examples {
+            for (f, k) in &failures {
+                println!("    failed {k}×: {f}");
+            }
+            for (p, d) in &patterns {
+                println!("    {p}: {d}");
+            }
+        }
+    }
+    println!(
+        "(`repose capability --tasks {n} --seed {seed}`; query time = connect start and goal + combined search)"
+    );
+    Ok(())
+}

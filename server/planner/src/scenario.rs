@@ -1,0 +1,124 @@
+//! Named repose tasks (`assets/scenarios/*.toml`): an object, a start pose resting
+//! on the table, a goal pose (resting, or tilted with one end on the table), the
+//! search mode, extra obstacles, and why the task poses the problem it does.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::cell::{Cell, ObstacleSection};
+use crate::graph::poses::{bouquet_pose, placement_pose};
+use crate::graph::{GraphSettings, Mode};
+use crate::math::Iso;
+use crate::placement::{PlacementSettings, stable_placements};
+
+/// A pose on the table, by stable placement, position and yaw; with `pitch_deg`,
+/// the placement pivoted up about the table contact of its −x end, which sits at
+/// `(x, y)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TablePose {
+    pub placement: usize,
+    pub x: f64,
+    pub y: f64,
+    pub yaw_deg: f64,
+    #[serde(default)]
+    pub pitch_deg: Option<f64>,
+}
+
+/// A scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    pub object: String,
+    pub mode: ModeName,
+    /// Why these poses pose the paper's problem in this cell.
+    pub why: String,
+    pub start: TablePose,
+    pub goal: TablePose,
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSection>,
+}
+
+/// Mode names as written in files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModeName {
+    RegraspOnly,
+    DroopOnly,
+    Combined,
+}
+
+impl From<ModeName> for Mode {
+    fn from(m: ModeName) -> Mode {
+        match m {
+            ModeName::RegraspOnly => Mode::RegraspOnly,
+            ModeName::DroopOnly => Mode::DroopOnly,
+            ModeName::Combined => Mode::Combined,
+        }
+    }
+}
+
+/// Why a scenario could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{file}: {message}")]
+    Read { file: PathBuf, message: String },
+    #[error("{file}: {field}: {message}")]
+    Invalid { file: PathBuf, field: String, message: String },
+}
+
+/// The directory of the built-in scenarios.
+pub fn scenario_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenarios")
+}
+
+impl Scenario {
+    /// Loads a scenario file, or `assets/scenarios/<name>.toml` for a bare name.
+    pub fn load(name_or_path: &str) -> Result<Scenario, ScenarioError> {
+        let path = if name_or_path.ends_with(".toml") {
+            PathBuf::from(name_or_path)
+        } else {
+            scenario_dir().join(format!("{name_or_path}.toml"))
+        };
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| ScenarioError::Read { file: path.clone(), message: e.to_string() })?;
+        toml::from_str(&text).map_err(|e| ScenarioError::Read { file: path, message: e.to_string() })
+    }
+
+    /// The cell with the scenario's obstacles added.
+    pub fn cell(&self, base: &Cell) -> Cell {
+        let mut cell = base.clone();
+        cell.spec.obstacles.extend(self.obstacles.iter().cloned());
+        cell
+    }
+
+    /// Start and goal object poses in `cell` (placements as the graph samples them).
+    pub fn poses(&self, cell: &Cell, settings: &GraphSettings) -> Result<(Iso, Iso), ScenarioError> {
+        let invalid = |field: &str, message: String| ScenarioError::Invalid {
+            file: PathBuf::from(&self.name),
+            field: field.into(),
+            message,
+        };
+        let object = cell
+            .object(&self.object)
+            .ok_or_else(|| invalid("object", format!("no object `{}` in the cell", self.object)))?;
+        let placements = stable_placements(
+            object,
+            &PlacementSettings { roll_step_deg: settings.roll_step_deg, ..Default::default() },
+        )
+        .map_err(|e| invalid("object", e.to_string()))?;
+        let pose = |field: &str, t: &TablePose| -> Result<Iso, ScenarioError> {
+            let pl = placements.get(t.placement).ok_or_else(|| {
+                invalid(field, format!("placement {} of {}", t.placement, placements.len()))
+            })?;
+            let yaw = t.yaw_deg.to_radians();
+            Ok(match t.pitch_deg {
+                None => placement_pose(cell, pl, t.x, t.y, yaw),
+                Some(p) => bouquet_pose(cell, object, pl, p.to_radians(), t.x, t.y, yaw).0,
+            })
+        };
+        Ok((pose("start", &self.start)?, pose("goal", &self.goal)?))
+    }
+}

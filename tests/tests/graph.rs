@@ -1,0 +1,240 @@
+//! The regrasp + drooping graph on a coarse grid: every node is a real, reachable,
+//! collision-free configuration; every droop edge satisfies the mechanics and Eq. 2
+//! exactly; every lifted transfer is with a grasp that holds; slides keep the grasp
+//! and the pose family; the encoding round-trips; searches return connected plans.
+
+use std::collections::HashSet;
+use std::sync::OnceLock;
+
+use repose_planner::graph::build::World;
+use repose_planner::graph::{Graph, GraphSettings, Mode, Node, PoseKind, Primitive, Query, build};
+use repose_planner::grasp::AnnotationSettings;
+use repose_planner::grasp::db::GraspDb;
+use repose_planner::math::{Pt3, Vec3};
+use repose_planner::mechanics::{Mechanics, droop_height_change};
+use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel, Scratch};
+
+struct Fixture {
+    cell: Cell,
+    robot: RobotModel,
+    collision: CollisionModel,
+    db: GraspDb,
+    graph: Graph,
+}
+
+/// A coarse stick graph (fewer points, yaws and grasps than the default) so the
+/// suite stays quick; the properties do not depend on resolution.
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let cell = Cell::builtin();
+        let robot = RobotModel::from_cell(&cell).unwrap();
+        let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default()).unwrap();
+        let db = GraspDb::build(
+            &cell,
+            &robot,
+            &collision,
+            "stick",
+            &AnnotationSettings { contact_samples: 150, ..Default::default() },
+        )
+        .unwrap();
+        let settings =
+            GraphSettings { grid_spacing: 0.12, yaw_steps: 4, roll_step_deg: 90.0, ..Default::default() };
+        let graph = build(&cell, &robot, &collision, &db, &settings).unwrap();
+        Fixture { cell, robot, collision, db, graph }
+    })
+}
+
+#[test]
+fn nodes_are_reachable_collision_free_configurations() {
+    let f = fixture();
+    let stick = repose_planner::ObjectGeometry::from_section(f.cell.object("stick").unwrap()).unwrap();
+    let mut scratch = Scratch::default();
+    let mut held = 0;
+    for node in f.graph.nodes.iter().step_by(7) {
+        let Node::Held { pose, grasp, joints } = *node else { continue };
+        let object = f.graph.poses[pose as usize].iso();
+        let g = &f.db.grasps[grasp as usize];
+        let tcp = object * g.object_from_tcp();
+        let fk = f.robot.tcp(&joints);
+        assert!((fk.translation.vector - tcp.translation.vector).norm() < 1e-9);
+        assert!(fk.rotation.angle_to(&tcp.rotation) < 1e-9);
+        assert!(f.robot.limits.contains(&joints));
+        let h = repose_planner::Held { object: &stick, tcp_from_object: tcp.inverse() * object };
+        let report = f.collision.check(&f.robot, &joints, g.width, Some(&h), &mut scratch);
+        assert!(report.is_free(), "node at pose {pose} grasp {grasp}: {report:?}");
+        // The object touches the table (within the contact tolerance).
+        let gap = report.object_table.expect("over the table").gap;
+        assert!(gap.abs() <= 1e-3, "object {gap:.4} m off the table");
+        held += 1;
+    }
+    assert!(held > 1000, "{held} nodes checked");
+}
+
+#[test]
+fn droop_edges_satisfy_the_mechanics_and_eq2() {
+    let f = fixture();
+    let object = f.cell.object("stick").unwrap();
+    let m = Mechanics::new(&f.cell, object, f.graph.settings.mechanics);
+    let com = Pt3::from(object.com);
+    let mut droops = 0;
+    for (n, node) in f.graph.nodes.iter().enumerate() {
+        let Node::Held { pose, grasp, .. } = *node else { continue };
+        for e in f.graph.out_edges(n as u32) {
+            if e.primitive != Primitive::Droop {
+                continue;
+            }
+            let Node::Held { pose: p2, grasp: g2, .. } = f.graph.nodes[e.to as usize] else {
+                panic!("droop to a hub")
+            };
+            let (a, b) = (&f.graph.poses[pose as usize], &f.graph.poses[p2 as usize]);
+            let (PoseKind::Bouquet { pitch: i, .. }, PoseKind::Bouquet { pitch: j, .. }) = (a.kind, b.kind)
+            else {
+                panic!("droop off a bouquet")
+            };
+            assert_eq!(i.abs_diff(j), 1);
+            assert_eq!((a.point, a.yaw), (b.point, b.yaw));
+            let (ga, gb) = (&f.db.grasps[grasp as usize], &f.db.grasps[g2 as usize]);
+            assert_eq!(ga.family, gb.family, "a droop stays in one rotation family");
+            let (ta, tb) = (a.iso() * ga.object_from_tcp(), b.iso() * gb.object_from_tcp());
+            assert!(ta.rotation.angle_to(&tb.rotation) < 0.5f64.to_radians(), "TCP orientation kept");
+            let jaw = ta.rotation * Vec3::y();
+            assert!(m.jaw_level(&jaw), "jaw axis tilted {:.1}°", jaw.z.asin().to_degrees());
+            // Eq. 2 with θ of the line contact→grasp point and l its length gives
+            // the grasp point's height change exactly.
+            let c = Pt3::from(a.contact);
+            let (pa, pb) = (a.iso() * ga.grasp_point(), b.iso() * gb.grasp_point());
+            assert!((pa - pb).norm() > 0.0);
+            let l = (pa - c).norm();
+            assert!(((pb - c).norm() - l).abs() < 1e-9, "the grasp point keeps its distance to the contact");
+            let (t0, t1) = (((pa.z - c.z) / l).asin(), ((pb.z - c.z) / l).asin());
+            let up = t1 > t0;
+            let d = droop_height_change(l, if up { t0 } else { t0 }, (t1 - t0).abs(), up);
+            assert!((d.abs() - (pb.z - pa.z).abs()).abs() < 1e-9, "Eq. 2/3: {d} vs {}", pb.z - pa.z);
+            // The mechanics at both ends: droops (up) or does not jam (down).
+            for (p, th) in [(pa, t0), (pb, t1)] {
+                let h = Vec3::new(p.x - c.x, p.y - c.y, 0.0).normalize();
+                let cm = (if th == t0 { a.iso() } else { b.iso() }) * com;
+                assert!(m.droop_state((p - c).dot(&h), p.z - c.z, (cm - c).dot(&h), up).is_some());
+            }
+            if !up {
+                assert!(t0.tan() < 1.0 / m.table_friction, "down past the jamming angle");
+            }
+            droops += 1;
+        }
+    }
+    assert!(droops > 50, "{droops} droop edges");
+}
+
+#[test]
+fn lifted_transfers_only_with_grasps_that_hold() {
+    let f = fixture();
+    let object = f.cell.object("stick").unwrap();
+    let m = Mechanics::new(&f.cell, object, f.graph.settings.mechanics);
+    let com = Pt3::from(object.com);
+    let (mut hubs, mut refused) = (0, 0);
+    for g in &f.db.grasps {
+        let lever = (com - g.grasp_point()).norm();
+        let holds = m.weight() * lever * m.settings.hold_safety <= m.firm.torsional_capacity();
+        let hub = f.graph.nodes.iter().any(|n| matches!(n, Node::Lifted { grasp } if *grasp == g.id));
+        if hub {
+            assert!(holds, "grasp {} lifts with a {lever:.3} m lever", g.id);
+            hubs += 1;
+        } else {
+            refused += holds as usize * 0 + 1;
+        }
+    }
+    assert!(hubs > 0 && refused > 0, "{hubs} grasps lift, {refused} do not");
+}
+
+#[test]
+fn slides_keep_the_grasp_and_the_pose_family() {
+    let f = fixture();
+    let s = &f.graph.settings;
+    let mut slides = 0;
+    for (n, node) in f.graph.nodes.iter().enumerate() {
+        let Node::Held { pose, grasp, .. } = *node else { continue };
+        for e in f.graph.out_edges(n as u32).iter().filter(|e| e.primitive == Primitive::Slide) {
+            let Node::Held { pose: p2, grasp: g2, .. } = f.graph.nodes[e.to as usize] else { panic!() };
+            assert_eq!(grasp, g2);
+            let (a, b) = (&f.graph.poses[pose as usize], &f.graph.poses[p2 as usize]);
+            let d = (a.iso().translation.vector - b.iso().translation.vector).norm();
+            let same_family = match (a.kind, b.kind) {
+                (PoseKind::Flat { placement: x }, PoseKind::Flat { placement: y }) => x == y,
+                (PoseKind::Bouquet { base: x, pitch: i }, PoseKind::Bouquet { base: y, pitch: j }) => {
+                    x == y && i.abs_diff(j) <= 1
+                }
+                _ => false,
+            };
+            assert!(same_family, "{:?} -> {:?}", a.kind, b.kind);
+            let neighbours = (a.yaw == b.yaw && d <= 1.5 * s.grid_spacing + 1e-9) || a.point == b.point;
+            assert!(neighbours);
+            slides += 1;
+        }
+    }
+    assert!(slides > 1000);
+}
+
+#[test]
+fn the_graph_round_trips_and_its_digest_follows_the_inputs() {
+    let f = fixture();
+    let dir = std::env::temp_dir().join(format!("repose-graph-{}", std::process::id()));
+    let path = dir.join("stick.graph");
+    f.graph.save(&path).unwrap();
+    let back = Graph::load(&path).unwrap();
+    assert!(back == f.graph, "the loaded graph differs");
+    std::fs::remove_dir_all(&dir).unwrap();
+    let d = |s: &GraphSettings| {
+        repose_planner::graph::build::graph_digest(&f.cell, &f.db.digest, "stick", s).unwrap()
+    };
+    assert_eq!(d(&f.graph.settings), f.graph.digest);
+    assert_ne!(d(&GraphSettings { yaw_steps: 6, ..f.graph.settings }), f.graph.digest);
+}
+
+#[test]
+fn searches_return_connected_plans_and_reroute_around_blocked_edges() {
+    let f = fixture();
+    let world =
+        World::new(&f.cell, &f.robot, &f.collision, "stick", &f.db.grasps, f.graph.settings.home).unwrap();
+    // From a flat connecting pose to a pose tilted 45° at another grid point: both
+    // graph poses with nodes, so the test does not depend on sampling luck.
+    let with_nodes = |pitch: u16| {
+        f.graph.poses.iter().enumerate().filter(move |(i, p)| {
+            matches!(p.kind, PoseKind::Bouquet { pitch: q, .. } if q == pitch)
+                && f.graph.pose_offsets[*i + 1] > f.graph.pose_offsets[*i]
+        })
+    };
+    let (_, s0) = with_nodes(0).next().expect("a flat bouquet pose with nodes");
+    let (_, g0) = with_nodes(3).find(|(_, p)| p.point != s0.point).expect("a tilted pose with nodes");
+    let (start, goal) = (s0.iso(), g0.iso());
+    let query = Query::new(&f.graph, &world, &start, &goal);
+    let plan = query.search(Mode::Combined, &HashSet::new()).expect("solvable");
+    let last = plan.steps.last().unwrap();
+    let got = repose_planner::math::iso_from_wire(&last.object);
+    assert!(
+        (got.translation.vector - goal.translation.vector).norm() < 1e-9
+            && got.rotation.angle_to(&goal.rotation) < 1e-9
+    );
+    // Consecutive graph nodes are joined by an edge of the stated primitive.
+    for w in plan.steps.windows(2) {
+        if let (Some(a), Some(b)) = (w[0].node, w[1].node) {
+            assert!(f.graph.out_edges(a).iter().any(|e| e.to == b && Some(e.primitive) == w[1].primitive));
+        }
+    }
+    // Block every graph edge of the plan: the re-search avoids them (or fails).
+    let blocked: HashSet<(u32, u32)> =
+        plan.steps.windows(2).filter_map(|w| Some((w[0].node?, w[1].node?))).collect();
+    if let Ok(again) = query.search(Mode::Combined, &blocked) {
+        for w in again.steps.windows(2) {
+            if let (Some(a), Some(b)) = (w[0].node, w[1].node) {
+                assert!(!blocked.contains(&(a, b)));
+            }
+        }
+        assert!(again.cost >= plan.cost - 1e-9);
+    }
+    // Regrasp-only cannot end tilted; droop-only never releases.
+    assert!(query.search(Mode::RegraspOnly, &HashSet::new()).is_err());
+    if let Ok(d) = query.search(Mode::DroopOnly, &HashSet::new()) {
+        assert!(d.steps.iter().all(|s| !matches!(s.primitive, Some(Primitive::Release | Primitive::Lift))));
+    }
+}

@@ -34,12 +34,25 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64) -> Vec<Task> {
         let a = rng.random_range(-1.4..1.4f64);
         (r * a.cos(), r * a.sin(), rng.random_range(0.0..std::f64::consts::TAU))
     };
-    (0..n)
-        .map(|i| {
+    let half = repose_planner::graph::poses::half_extents(object);
+    // A task pose must lie on the table and clear of the robot's base (0.12 m
+    // around its axis, sampled along the object's long axis).
+    let valid = |pose: &Iso| {
+        repose_planner::graph::poses::over_table(cell, &half, pose)
+            && (0..=10).all(|k| {
+                let p = pose * repose_planner::math::Pt3::new(-half.x + 0.2 * half.x * k as f64, 0.0, 0.0);
+                p.x.hypot(p.y) > 0.12 + half.y.max(half.z)
+            })
+    };
+    let mut out = Vec::new();
+    let mut i = 0;
+    while out.len() < n {
+        i += 1;
+        {
             let ps = rng.random_range(0..graph.placements.len());
             let (x, y, yaw) = place(&mut rng);
             let start = placement_pose(cell, &graph.placements[ps], x, y, yaw);
-            let tilted_goal = i % 2 == 1 && !graph.bouquet_bases.is_empty();
+            let tilted_goal = out.len() % 2 == 1 && !graph.bouquet_bases.is_empty();
             let (gx, gy, gyaw) = place(&mut rng);
             let (goal, what) = if tilted_goal {
                 let base = graph.bouquet_bases[rng.random_range(0..graph.bouquet_bases.len())];
@@ -54,9 +67,13 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64) -> Vec<Task> {
                 yaw.to_degrees(),
                 gyaw.to_degrees()
             );
-            Task { start, goal, tilted_goal, describe }
-        })
-        .collect()
+            if valid(&start) && valid(&goal) {
+                out.push(Task { start, goal, tilted_goal, describe });
+            }
+        }
+        assert!(i < 1000 * n, "cannot sample valid tasks");
+    }
+    out
 }
 
 pub fn run(objects: &[String], n: usize, seed: u64, examples: bool) -> Result<()> {

@@ -39,6 +39,21 @@ pub struct Scenario {
     pub goal: TablePose,
     #[serde(default)]
     pub obstacles: Vec<ObstacleSection>,
+    /// The structure the paper reports, which the tests hold the plan to.
+    pub expect: Expect,
+}
+
+/// Expected plan structure.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Expect {
+    /// Runs of consecutive droop edges (each run is one in-hand grasp transition).
+    pub droop_runs: usize,
+    /// Release–regrasp pairs (the initial grasp not counted).
+    pub releases: usize,
+    /// The plan slides before its first regrasp or droop.
+    #[serde(default)]
+    pub slide_first: bool,
 }
 
 /// Mode names as written in files.

@@ -1,0 +1,63 @@
+//! The paper's four experiments as named scenarios (`assets/scenarios/`), each
+//! solved with the kind of sequence the paper reports, and physically valid: every
+//! droop edge satisfies the mechanics, every lifted transfer holds.
+
+use std::collections::HashSet;
+
+use repose_planner::graph::build::{World, droop_valid};
+use repose_planner::graph::{Graph, GraphSettings, Node, Primitive, Query, build};
+use repose_planner::grasp::AnnotationSettings;
+use repose_planner::grasp::db::GraspDb;
+use repose_planner::math::Pt3;
+use repose_planner::mechanics::Mechanics;
+use repose_planner::scenario::Scenario;
+use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
+
+fn solve(name: &str) {
+    let scenario = Scenario::load(name).unwrap();
+    let cell = scenario.cell(&Cell::builtin());
+    let robot = RobotModel::from_cell(&cell).unwrap();
+    let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default()).unwrap();
+    let db = GraspDb::build(&cell, &robot, &collision, &scenario.object, &AnnotationSettings::default()).unwrap();
+    let settings = GraphSettings::default();
+    let graph: Graph = build(&cell, &robot, &collision, &db, &settings).unwrap();
+    let world = World::new(&cell, &robot, &collision, &scenario.object, &db.grasps, settings.home).unwrap();
+    let (start, goal) = scenario.poses(&cell, &settings).unwrap();
+    let plan = Query::new(&graph, &world, &start, &goal)
+        .search(scenario.mode.into(), &HashSet::new())
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let e = scenario.expect;
+    assert_eq!(plan.droop_runs(), e.droop_runs, "{name}: {:?}", plan.primitives());
+    assert_eq!(plan.regrasps(), e.releases, "{name}: {:?}", plan.primitives());
+    if e.slide_first {
+        let first = plan.primitives().into_iter().skip(1).find(|p| *p != Primitive::Lift && *p != Primitive::Place);
+        assert_eq!(first, Some(Primitive::Slide), "{name}: {:?}", plan.primitives());
+    }
+    // Physical validity of every step.
+    let object = cell.object(&scenario.object).unwrap();
+    let m = Mechanics::new(&cell, object, settings.mechanics);
+    let com = Pt3::from(object.com);
+    for w in plan.steps.windows(2) {
+        match w[1].primitive {
+            Some(Primitive::Droop) => {
+                let (Some(a), Some(b)) = (w[0].node, w[1].node) else { panic!("droop outside the graph") };
+                let (Node::Held { pose: pa, grasp: ga, .. }, Node::Held { pose: pb, grasp: gb, .. }) = (graph.nodes[a as usize], graph.nodes[b as usize]) else { panic!() };
+                assert!(droop_valid(&graph.poses[pa as usize], &graph.poses[pb as usize], &db.grasps[ga as usize], &db.grasps[gb as usize], &com, &m));
+            }
+            Some(Primitive::Lift) | Some(Primitive::Place) => {
+                let g = &db.grasps[w[0].grasp.or(w[1].grasp).unwrap() as usize];
+                let lever = (com - g.grasp_point()).norm();
+                assert!(m.weight() * lever * m.settings.hold_safety <= m.firm.torsional_capacity(), "{name}: lifted by a grasp that does not hold");
+            }
+            _ => {}
+        }
+    }
+    // The plan ends at the goal.
+    let end = repose_planner::math::iso_from_wire(&plan.steps.last().unwrap().object);
+    assert!((end.translation.vector - goal.translation.vector).norm() < 1e-9);
+}
+
+#[test]
+fn stick_one_transition() {
+    solve("stick-one-transition");
+}

@@ -18,8 +18,9 @@ fn solve(name: &str) {
     let cell = scenario.cell(&Cell::builtin());
     let robot = RobotModel::from_cell(&cell).unwrap();
     let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default()).unwrap();
-    let db = GraspDb::build(&cell, &robot, &collision, &scenario.object, &AnnotationSettings::default()).unwrap();
-    let settings = GraphSettings::default();
+    let db =
+        GraspDb::build(&cell, &robot, &collision, &scenario.object, &AnnotationSettings::default()).unwrap();
+    let settings = GraphSettings::for_object(cell.object(&scenario.object).unwrap());
     let graph: Graph = build(&cell, &robot, &collision, &db, &settings).unwrap();
     let world = World::new(&cell, &robot, &collision, &scenario.object, &db.grasps, settings.home).unwrap();
     let (start, goal) = scenario.poses(&cell, &settings).unwrap();
@@ -30,7 +31,8 @@ fn solve(name: &str) {
     assert_eq!(plan.droop_runs(), e.droop_runs, "{name}: {:?}", plan.primitives());
     assert_eq!(plan.regrasps(), e.releases, "{name}: {:?}", plan.primitives());
     if e.slide_first {
-        let first = plan.primitives().into_iter().skip(1).find(|p| *p != Primitive::Lift && *p != Primitive::Place);
+        let first =
+            plan.primitives().into_iter().skip(1).find(|p| *p != Primitive::Lift && *p != Primitive::Place);
         assert_eq!(first, Some(Primitive::Slide), "{name}: {:?}", plan.primitives());
     }
     // Physical validity of every step.
@@ -41,13 +43,27 @@ fn solve(name: &str) {
         match w[1].primitive {
             Some(Primitive::Droop) => {
                 let (Some(a), Some(b)) = (w[0].node, w[1].node) else { panic!("droop outside the graph") };
-                let (Node::Held { pose: pa, grasp: ga, .. }, Node::Held { pose: pb, grasp: gb, .. }) = (graph.nodes[a as usize], graph.nodes[b as usize]) else { panic!() };
-                assert!(droop_valid(&graph.poses[pa as usize], &graph.poses[pb as usize], &db.grasps[ga as usize], &db.grasps[gb as usize], &com, &m));
+                let (Node::Held { pose: pa, grasp: ga, .. }, Node::Held { pose: pb, grasp: gb, .. }) =
+                    (graph.nodes[a as usize], graph.nodes[b as usize])
+                else {
+                    panic!()
+                };
+                assert!(droop_valid(
+                    &graph.poses[pa as usize],
+                    &graph.poses[pb as usize],
+                    &db.grasps[ga as usize],
+                    &db.grasps[gb as usize],
+                    &com,
+                    &m
+                ));
             }
             Some(Primitive::Lift) | Some(Primitive::Place) => {
                 let g = &db.grasps[w[0].grasp.or(w[1].grasp).unwrap() as usize];
                 let lever = (com - g.grasp_point()).norm();
-                assert!(m.weight() * lever * m.settings.hold_safety <= m.firm.torsional_capacity(), "{name}: lifted by a grasp that does not hold");
+                assert!(
+                    m.weight() * lever * m.settings.hold_safety <= m.firm.torsional_capacity(),
+                    "{name}: lifted by a grasp that does not hold"
+                );
             }
             _ => {}
         }

@@ -57,7 +57,10 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64) -> Vec<Task> {
             let (goal, what) = if tilted_goal {
                 let base = graph.bouquet_bases[rng.random_range(0..graph.bouquet_bases.len())];
                 let pitch = rng.random_range(1..=s.pitch_steps().min(4)) as f64 * s.pitch_step_deg;
-                (bouquet_pose(cell, object, &graph.placements[base], pitch.to_radians(), gx, gy, gyaw).0, format!("tilted {pitch:.0}° on placement {base}"))
+                (
+                    bouquet_pose(cell, object, &graph.placements[base], pitch.to_radians(), gx, gy, gyaw).0,
+                    format!("tilted {pitch:.0}° on placement {base}"),
+                )
             } else {
                 let pg = rng.random_range(0..graph.placements.len());
                 (placement_pose(cell, &graph.placements[pg], gx, gy, gyaw), format!("placement {pg}"))
@@ -78,10 +81,12 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64) -> Vec<Task> {
 
 pub fn run(objects: &[String], n: usize, seed: u64, examples: bool) -> Result<()> {
     let cell = Cell::builtin();
-    let settings = GraphSettings::default();
     println!("| object | tasks | regrasp-only | droop-only | combined | median query (ms) |");
     println!("| --- | --- | --- | --- | --- | --- |");
     for object in objects {
+        let section =
+            cell.object(object).ok_or_else(|| anyhow::anyhow!("no object `{object}` in the cell"))?;
+        let settings = GraphSettings::for_object(section);
         let (db, graph, _) = crate::graph::build_graph(&cell, object, &settings)?;
         let robot = RobotModel::from_cell(&cell)?;
         let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default())?;

@@ -22,6 +22,17 @@ pub fn build_graph(cell: &Cell, object: &str, settings: &GraphSettings) -> Resul
 
 pub fn print_stats(graph: &Graph, grasps: usize, seconds: f64) {
     let s = graph.stats();
+    let bases: Vec<String> = graph
+        .bouquet_bases
+        .iter()
+        .map(|b| format!("{b} (normal {:?})", graph.placements[*b].normal.map(|x| x.round() as i32)))
+        .collect();
+    println!(
+        "{}: {} placements; bouquets pivot from {}",
+        graph.object,
+        graph.placements.len(),
+        bases.join(", ")
+    );
     println!(
         "{}: {} grasps x {} object poses -> {} held nodes + {} hubs, {} edges {:?}; {:.1} MB encoded; built in {:.2} s",
         graph.object,
@@ -38,7 +49,8 @@ pub fn print_stats(graph: &Graph, grasps: usize, seconds: f64) {
 
 pub fn run(cell: Option<&Path>, object: &str, out: &Path) -> Result<()> {
     let cell = crate::grasps::load_cell(cell)?;
-    let (db, graph, seconds) = build_graph(&cell, object, &GraphSettings::default())?;
+    let section = cell.object(object).ok_or_else(|| anyhow::anyhow!("no object `{object}` in the cell"))?;
+    let (db, graph, seconds) = build_graph(&cell, object, &GraphSettings::for_object(section))?;
     print_stats(&graph, db.grasps.len(), seconds);
     let path = out.join("graphs").join(format!("{}.{object}.graph", cell.spec.name));
     graph.save(&path)?;

@@ -40,7 +40,10 @@ pub fn describe(plan: &Plan) -> String {
 pub fn run(name: &str, mode: Option<&str>) -> Result<()> {
     let scenario = Scenario::load(name)?;
     let cell = scenario.cell(&Cell::builtin());
-    let settings = GraphSettings::default();
+    let section = cell
+        .object(&scenario.object)
+        .ok_or_else(|| anyhow::anyhow!("no object `{}` in the cell", scenario.object))?;
+    let settings = GraphSettings::for_object(section);
     let mode = match mode {
         None => scenario.mode.into(),
         Some("regrasp-only") => Mode::RegraspOnly,

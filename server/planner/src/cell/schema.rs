@@ -131,6 +131,11 @@ pub struct ObjectSection {
     pub com: [f64; 3],
     /// Coulomb friction of the object's surface (against the table).
     pub friction: f64,
+    /// Outer radius of the band of table points the graph samples for this
+    /// object, metres (default: the graph settings'). A long board is held near
+    /// its edges, so its poses extend beyond the arm's reach.
+    #[serde(default)]
+    pub graph_reach: Option<f64>,
 }
 
 /// A shape: primitives in their own frame, or a mesh file.

@@ -106,6 +106,15 @@ impl Default for GraphSettings {
 }
 
 impl GraphSettings {
+    /// The defaults, with the object's own sampling band if the cell sets one.
+    pub fn for_object(object: &crate::cell::ObjectSection) -> GraphSettings {
+        let mut s = GraphSettings::default();
+        if let Some(r) = object.graph_reach {
+            s.reach[1] = r;
+        }
+        s
+    }
+
     pub fn pitch_steps(&self) -> usize {
         (self.max_pitch_deg / self.pitch_step_deg).round() as usize
     }

@@ -87,7 +87,9 @@ impl Plan {
     /// Runs of consecutive droop edges: one in-hand grasp transition each.
     pub fn droop_runs(&self) -> usize {
         let p: Vec<Option<Primitive>> = self.steps.iter().map(|s| s.primitive).collect();
-        (0..p.len()).filter(|&i| p[i] == Some(Primitive::Droop) && (i == 0 || p[i - 1] != Some(Primitive::Droop))).count()
+        (0..p.len())
+            .filter(|&i| p[i] == Some(Primitive::Droop) && (i == 0 || p[i - 1] != Some(Primitive::Droop)))
+            .count()
     }
 
     /// Number of release–regrasp pairs.

@@ -77,3 +77,8 @@ fn solve(name: &str) {
 fn stick_one_transition() {
     solve("stick-one-transition");
 }
+
+#[test]
+fn stick_two_transitions() {
+    solve("stick-two-transitions");
+}

@@ -79,9 +79,20 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64) -> Vec<Task> {
     out
 }
 
-pub fn run(objects: &[String], n: usize, seed: u64, examples: bool) -> Result<()> {
+/// A filter for `--find`: plans in `mode` with at least `droop_runs` droop runs
+/// and exactly `releases` regrasps (any if `None`).
+pub struct Find {
+    pub mode: String,
+    pub droop_runs: usize,
+    pub releases: Option<usize>,
+}
+
+pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option<Find>) -> Result<()> {
+    let find = find.as_ref();
     let cell = Cell::builtin();
-    println!("| object | tasks | regrasp-only | droop-only | combined | median query (ms) |");
+    println!(
+        "| object | tasks | regrasp-only | droop-only | combined | median query: connect + search (ms) |"
+    );
     println!("| --- | --- | --- | --- | --- | --- |");
     for object in objects {
         let section =
@@ -93,12 +104,15 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool) -> Result<()
         let world = World::new(&cell, &robot, &collision, object, &db.grasps, settings.home)?;
         let mut solved: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
         let mut times = Vec::new();
+        let mut connect = Vec::new();
+        let mut searches = Vec::new();
         let mut patterns: BTreeMap<String, String> = BTreeMap::new();
         let mut failures: BTreeMap<String, usize> = BTreeMap::new();
         let list = tasks(&cell, &graph, n, seed);
         for t in &list {
             let q0 = Instant::now();
             let query = Query::new(&graph, &world, &t.start, &t.goal);
+            connect.push(q0.elapsed().as_secs_f64() * 1e3);
             for (name, mode) in [
                 ("regrasp-only", Mode::RegraspOnly),
                 ("droop-only", Mode::DroopOnly),
@@ -107,7 +121,8 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool) -> Result<()
                 let q = Instant::now();
                 let r = query.search(mode, &HashSet::new());
                 if mode == Mode::Combined {
-                    times.push((q0.elapsed() + q.elapsed() - q.elapsed()).as_secs_f64() * 1e3);
+                    searches.push(q.elapsed().as_secs_f64() * 1e3);
+                    times.push(q0.elapsed().as_secs_f64() * 1e3);
                 }
                 if r.is_err() && mode == Mode::Combined && std::env::var_os("REPOSE_DEBUG").is_some() {
                     let (a, b) = query.terminal_grasps();
@@ -148,7 +163,9 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool) -> Result<()
                 }
             }
         }
-        times.sort_by(f64::total_cmp);
+        for v in [&mut times, &mut connect, &mut searches] {
+            v.sort_by(f64::total_cmp);
+        }
         let cellf = |name: &str| {
             let [flat, tilted] = solved[name];
             format!(
@@ -159,12 +176,35 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool) -> Result<()
             )
         };
         println!(
-            "| {object} | {n} | {} | {} | {} | {:.1} |",
+            "| {object} | {n} | {} | {} | {} | {:.1} + {:.1} |",
             cellf("regrasp-only"),
             cellf("droop-only"),
             cellf("combined"),
-            times[times.len() / 2]
+            connect[connect.len() / 2],
+            searches[searches.len() / 2]
         );
+        if let Some(find) = find {
+            // Tasks whose plan in `mode` matches: Droop count, Release count.
+            let mut found = 0;
+            for t in &list {
+                let query = Query::new(&graph, &world, &t.start, &t.goal);
+                let mode = match find.mode.as_str() {
+                    "droop-only" => Mode::DroopOnly,
+                    "regrasp-only" => Mode::RegraspOnly,
+                    _ => Mode::Combined,
+                };
+                if let Ok(plan) = query.search(mode, &HashSet::new())
+                    && plan.droop_runs() >= find.droop_runs
+                    && (find.releases.is_none() || Some(plan.regrasps()) == find.releases)
+                {
+                    println!("    match {:?}: {}", plan.primitives(), t.describe);
+                    found += 1;
+                    if found >= 5 {
+                        break;
+                    }
+                }
+            }
+        }
         if examples {
             for (f, k) in &failures {
                 println!("    failed {k}×: {f}");

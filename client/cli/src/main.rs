@@ -75,6 +75,14 @@ enum Command {
         /// Also print one task per distinct primitive sequence.
         #[arg(long)]
         examples: bool,
+        /// Print tasks whose plan in this mode has at least `--droop-runs` droop runs
+        /// (and `--releases` regrasps): how the scenarios were chosen.
+        #[arg(long)]
+        find: Option<String>,
+        #[arg(long, default_value_t = 1)]
+        droop_runs: usize,
+        #[arg(long)]
+        releases: Option<usize>,
     },
     /// Time IK, FK and collision checks on this machine (medians; build with --release).
     Bench,
@@ -121,8 +129,14 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Demo { cell, object, out } => demo::run(cell.as_deref(), &object, &out),
         Command::Bench => bench::run(),
-        Command::Capability { objects, tasks, seed, examples } => {
-            capability::run(&objects, tasks, seed, examples)
+        Command::Capability { objects, tasks, seed, examples, find, droop_runs, releases } => {
+            capability::run(
+                &objects,
+                tasks,
+                seed,
+                examples,
+                find.map(|mode| capability::Find { mode, droop_runs, releases }),
+            )
         }
         Command::Plan { scenario, mode } => plan::run(&scenario, mode.as_deref()),
         Command::Graph { cell, object, out } => graph::run(cell.as_deref(), &object, &out),

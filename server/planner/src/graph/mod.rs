@@ -85,7 +85,7 @@ impl Default for GraphSettings {
             grid_spacing: 0.1,
             reach: [0.2, 0.45],
             min_forward: 0.0,
-            yaw_steps: 8,
+            yaw_steps: 12,
             pitch_step_deg: 15.0,
             max_pitch_deg: 75.0,
             roll_step_deg: 30.0,

@@ -24,9 +24,9 @@ fn solve(name: &str) {
     let graph: Graph = build(&cell, &robot, &collision, &db, &settings).unwrap();
     let world = World::new(&cell, &robot, &collision, &scenario.object, &db.grasps, settings.home).unwrap();
     let (start, goal) = scenario.poses(&cell, &settings).unwrap();
-    let plan = Query::new(&graph, &world, &start, &goal)
-        .search(scenario.mode.into(), &HashSet::new())
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let query = Query::new(&graph, &world, &start, &goal);
+    let query = if scenario.lift { query } else { query.without_lifts() };
+    let plan = query.search(scenario.mode.into(), &HashSet::new()).unwrap_or_else(|e| panic!("{name}: {e}"));
     let e = scenario.expect;
     assert_eq!(plan.droop_runs(), e.droop_runs, "{name}: {:?}", plan.primitives());
     assert_eq!(plan.regrasps(), e.releases, "{name}: {:?}", plan.primitives());

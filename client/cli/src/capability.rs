@@ -83,6 +83,7 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64) -> Vec<Task> {
 /// and exactly `releases` regrasps (any if `None`).
 pub struct Find {
     pub mode: String,
+    pub no_lift: bool,
     pub droop_runs: usize,
     pub releases: Option<usize>,
 }
@@ -188,6 +189,7 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option
             let mut found = 0;
             for t in &list {
                 let query = Query::new(&graph, &world, &t.start, &t.goal);
+                let query = if find.no_lift { query.without_lifts() } else { query };
                 let mode = match find.mode.as_str() {
                     "droop-only" => Mode::DroopOnly,
                     "regrasp-only" => Mode::RegraspOnly,
@@ -195,7 +197,9 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option
                 };
                 if let Ok(plan) = query.search(mode, &HashSet::new())
                     && plan.droop_runs() >= find.droop_runs
-                    && (find.releases.is_none() || Some(plan.regrasps()) == find.releases)
+                    && find
+                        .releases
+                        .is_none_or(|r| if r == 0 { plan.regrasps() == 0 } else { plan.regrasps() >= r })
                 {
                     println!("    match {:?}: {}", plan.primitives(), t.describe);
                     found += 1;

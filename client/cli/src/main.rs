@@ -83,6 +83,9 @@ enum Command {
         droop_runs: usize,
         #[arg(long)]
         releases: Option<usize>,
+        /// With `--find`: forbid lifted transfers.
+        #[arg(long)]
+        no_lift: bool,
     },
     /// Time IK, FK and collision checks on this machine (medians; build with --release).
     Bench,
@@ -129,13 +132,13 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Demo { cell, object, out } => demo::run(cell.as_deref(), &object, &out),
         Command::Bench => bench::run(),
-        Command::Capability { objects, tasks, seed, examples, find, droop_runs, releases } => {
+        Command::Capability { objects, tasks, seed, examples, find, droop_runs, releases, no_lift } => {
             capability::run(
                 &objects,
                 tasks,
                 seed,
                 examples,
-                find.map(|mode| capability::Find { mode, droop_runs, releases }),
+                find.map(|mode| capability::Find { mode, no_lift, droop_runs, releases }),
             )
         }
         Command::Plan { scenario, mode } => plan::run(&scenario, mode.as_deref()),

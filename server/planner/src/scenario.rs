@@ -39,8 +39,16 @@ pub struct Scenario {
     pub goal: TablePose,
     #[serde(default)]
     pub obstacles: Vec<ObstacleSection>,
+    /// Whether lifted transfers are allowed (default yes). `false` states the
+    /// paper's premise that the arm cannot fully lift the object.
+    #[serde(default = "yes")]
+    pub lift: bool,
     /// The structure the paper reports, which the tests hold the plan to.
     pub expect: Expect,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Expected plan structure.

@@ -98,7 +98,7 @@ impl Default for GraphSettings {
                 pivot: 2.5,
                 droop: 1.5,
                 regrasp: 12.0,
-                transfer: 4.0,
+                transfer: 10.0,
             },
             home: [0.0, -1.9, 1.9, -1.57, -1.57, 0.0],
         }

@@ -185,6 +185,7 @@ pub struct Query<'g> {
     near_start: Vec<(u32, f64)>,
     near_goal: Vec<(u32, f64)>,
     goal_stable: bool,
+    allow_lift: bool,
 }
 
 impl<'g> Query<'g> {
@@ -198,7 +199,15 @@ impl<'g> Query<'g> {
             near_start: near_poses(graph, start),
             near_goal: near_poses(graph, goal),
             goal_stable: is_stable_pose(graph, goal, world.collision.table_top),
+            allow_lift: true,
         }
+    }
+
+    /// Forbid lifted transfers: the object stays on the table throughout (the
+    /// paper's premise for objects the arm "cannot fully lift").
+    pub fn without_lifts(mut self) -> Self {
+        self.allow_lift = false;
+        self
     }
 
     /// The grasps reachable at the start and at the goal.
@@ -278,7 +287,9 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
             out.push((node, slide(d), Primitive::Slide));
         }
         if mode != Mode::DroopOnly {
-            if let Some(&hub) = lifted_hub.get(&t.grasp) {
+            if let Some(&hub) = lifted_hub.get(&t.grasp)
+                && query.allow_lift
+            {
                 out.push((hub, c.transfer / 2.0, Primitive::Lift));
             }
             // Release again at the start and take another grasp.

@@ -125,31 +125,6 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option
                     searches.push(q.elapsed().as_secs_f64() * 1e3);
                     times.push(q0.elapsed().as_secs_f64() * 1e3);
                 }
-                if r.is_err() && mode == Mode::Combined && std::env::var_os("REPOSE_DEBUG").is_some() {
-                    let (a, b) = query.terminal_grasps();
-                    let lifted: HashSet<u32> = graph
-                        .nodes
-                        .iter()
-                        .filter_map(|n| {
-                            if let repose_planner::graph::Node::Lifted { grasp } = n {
-                                Some(*grasp)
-                            } else {
-                                None
-                            }
-                        })
-                        .collect();
-                    let ha: HashSet<u32> = a.iter().copied().filter(|g| lifted.contains(g)).collect();
-                    let hb: HashSet<u32> = b.iter().copied().filter(|g| lifted.contains(g)).collect();
-                    eprintln!(
-                        "{}: start {} ({} hold), goal {} ({} hold), common holding {}",
-                        t.describe,
-                        a.len(),
-                        ha.len(),
-                        b.len(),
-                        hb.len(),
-                        ha.intersection(&hb).count()
-                    );
-                }
                 if let Err(e) = &r {
                     *failures.entry(format!("{name}: {e}")).or_default() += 1;
                 }
@@ -219,7 +194,7 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option
         }
     }
     println!(
-        "(`repose capability --tasks {n} --seed {seed}`; query time = connect start and goal + combined search)"
+        "(`repose capability --tasks {n} --seed {seed}`; connect = reachable grasps at start and goal, search = combined-mode Dijkstra)"
     );
     Ok(())
 }

@@ -6,7 +6,7 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use super::poses::{ObjectPose, PoseKind, half_length, object_poses};
+use super::poses::{ObjectPose, PoseKind, object_poses};
 use super::{Edge, Graph, GraphSettings, Node, Primitive};
 use crate::cell::Cell;
 use crate::collision::{CollisionModel, Geometry, Held, ObjectGeometry, Scratch};
@@ -410,9 +410,4 @@ pub fn droop_valid(a: &ObjectPose, b: &ObjectPose, ga: &Grasp, gb: &Grasp, com: 
         let Some(h) = horizontal.try_normalize(1e-9) else { return false };
         m.droop_state((gp - contact).dot(&h), gp.z - contact.z, (cp - contact).dot(&h), up).is_some()
     })
-}
-
-/// Half the object's long extent (re-exported for queries).
-pub fn object_half_length(cell: &Cell, object: &str) -> f64 {
-    cell.object(object).map(half_length).unwrap_or(0.0)
 }

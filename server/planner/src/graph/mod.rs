@@ -54,7 +54,7 @@ pub struct GraphSettings {
     pub include_flat: bool,
     /// Bouquet grasps hold the far end: at least this far beyond the COM, metres.
     pub droop_min_lever: f64,
-    /// Jaw width margin added when checking a held configuration, metres.
+    /// The mechanical model's settings (hold safety, droop grip, jaw tilt, jam margin).
     pub mechanics: MechanicsSettings,
     pub costs: Costs,
     /// IK seed when choosing a node's branch.

@@ -364,18 +364,6 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
             }
         }
     }
-    if reached.is_none() && std::env::var_os("REPOSE_DEBUG").is_some() {
-        let settled = |f: &dyn Fn(&Node) -> bool| {
-            (0..n as usize).filter(|&i| dist[i].is_finite() && f(&graph.nodes[i])).count()
-        };
-        eprintln!(
-            "  no path: reached {} held, {} released hubs, {} lifted hubs; into_goal from {} nodes",
-            settled(&|x| matches!(x, Node::Held { .. })),
-            settled(&|x| matches!(x, Node::Released { .. })),
-            settled(&|x| matches!(x, Node::Lifted { .. })),
-            into_goal.len()
-        );
-    }
     let end = reached.ok_or(SearchError::NoPath(mode))?;
 
     // Unwind.

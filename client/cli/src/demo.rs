@@ -163,5 +163,32 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
         repose_planner::codec::write_atomic(&path, serde_json::to_string_pretty(&placements)?.as_bytes())?;
         println!("{}: {} stable placements; wrote {}", o.name, placements.len(), path.display());
     }
+
+    // The task level: the stick's regrasp + drooping graph and the first scenario.
+    if cell_path.is_none() {
+        let scenario = repose_planner::scenario::Scenario::load("stick-one-transition")?;
+        let section = cell.object(&scenario.object).context("scenario object")?;
+        let settings = repose_planner::graph::GraphSettings::for_object(section);
+        let (db, graph, seconds) = crate::graph::build_graph(&cell, &scenario.object, &settings)?;
+        crate::graph::print_stats(&graph, db.grasps.len(), seconds);
+        let path = out.join("graphs").join(format!("{}.{}.graph", cell.spec.name, scenario.object));
+        graph.save(&path)?;
+        let world = repose_planner::graph::build::World::new(
+            &cell,
+            &robot,
+            &collision,
+            &scenario.object,
+            &db.grasps,
+            settings.home,
+        )?;
+        let (start, goal) = scenario.poses(&cell, &settings)?;
+        let plan = repose_planner::graph::Query::new(&graph, &world, &start, &goal)
+            .search(scenario.mode.into(), &std::collections::HashSet::new())
+            .with_context(|| format!("scenario {}", scenario.name))?;
+        println!("{}: {}", scenario.name, crate::plan::describe(&plan));
+        let path = out.join("plans").join(format!("{}.json", scenario.name));
+        repose_planner::codec::write_atomic(&path, serde_json::to_string_pretty(&plan)?.as_bytes())?;
+        println!("wrote {}", path.display());
+    }
     Ok(())
 }

@@ -238,3 +238,34 @@ fn searches_return_connected_plans_and_reroute_around_blocked_edges() {
         assert!(d.steps.iter().all(|s| !matches!(s.primitive, Some(Primitive::Release | Primitive::Lift))));
     }
 }
+
+#[test]
+fn roll_symmetry_accepts_the_goal_turned_about_the_stick_axis() {
+    let f = fixture();
+    let world =
+        World::new(&f.cell, &f.robot, &f.collision, "stick", &f.db.grasps, f.graph.settings.home).unwrap();
+    let step = f.graph.settings.roll_step_deg.to_radians();
+    // Any tilted graph pose with nodes as the goal, and a flat one as the start.
+    let with_nodes = |flat: bool| {
+        f.graph
+            .poses
+            .iter()
+            .enumerate()
+            .find(|(i, p)| p.is_flat() == flat && f.graph.pose_offsets[*i + 1] > f.graph.pose_offsets[*i])
+            .unwrap()
+            .1
+    };
+    let (start, goal) = (with_nodes(true).iso(), with_nodes(false).iso());
+    let plan = Query::new(&f.graph, &world, &start, &goal)
+        .with_roll_symmetry(&world, step)
+        .search(Mode::Combined, &HashSet::new())
+        .expect("solvable up to the roll");
+    let end = repose_planner::math::iso_from_wire(&plan.steps.last().unwrap().object);
+    // The end is the goal turned about its own x axis by a whole number of steps.
+    let rel = goal.inverse() * end;
+    assert!(rel.translation.vector.norm() < 1e-9);
+    let (axis, angle) = rel.rotation.axis_angle().map_or((Vec3::x(), 0.0), |(a, t)| (a.into_inner(), t));
+    assert!(angle < 1e-9 || axis.cross(&Vec3::x()).norm() < 1e-9, "turned about {axis:?}");
+    let k = angle / step;
+    assert!((k - k.round()).abs() < 1e-6, "by {:.2} steps", k);
+}

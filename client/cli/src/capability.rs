@@ -104,6 +104,12 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option
         let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default())?;
         let world = World::new(&cell, &robot, &collision, object, &db.grasps, settings.home)?;
         let mut solved: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
+        // An axisymmetric object (a cylinder with its COM on the axis) is in the same
+        // state at any roll: report also with goals accepted up to the roll.
+        let symmetric = matches!(section.shape, repose_planner::cell::ShapeSpec::Cylinder { .. })
+            && section.com[1] == 0.0
+            && section.com[2] == 0.0;
+        let mut solved_sym: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
         let mut times = Vec::new();
         let mut connect = Vec::new();
         let mut searches = Vec::new();
@@ -128,6 +134,12 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option
                 if let Err(e) = &r {
                     *failures.entry(format!("{name}: {e}")).or_default() += 1;
                 }
+                if symmetric {
+                    let sym = Query::new(&graph, &world, &t.start, &t.goal)
+                        .with_roll_symmetry(&world, graph.settings.roll_step_deg.to_radians());
+                    let ok = sym.search(mode, &HashSet::new()).is_ok();
+                    solved_sym.entry(name).or_default()[t.tilted_goal as usize] += ok as usize;
+                }
                 let e = solved.entry(name).or_default();
                 e[t.tilted_goal as usize] += r.is_ok() as usize;
                 if let Ok(plan) = r
@@ -142,7 +154,7 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option
         for v in [&mut times, &mut connect, &mut searches] {
             v.sort_by(f64::total_cmp);
         }
-        let cellf = |name: &str| {
+        let cellf_of = |solved: &BTreeMap<&str, [usize; 2]>, name: &str| {
             let [flat, tilted] = solved[name];
             format!(
                 "{:.0} % ({flat}/{} stable, {tilted}/{} tilted)",
@@ -153,12 +165,20 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option
         };
         println!(
             "| {object} | {n} | {} | {} | {} | {:.1} + {:.1} |",
-            cellf("regrasp-only"),
-            cellf("droop-only"),
-            cellf("combined"),
+            cellf_of(&solved, "regrasp-only"),
+            cellf_of(&solved, "droop-only"),
+            cellf_of(&solved, "combined"),
             connect[connect.len() / 2],
             searches[searches.len() / 2]
         );
+        if symmetric {
+            println!(
+                "| {object}, goal up to its roll | {n} | {} | {} | {} | |",
+                cellf_of(&solved_sym, "regrasp-only"),
+                cellf_of(&solved_sym, "droop-only"),
+                cellf_of(&solved_sym, "combined"),
+            );
+        }
         if let Some(find) = find {
             // Tasks whose plan in `mode` matches: Droop count, Release count.
             let mut found = 0;

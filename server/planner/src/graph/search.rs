@@ -119,6 +119,8 @@ impl PartialOrd for Item {
 struct Terminal {
     grasp: u32,
     joints: Joints,
+    /// Which goal variant (always 0 for starts).
+    variant: u16,
 }
 
 fn node_allowed(graph: &Graph, n: u32, mode: Mode) -> bool {
@@ -161,13 +163,13 @@ fn near_poses(graph: &Graph, pose: &Iso) -> Vec<(u32, f64)> {
         .collect()
 }
 
-fn terminals(world: &World, pose: &Iso) -> Vec<Terminal> {
+fn terminals(world: &World, pose: &Iso, variant: u16) -> Vec<Terminal> {
     use rayon::prelude::*;
     world
         .grasps
         .par_iter()
         .map_init(Scratch::default, |scratch, g| {
-            world.solve(pose, g, scratch).map(|joints| Terminal { grasp: g.id, joints })
+            world.solve(pose, g, scratch).map(|joints| Terminal { grasp: g.id, joints, variant })
         })
         .flatten()
         .collect()
@@ -183,7 +185,9 @@ pub struct Query<'g> {
     starts: Vec<Terminal>,
     goals: Vec<Terminal>,
     near_start: Vec<(u32, f64)>,
-    near_goal: Vec<(u32, f64)>,
+    /// Goal poses accepted: the goal, and with roll symmetry its rolls.
+    goal_variants: Vec<Iso>,
+    near_goal: Vec<Vec<(u32, f64)>>,
     goal_stable: bool,
     allow_lift: bool,
 }
@@ -194,13 +198,29 @@ impl<'g> Query<'g> {
             graph,
             start: *start,
             goal: *goal,
-            starts: terminals(world, start),
-            goals: terminals(world, goal),
+            starts: terminals(world, start, 0),
+            goals: terminals(world, goal, 0),
             near_start: near_poses(graph, start),
-            near_goal: near_poses(graph, goal),
+            goal_variants: vec![*goal],
+            near_goal: vec![near_poses(graph, goal)],
             goal_stable: is_stable_pose(graph, goal, world.collision.table_top),
             allow_lift: true,
         }
+    }
+
+    /// Accept the goal turned about the object's long axis (local x) by any whole
+    /// multiple of `step` (radians): for an axisymmetric object (a cylinder with its
+    /// COM on the axis) those poses are the same physical state. Opt-in: a plan
+    /// then ends at one of them, not necessarily at the goal's frame.
+    pub fn with_roll_symmetry(mut self, world: &World, step: f64) -> Self {
+        let n = (std::f64::consts::TAU / step).round() as usize;
+        for k in 1..n {
+            let rolled = self.goal * Iso::rotation(Vec3::x() * (k as f64 * step));
+            self.goals.extend(terminals(world, &rolled, k as u16));
+            self.near_goal.push(near_poses(self.graph, &rolled));
+            self.goal_variants.push(rolled);
+        }
+        self
     }
 
     /// Forbid lifted transfers: the object stays on the table throughout (the
@@ -250,7 +270,7 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
     if mode == Mode::RegraspOnly && !query.goal_stable {
         return Err(SearchError::NoPath(mode));
     }
-    let (start, goal) = (&query.start, &query.goal);
+    let start = &query.start;
     let c = &graph.settings.costs;
     let (starts, goals) = (&query.starts, &query.goals);
     if starts.is_empty() {
@@ -297,6 +317,7 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
         }
         // Straight to a goal terminal with the same grasp (a short slide).
         for (j, gt) in goals.iter().enumerate() {
+            let goal = &query.goal_variants[gt.variant as usize];
             let d = (start.translation.vector - goal.translation.vector).norm();
             if gt.grasp == t.grasp
                 && d <= 1.5 * graph.settings.grid_spacing
@@ -309,7 +330,7 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
     let mut into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
     for (j, t) in goals.iter().enumerate() {
         let v = g0 + j as u32;
-        for (node, d) in grasp_nodes(t.grasp, near_goal) {
+        for (node, d) in grasp_nodes(t.grasp, &near_goal[t.variant as usize]) {
             into_goal.entry(node).or_default().push((v, slide(d), Primitive::Slide));
         }
         if mode != Mode::DroopOnly
@@ -393,7 +414,7 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
                 (*start, Some(t.grasp), Some(t.joints), None)
             } else {
                 let t = &goals[(v - g0) as usize];
-                (*goal, Some(t.grasp), Some(t.joints), None)
+                (query.goal_variants[t.variant as usize], Some(t.grasp), Some(t.joints), None)
             };
             PlanStep { primitive, object: iso_to_wire(&object), grasp, joints, node }
         })

@@ -185,7 +185,11 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option
             for t in &list {
                 let query = Query::new(&graph, &world, &t.start, &t.goal);
                 let query = if find.no_lift { query.without_lifts() } else { query };
-                let query = if symmetric { query.with_roll_symmetry(&world, graph.settings.roll_step_deg.to_radians()) } else { query };
+                let query = if symmetric {
+                    query.with_roll_symmetry(&world, graph.settings.roll_step_deg.to_radians())
+                } else {
+                    query
+                };
                 let mode = match find.mode.as_str() {
                     "droop-only" => Mode::DroopOnly,
                     "regrasp-only" => Mode::RegraspOnly,

@@ -13,7 +13,7 @@ mod plan;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 
 #[derive(Parser)]
 #[command(
@@ -26,20 +26,28 @@ struct Cli {
     command: Command,
 }
 
+/// Which cell, which object, where outputs go.
+#[derive(Args)]
+struct Target {
+    /// Cell file (default: the built-in UR3 + 2F-85 cell).
+    #[arg(long)]
+    cell: Option<PathBuf>,
+    /// Object of the cell.
+    #[arg(long, default_value = "stick")]
+    object: String,
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Load a cell, solve IK for grasps on an object and report collision status;
-    /// writes a JSON report under `--out`.
+    /// The main job: IK and collision status of top grasps on an object, grasp
+    /// databases and placements of every object, the stick's graph and the first
+    /// paper scenario; everything written under `--out`.
     Demo {
-        /// Cell file (default: the built-in UR3 + 2F-85 cell).
-        #[arg(long)]
-        cell: Option<PathBuf>,
-        /// Object of the cell to grasp.
-        #[arg(long, default_value = "stick")]
-        object: String,
-        /// Output directory.
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
+        #[command(flatten)]
+        target: Target,
     },
     /// Build or inspect grasp databases.
     Grasps {
@@ -48,12 +56,8 @@ enum Command {
     },
     /// Build the regrasp + drooping graph of an object and write `OUT/graphs/<cell>.<object>.graph`.
     Graph {
-        #[arg(long)]
-        cell: Option<PathBuf>,
-        #[arg(long, default_value = "stick")]
-        object: String,
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
+        #[command(flatten)]
+        target: Target,
     },
     /// Plan a named scenario (`assets/scenarios/NAME.toml`) or a scenario file.
     Plan {
@@ -107,12 +111,8 @@ enum Command {
 enum GraspsCommand {
     /// Annotate antipodal grasps on an object and write `OUT/grasps/<cell>.<object>.grasps`.
     Build {
-        #[arg(long)]
-        cell: Option<PathBuf>,
-        #[arg(long, default_value = "stick")]
-        object: String,
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
+        #[command(flatten)]
+        target: Target,
         /// Sampler seed.
         #[arg(long, default_value_t = repose_planner::grasp::AnnotationSettings::default().seed)]
         seed: u64,
@@ -130,7 +130,7 @@ enum GraspsCommand {
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Demo { cell, object, out } => demo::run(cell.as_deref(), &object, &out),
+        Command::Demo { target: Target { cell, object, out } } => demo::run(cell.as_deref(), &object, &out),
         Command::Bench => bench::run(),
         Command::Capability { objects, tasks, seed, examples, find, droop_runs, releases, no_lift } => {
             capability::run(
@@ -142,8 +142,10 @@ fn main() -> std::process::ExitCode {
             )
         }
         Command::Plan { scenario, mode } => plan::run(&scenario, mode.as_deref()),
-        Command::Graph { cell, object, out } => graph::run(cell.as_deref(), &object, &out),
-        Command::Grasps { command: GraspsCommand::Build { cell, object, out, seed, samples, step } } => {
+        Command::Graph { target: Target { cell, object, out } } => graph::run(cell.as_deref(), &object, &out),
+        Command::Grasps {
+            command: GraspsCommand::Build { target: Target { cell, object, out }, seed, samples, step },
+        } => {
             let settings = repose_planner::grasp::AnnotationSettings {
                 seed,
                 contact_samples: samples,

@@ -82,3 +82,8 @@ fn stick_one_transition() {
 fn stick_two_transitions() {
     solve("stick-two-transitions");
 }
+
+#[test]
+fn duckboard_slide_regrasp_droop() {
+    solve("duckboard-slide-regrasp-droop");
+}

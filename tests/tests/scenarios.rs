@@ -87,3 +87,19 @@ fn stick_two_transitions() {
 fn duckboard_slide_regrasp_droop() {
     solve("duckboard-slide-regrasp-droop");
 }
+
+#[test]
+fn every_scenario_file_is_built_in() {
+    let dir = repose_planner::scenario::scenario_dir();
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok()?.path().file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .collect();
+    files.sort();
+    let mut builtin: Vec<String> = repose_planner::scenario::BUILTIN.iter().map(|(n, _)| n.to_string()).collect();
+    builtin.sort();
+    assert_eq!(files, builtin);
+    for (name, _) in repose_planner::scenario::BUILTIN {
+        assert_eq!(Scenario::load(name).unwrap().name, name);
+    }
+}

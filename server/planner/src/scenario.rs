@@ -92,21 +92,40 @@ pub enum ScenarioError {
     Invalid { file: PathBuf, field: String, message: String },
 }
 
-/// The directory of the built-in scenarios.
+/// The built-in scenarios, embedded so a bare name works from any directory.
+pub const BUILTIN: [(&str, &str); 3] = [
+    ("stick-one-transition", include_str!("../../../assets/scenarios/stick-one-transition.toml")),
+    ("stick-two-transitions", include_str!("../../../assets/scenarios/stick-two-transitions.toml")),
+    (
+        "duckboard-slide-regrasp-droop",
+        include_str!("../../../assets/scenarios/duckboard-slide-regrasp-droop.toml"),
+    ),
+];
+
+/// The directory of the built-in scenarios in the source tree.
 pub fn scenario_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenarios")
 }
 
 impl Scenario {
-    /// Loads a scenario file, or `assets/scenarios/<name>.toml` for a bare name.
+    /// Loads a scenario file (a path ending in `.toml`), or a built-in scenario by name.
     pub fn load(name_or_path: &str) -> Result<Scenario, ScenarioError> {
-        let path = if name_or_path.ends_with(".toml") {
-            PathBuf::from(name_or_path)
+        let (path, text) = if name_or_path.ends_with(".toml") {
+            let path = PathBuf::from(name_or_path);
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| ScenarioError::Read { file: path.clone(), message: e.to_string() })?;
+            (path, text)
         } else {
-            scenario_dir().join(format!("{name_or_path}.toml"))
+            let path = scenario_dir().join(format!("{name_or_path}.toml"));
+            let Some((_, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) else {
+                let have: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
+                return Err(ScenarioError::Read {
+                    file: path,
+                    message: format!("no built-in scenario `{name_or_path}` (have: {})", have.join(", ")),
+                });
+            };
+            (path, text.to_string())
         };
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| ScenarioError::Read { file: path.clone(), message: e.to_string() })?;
         toml::from_str(&text).map_err(|e| ScenarioError::Read { file: path, message: e.to_string() })
     }
 

@@ -164,9 +164,14 @@ fn slides_keep_the_grasp_and_the_pose_family() {
                 (PoseKind::Bouquet { base: x, pitch: i }, PoseKind::Bouquet { base: y, pitch: j }) => {
                     x == y && i.abs_diff(j) <= 1
                 }
+                // Connecting poses: a bouquet's flat member and its placement's grid poses.
+                (PoseKind::Flat { placement: x }, PoseKind::Bouquet { base: y, pitch: 0 })
+                | (PoseKind::Bouquet { base: y, pitch: 0 }, PoseKind::Flat { placement: x }) => {
+                    x as usize == y as usize && a.yaw == b.yaw
+                }
                 _ => false,
             };
-            assert!(same_family, "{:?} -> {:?}", a.kind, b.kind);
+            assert!(same_family, "{:?} yaw {} -> {:?} yaw {}", a.kind, a.yaw, b.kind, b.yaw);
             let neighbours = (a.yaw == b.yaw && d <= 1.5 * s.grid_spacing + 1e-9) || a.point == b.point;
             assert!(neighbours);
             slides += 1;

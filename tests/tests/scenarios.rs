@@ -96,7 +96,8 @@ fn every_scenario_file_is_built_in() {
         .filter_map(|e| e.ok()?.path().file_stem().map(|s| s.to_string_lossy().into_owned()))
         .collect();
     files.sort();
-    let mut builtin: Vec<String> = repose_planner::scenario::BUILTIN.iter().map(|(n, _)| n.to_string()).collect();
+    let mut builtin: Vec<String> =
+        repose_planner::scenario::BUILTIN.iter().map(|(n, _)| n.to_string()).collect();
     builtin.sort();
     assert_eq!(files, builtin);
     for (name, _) in repose_planner::scenario::BUILTIN {

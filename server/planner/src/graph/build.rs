@@ -229,6 +229,22 @@ pub fn build(
             nodes_of_grasp[*grasp as usize].push(n as u32);
         }
     }
+    // Bridges between each bouquet's flat member and the flat grid poses of the
+    // same placement and yaw whose COM lies within 1.5 spacings (both directions).
+    let mut bridges: HashMap<u32, Vec<u32>> = HashMap::new();
+    for (i, a) in poses.iter().enumerate() {
+        let PoseKind::Bouquet { base, pitch: 0 } = a.kind else { continue };
+        let ca = a.iso().translation.vector;
+        for (j, b) in poses.iter().enumerate() {
+            if b.kind == (PoseKind::Flat { placement: base }) && b.yaw == a.yaw {
+                let d = (b.iso().translation.vector - ca).norm();
+                if d <= 1.5 * s.grid_spacing {
+                    bridges.entry(i as u32).or_default().push(j as u32);
+                    bridges.entry(j as u32).or_default().push(i as u32);
+                }
+            }
+        }
+    }
     let c = &s.costs;
     let adjacency: Vec<Vec<Edge>> = (0..nodes.len())
         .into_par_iter()
@@ -246,6 +262,9 @@ pub fn build(
                             neighbours.extend(by_key.get(&(p.kind, p.point, (p.yaw + dy) % yaws)).copied());
                         }
                     }
+                    // Connecting poses: a bouquet's flat member and the grid poses of
+                    // its placement are one family, joined by slides.
+                    neighbours.extend(bridges.get(&pose).into_iter().flatten().copied());
                     for q in neighbours {
                         if let Some(&to) = index.get(&(q, grasp)) {
                             let d = (p.iso().translation.vector - poses[q as usize].iso().translation.vector)

@@ -274,3 +274,66 @@ fn roll_symmetry_accepts_the_goal_turned_about_the_stick_axis() {
     let k = angle / step;
     assert!((k - k.round()).abs() < 1e-6, "by {:.2} steps", k);
 }
+
+#[test]
+fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
+    let f = fixture();
+    let world =
+        World::new(&f.cell, &f.robot, &f.collision, "stick", &f.db.grasps, f.graph.settings.home).unwrap();
+    // The heuristic's rate bounds every edge that moves the object frame.
+    let index = f.graph.search_index();
+    let mut tight = f64::INFINITY;
+    for n in 0..f.graph.nodes.len() as u32 {
+        let a = index.positions[n as usize];
+        for e in f.graph.out_edges(n) {
+            let b = index.positions[e.to as usize];
+            let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            if d > 1e-6 {
+                assert!(e.cost as f64 >= index.rate * d, "{e:?} moves {d} m");
+                tight = tight.min(e.cost as f64 / d);
+            }
+        }
+    }
+    assert!(index.rate > 1.0 && index.rate <= tight);
+    // Pairs of graph poses (flat → flat and flat → tilted): A* with component
+    // rejection gives exactly Dijkstra's cost or both fail, in every mode.
+    let poses: Vec<_> = f
+        .graph
+        .poses
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| f.graph.pose_offsets[*i + 1] > f.graph.pose_offsets[*i])
+        .map(|(_, p)| p)
+        .collect();
+    let flats: Vec<_> = poses.iter().filter(|p| p.is_flat()).step_by(7).take(6).collect();
+    let goals: Vec<_> = poses.iter().step_by(97).take(8).collect();
+    let mut solved = 0;
+    for s in &flats {
+        for g in &goals {
+            let (start, goal) = (s.iso(), g.iso());
+            for lift in [true, false] {
+                let q = Query::new(&f.graph, &world, &start, &goal);
+                let q = if lift { q } else { q.without_lifts() };
+                let reference = Query::new(&f.graph, &world, &start, &goal).uninformed();
+                let reference = if lift { reference } else { reference.without_lifts() };
+                for mode in [Mode::RegraspOnly, Mode::DroopOnly, Mode::Combined] {
+                    let (a, b) = (q.search(mode, &HashSet::new()), reference.search(mode, &HashSet::new()));
+                    assert_eq!(a.is_ok(), b.is_ok(), "{mode:?} lift {lift}: {a:?} vs {b:?}");
+                    if let (Ok(a), Ok(b)) = (a, b) {
+                        solved += 1;
+                        assert!((a.cost - b.cost).abs() < 1e-6, "{mode:?}: {} vs {}", a.cost, b.cost);
+                        if !lift {
+                            assert!(
+                                a.steps.iter().all(|s| !matches!(
+                                    s.primitive,
+                                    Some(Primitive::Lift | Primitive::Place)
+                                ))
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(solved >= 20, "only {solved} solved");
+}

@@ -5,7 +5,7 @@
 use std::collections::HashSet;
 
 use repose_planner::graph::build::{World, droop_valid};
-use repose_planner::graph::{Graph, GraphSettings, Node, Primitive, Query, build};
+use repose_planner::graph::{Graph, GraphSettings, Node, Primitive, build};
 use repose_planner::grasp::AnnotationSettings;
 use repose_planner::grasp::db::GraspDb;
 use repose_planner::math::Pt3;
@@ -24,8 +24,7 @@ fn solve(name: &str) {
     let graph: Graph = build(&cell, &robot, &collision, &db, &settings).unwrap();
     let world = World::new(&cell, &robot, &collision, &scenario.object, &db.grasps, settings.home).unwrap();
     let (start, goal) = scenario.poses(&cell, &settings).unwrap();
-    let query = Query::new(&graph, &world, &start, &goal);
-    let query = if scenario.lift { query } else { query.without_lifts() };
+    let query = scenario.query(&graph, &world, &start, &goal);
     let plan = query.search(scenario.mode.into(), &HashSet::new()).unwrap_or_else(|e| panic!("{name}: {e}"));
     let e = scenario.expect;
     assert_eq!(plan.droop_runs(), e.droop_runs, "{name}: {:?}", plan.primitives());
@@ -71,6 +70,13 @@ fn solve(name: &str) {
     // The plan ends at the goal.
     let end = repose_planner::math::iso_from_wire(&plan.steps.last().unwrap().object);
     assert!((end.translation.vector - goal.translation.vector).norm() < 1e-9);
+    let axis = repose_planner::math::Vec3::x();
+    if scenario.goal_up_to_roll {
+        // Rolled about the long axis at most: the axis itself is the goal's.
+        assert!((end.rotation * axis - goal.rotation * axis).norm() < 1e-9);
+    } else {
+        assert!(end.rotation.angle_to(&goal.rotation) < 1e-9);
+    }
 }
 
 #[test]

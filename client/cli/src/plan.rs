@@ -58,7 +58,9 @@ pub fn run(name: &str, mode: Option<&str>) -> Result<()> {
     let world = World::new(&cell, &robot, &collision, &scenario.object, &db.grasps, settings.home)?;
     let (start, goal) = scenario.poses(&cell, &settings)?;
     let t = Instant::now();
-    let plan = search::plan(&graph, &world, &start, &goal, mode, &HashSet::new())
+    let plan = scenario
+        .query(&graph, &world, &start, &goal)
+        .search(mode, &HashSet::new())
         .with_context(|| format!("scenario {}", scenario.name))?;
     println!("{}: {}", scenario.name, scenario.why);
     println!("{}", describe(&plan));

@@ -43,6 +43,10 @@ pub struct Scenario {
     /// paper's premise that the arm cannot fully lift the object.
     #[serde(default = "yes")]
     pub lift: bool,
+    /// Accept the goal at any roll about the object's long axis (default no): for
+    /// an axisymmetric object those poses are one physical state.
+    #[serde(default)]
+    pub goal_up_to_roll: bool,
     /// The structure the paper reports, which the tests hold the plan to.
     pub expect: Expect,
 }
@@ -127,6 +131,24 @@ impl Scenario {
             (path, text.to_string())
         };
         toml::from_str(&text).map_err(|e| ScenarioError::Read { file: path, message: e.to_string() })
+    }
+
+    /// The scenario's query on `graph`: its start and goal attached, lifts and goal
+    /// rolls as the scenario says.
+    pub fn query<'g>(
+        &self,
+        graph: &'g crate::graph::Graph,
+        world: &crate::graph::build::World,
+        start: &Iso,
+        goal: &Iso,
+    ) -> crate::graph::Query<'g> {
+        let q = crate::graph::Query::new(graph, world, start, goal);
+        let q = if self.lift { q } else { q.without_lifts() };
+        if self.goal_up_to_roll {
+            q.with_roll_symmetry(world, graph.settings.roll_step_deg.to_radians())
+        } else {
+            q
+        }
     }
 
     /// The cell with the scenario's obstacles added.

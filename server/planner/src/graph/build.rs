@@ -374,6 +374,7 @@ pub fn build(
         offsets,
         pose_offsets,
         edges,
+        index: Default::default(),
     })
 }
 

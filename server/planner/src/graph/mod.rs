@@ -20,6 +20,7 @@
 //! Costs favour few adjustments: a regrasp (release + regrasp) costs most.
 
 pub mod build;
+pub mod index;
 pub mod poses;
 pub mod search;
 
@@ -169,6 +170,20 @@ pub struct Graph {
     /// Held nodes of pose `p` are `pose_offsets[p]..pose_offsets[p + 1]`, by grasp.
     pub pose_offsets: Vec<u32>,
     pub edges: Vec<Edge>,
+    /// Derived search data, built on first use.
+    #[serde(skip)]
+    pub(crate) index: LazyIndex,
+}
+
+/// A [`index::SearchIndex`] built on first use; it follows from the graph, so it
+/// takes no part in comparisons.
+#[derive(Debug, Clone, Default)]
+pub struct LazyIndex(std::sync::OnceLock<index::SearchIndex>);
+
+impl PartialEq for LazyIndex {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// Counts by kind.
@@ -187,6 +202,11 @@ pub const FORMAT: crate::codec::Format =
     crate::codec::Format { magic: *b"REPOSEGR", name: "repose graph", version: 1 };
 
 impl Graph {
+    /// The derived search data (components, heuristic bound), built on first call.
+    pub fn search_index(&self) -> &index::SearchIndex {
+        self.index.0.get_or_init(|| index::SearchIndex::new(self))
+    }
+
     pub fn out_edges(&self, n: u32) -> &[Edge] {
         &self.edges[self.offsets[n as usize] as usize..self.offsets[n as usize + 1] as usize]
     }

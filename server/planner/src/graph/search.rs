@@ -9,6 +9,7 @@ use std::collections::{BinaryHeap, HashMap, HashSet};
 use serde::{Deserialize, Serialize};
 
 use super::build::World;
+use super::index::EdgeFilter;
 use super::{Graph, Node, PoseKind, Primitive};
 use crate::collision::Scratch;
 use crate::math::{Iso, Vec3, iso_to_wire};
@@ -98,15 +99,17 @@ impl Plan {
     }
 }
 
+/// A heap entry: `f` = cost so far `g` + the heuristic's lower bound to the goal.
 #[derive(Clone, Copy, PartialEq)]
 struct Item {
-    cost: f64,
+    f: f64,
+    g: f64,
     node: u32,
 }
 impl Eq for Item {}
 impl Ord for Item {
     fn cmp(&self, o: &Self) -> Ordering {
-        o.cost.total_cmp(&self.cost).then(self.node.cmp(&o.node))
+        o.f.total_cmp(&self.f).then(self.node.cmp(&o.node))
     }
 }
 impl PartialOrd for Item {
@@ -123,7 +126,7 @@ struct Terminal {
     variant: u16,
 }
 
-fn node_allowed(graph: &Graph, n: u32, mode: Mode) -> bool {
+pub(super) fn node_allowed(graph: &Graph, n: u32, mode: Mode) -> bool {
     match (mode, graph.nodes[n as usize]) {
         (Mode::Combined, _) => true,
         (Mode::RegraspOnly, Node::Held { pose, .. }) => {
@@ -137,7 +140,7 @@ fn node_allowed(graph: &Graph, n: u32, mode: Mode) -> bool {
     }
 }
 
-fn edge_allowed(p: Primitive, mode: Mode) -> bool {
+pub(super) fn edge_allowed(p: Primitive, mode: Mode) -> bool {
     match mode {
         Mode::Combined => true,
         Mode::RegraspOnly => p != Primitive::Droop,
@@ -190,6 +193,8 @@ pub struct Query<'g> {
     near_goal: Vec<Vec<(u32, f64)>>,
     goal_stable: bool,
     allow_lift: bool,
+    /// A* with component rejection (default) or plain Dijkstra.
+    informed: bool,
 }
 
 impl<'g> Query<'g> {
@@ -205,6 +210,7 @@ impl<'g> Query<'g> {
             near_goal: vec![near_poses(graph, goal)],
             goal_stable: is_stable_pose(graph, goal, world.collision.table_top),
             allow_lift: true,
+            informed: true,
         }
     }
 
@@ -227,6 +233,13 @@ impl<'g> Query<'g> {
     /// paper's premise for objects the arm "cannot fully lift").
     pub fn without_lifts(mut self) -> Self {
         self.allow_lift = false;
+        self
+    }
+
+    /// Plain Dijkstra: no heuristic, no component rejection. Same answers, slower;
+    /// the reference the tests hold the informed search to.
+    pub fn uninformed(mut self) -> Self {
+        self.informed = false;
         self
     }
 
@@ -279,6 +292,9 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
     if goals.is_empty() {
         return Err(SearchError::GoalUnreachable);
     }
+    let lift = query.allow_lift && mode != Mode::DroopOnly;
+    let filter = EdgeFilter { mode, lift };
+    let index = graph.search_index();
     let n = graph.nodes.len() as u32;
     // Virtual ids: n = start (object resting at start), n+1.. = start terminals,
     // then goal terminals.
@@ -308,7 +324,7 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
         }
         if mode != Mode::DroopOnly {
             if let Some(&hub) = lifted_hub.get(&t.grasp)
-                && query.allow_lift
+                && lift
             {
                 out.push((hub, c.transfer / 2.0, Primitive::Lift));
             }
@@ -333,21 +349,71 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
         for (node, d) in grasp_nodes(t.grasp, &near_goal[t.variant as usize]) {
             into_goal.entry(node).or_default().push((v, slide(d), Primitive::Slide));
         }
-        if mode != Mode::DroopOnly
-            && let Some(&hub) = lifted_hub.get(&t.grasp)
-        {
+        if lift && let Some(&hub) = lifted_hub.get(&t.grasp) {
             into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
         }
     }
 
-    // Dijkstra.
+    // A hopeless query needs no search: no goal entry shares a weakly connected
+    // component with a start entry (and no direct slide joins them).
+    let direct = virtual_out.iter().any(|(&v, out)| v > source && out.iter().any(|&(to, ..)| to >= g0));
+    if !direct && query.informed {
+        let starts_in: HashSet<u32> = virtual_out
+            .iter()
+            .filter(|&(&v, _)| v > source)
+            .flat_map(|(_, out)| out.iter().map(|&(to, ..)| to))
+            .filter(|&to| to < n && node_allowed(graph, to, mode))
+            .map(|to| index.component(filter, to))
+            .collect();
+        let meets = into_goal
+            .keys()
+            .any(|&k| node_allowed(graph, k, mode) && starts_in.contains(&index.component(filter, k)));
+        if !meets {
+            return Err(SearchError::NoPath(mode));
+        }
+    }
+
+    // A*: the heuristic is the cheapest way to move the object frame to the goal
+    // at the graph's lowest cost per metre, capped by a lifted transfer where one
+    // is allowed (lift + place carry it anywhere). It never overestimates and
+    // obeys the triangle inequality on every edge, so the first goal popped is
+    // optimal, as with Dijkstra.
+    let mut targets: Vec<Vec3> = Vec::new();
+    for g in &query.goal_variants {
+        if targets.iter().all(|t| (t - g.translation.vector).norm() > 1e-9) {
+            targets.push(g.translation.vector);
+        }
+    }
+    let cap = if !query.informed {
+        0.0
+    } else if lift {
+        c.transfer
+    } else {
+        f64::INFINITY
+    };
+    let to_goal = |p: &Vec3| targets.iter().map(|t| (t - p).norm()).fold(f64::INFINITY, f64::min);
+    let start_h = (index.rate * to_goal(&start.translation.vector)).min(cap);
+    let h = |v: u32| -> f64 {
+        if v >= g0 {
+            0.0
+        } else if v >= n {
+            start_h
+        } else {
+            let p = index.positions[v as usize];
+            if p[0].is_nan() {
+                (c.transfer / 2.0).min(cap)
+            } else {
+                (index.rate * to_goal(&Vec3::new(p[0], p[1], p[2]))).min(cap)
+            }
+        }
+    };
     let mut dist = vec![f64::INFINITY; total as usize];
     let mut prev: Vec<Option<(u32, Primitive)>> = vec![None; total as usize];
     let mut heap = BinaryHeap::new();
     dist[source as usize] = 0.0;
-    heap.push(Item { cost: 0.0, node: source });
+    heap.push(Item { f: start_h, g: 0.0, node: source });
     let mut reached = None;
-    while let Some(Item { cost, node }) = heap.pop() {
+    while let Some(Item { g: cost, node, .. }) = heap.pop() {
         if cost > dist[node as usize] {
             continue;
         }
@@ -360,12 +426,13 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
             if nc < dist[to as usize] {
                 dist[to as usize] = nc;
                 prev[to as usize] = Some((node, p));
-                heap.push(Item { cost: nc, node: to });
+                heap.push(Item { f: nc + h(to), g: nc, node: to });
             }
         };
         if node < n {
             for e in graph.out_edges(node) {
                 if edge_allowed(e.primitive, mode)
+                    && (lift || !matches!(e.primitive, Primitive::Lift | Primitive::Place))
                     && node_allowed(graph, e.to, mode)
                     && !blocked.contains(&(node, e.to))
                 {

@@ -1,0 +1,114 @@
+//! Derived search data of a graph, computed once per loaded graph (not stored on
+//! disk: it follows from the nodes and edges): the weakly connected components of
+//! each search mode, which reject a hopeless query without a search, and the lower
+//! bound on cost per metre of object motion, which makes the A* heuristic.
+
+use super::{Graph, Mode, Node, Primitive, search};
+
+/// Which edges a search may use: its mode and whether lifted transfers are allowed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EdgeFilter {
+    pub mode: Mode,
+    pub lift: bool,
+}
+
+impl EdgeFilter {
+    pub fn allows(&self, graph: &Graph, from: u32, e: &super::Edge) -> bool {
+        search::edge_allowed(e.primitive, self.mode)
+            && (self.lift || !matches!(e.primitive, Primitive::Lift | Primitive::Place))
+            && search::node_allowed(graph, from, self.mode)
+            && search::node_allowed(graph, e.to, self.mode)
+    }
+
+    fn slot(&self) -> usize {
+        match (self.mode, self.lift) {
+            (Mode::RegraspOnly, true) => 0,
+            (Mode::RegraspOnly, false) => 1,
+            (Mode::DroopOnly, _) => 2,
+            (Mode::Combined, true) => 3,
+            (Mode::Combined, false) => 4,
+        }
+    }
+}
+
+const FILTERS: [EdgeFilter; 5] = [
+    EdgeFilter { mode: Mode::RegraspOnly, lift: true },
+    EdgeFilter { mode: Mode::RegraspOnly, lift: false },
+    EdgeFilter { mode: Mode::DroopOnly, lift: false },
+    EdgeFilter { mode: Mode::Combined, lift: true },
+    EdgeFilter { mode: Mode::Combined, lift: false },
+];
+
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SearchIndex {
+    /// Component label of every node, per [`EdgeFilter`] slot.
+    components: Vec<Vec<u32>>,
+    /// World position of each node's object frame (hubs of lifted grasps: NaN).
+    pub positions: Vec<[f64; 3]>,
+    /// No edge that moves the object frame by `d` costs less than `rate · d`.
+    pub rate: f64,
+}
+
+impl SearchIndex {
+    pub fn new(graph: &Graph) -> SearchIndex {
+        use rayon::prelude::*;
+        let positions: Vec<[f64; 3]> = graph
+            .nodes
+            .iter()
+            .map(|n| match n {
+                Node::Held { pose, .. } | Node::Released { pose } => {
+                    let w = graph.poses[*pose as usize].world;
+                    [w[0], w[1], w[2]]
+                }
+                Node::Lifted { .. } => [f64::NAN; 3],
+            })
+            .collect();
+        let s = &graph.settings;
+        // Slides that connect a query pose to the graph reach 1.5 spacings.
+        let mut rate = s.costs.slide / (1.5 * s.grid_spacing) + s.costs.slide_per_metre;
+        for n in 0..graph.nodes.len() as u32 {
+            let a = positions[n as usize];
+            if a[0].is_nan() {
+                continue;
+            }
+            for e in graph.out_edges(n) {
+                let b = positions[e.to as usize];
+                let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+                if d > 1e-9 {
+                    rate = rate.min(e.cost as f64 / d);
+                }
+            }
+        }
+        // Float slack: the bound must never overestimate.
+        rate *= 1.0 - 1e-6;
+        let components = FILTERS.par_iter().map(|f| components(graph, f)).collect();
+        SearchIndex { components, positions, rate }
+    }
+
+    pub fn component(&self, filter: EdgeFilter, node: u32) -> u32 {
+        self.components[filter.slot()][node as usize]
+    }
+}
+
+/// Weakly connected components under `filter` (union–find, path halving).
+fn components(graph: &Graph, filter: &EdgeFilter) -> Vec<u32> {
+    let mut parent: Vec<u32> = (0..graph.nodes.len() as u32).collect();
+    fn find(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            parent[x as usize] = parent[parent[x as usize] as usize];
+            x = parent[x as usize];
+        }
+        x
+    }
+    for n in 0..graph.nodes.len() as u32 {
+        for e in graph.out_edges(n) {
+            if filter.allows(graph, n, e) {
+                let (a, b) = (find(&mut parent, n), find(&mut parent, e.to));
+                if a != b {
+                    parent[a.max(b) as usize] = a.min(b);
+                }
+            }
+        }
+    }
+    (0..graph.nodes.len() as u32).map(|n| find(&mut parent, n)).collect()
+}

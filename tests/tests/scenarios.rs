@@ -2,7 +2,8 @@
 //! solved with the kind of sequence the paper reports, and physically valid: every
 //! droop edge satisfies the mechanics, every lifted transfer holds.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
+use std::sync::{Mutex, OnceLock};
 
 use repose_planner::graph::build::{World, droop_valid};
 use repose_planner::graph::{Graph, GraphSettings, Node, Primitive, build};
@@ -13,22 +14,49 @@ use repose_planner::mechanics::Mechanics;
 use repose_planner::scenario::Scenario;
 use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
 
+/// The default graph of one object in the built-in cell, built once for the file.
+struct Built {
+    cell: Cell,
+    robot: RobotModel,
+    collision: CollisionModel,
+    db: GraspDb,
+    graph: Graph,
+}
+
+fn built(object: &str) -> &'static Built {
+    static CACHE: OnceLock<Mutex<HashMap<String, &'static Built>>> = OnceLock::new();
+    let mut cache = CACHE.get_or_init(Default::default).lock().unwrap();
+    cache.entry(object.to_string()).or_insert_with(|| {
+        let cell = Cell::builtin();
+        let robot = RobotModel::from_cell(&cell).unwrap();
+        let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default()).unwrap();
+        let db = GraspDb::build(&cell, &robot, &collision, object, &AnnotationSettings::default()).unwrap();
+        let settings = GraphSettings::for_object(cell.object(object).unwrap());
+        let graph = build(&cell, &robot, &collision, &db, &settings).unwrap();
+        Box::leak(Box::new(Built { cell, robot, collision, db, graph }))
+    })
+}
+
 fn solve(name: &str) {
     let scenario = Scenario::load(name).unwrap();
-    let cell = scenario.cell(&Cell::builtin());
-    let robot = RobotModel::from_cell(&cell).unwrap();
-    let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default()).unwrap();
-    let db =
-        GraspDb::build(&cell, &robot, &collision, &scenario.object, &AnnotationSettings::default()).unwrap();
-    let settings = GraphSettings::for_object(cell.object(&scenario.object).unwrap());
-    let graph: Graph = build(&cell, &robot, &collision, &db, &settings).unwrap();
-    let world = World::new(&cell, &robot, &collision, &scenario.object, &db.grasps, settings.home).unwrap();
-    let (start, goal) = scenario.poses(&cell, &settings).unwrap();
+    // The built-in scenarios add no obstacles, so the cell's default graph serves.
+    assert!(scenario.obstacles.is_empty());
+    let b = built(&scenario.object);
+    let (cell, db, graph) = (&b.cell, &b.db, &b.graph);
+    let settings = graph.settings;
+    let world =
+        World::new(cell, &b.robot, &b.collision, &scenario.object, &db.grasps, settings.home).unwrap();
+    let (start, goal) = scenario.poses(cell, &settings).unwrap();
     let query = scenario.query(&graph, &world, &start, &goal);
     let plan = query.search(scenario.mode.into(), &HashSet::new()).unwrap_or_else(|e| panic!("{name}: {e}"));
     let e = scenario.expect;
     assert_eq!(plan.droop_runs(), e.droop_runs, "{name}: {:?}", plan.primitives());
     assert_eq!(plan.regrasps(), e.releases, "{name}: {:?}", plan.primitives());
+    if e.only_combined {
+        for mode in [repose_planner::graph::Mode::RegraspOnly, repose_planner::graph::Mode::DroopOnly] {
+            assert!(query.search(mode, &HashSet::new()).is_err(), "{name}: {mode:?} solves it too");
+        }
+    }
     if e.slide_first {
         let first =
             plan.primitives().into_iter().skip(1).find(|p| *p != Primitive::Lift && *p != Primitive::Place);
@@ -36,7 +64,7 @@ fn solve(name: &str) {
     }
     // Physical validity of every step.
     let object = cell.object(&scenario.object).unwrap();
-    let m = Mechanics::new(&cell, object, settings.mechanics);
+    let m = Mechanics::new(cell, object, settings.mechanics);
     let com = Pt3::from(object.com);
     for w in plan.steps.windows(2) {
         match w[1].primitive {
@@ -87,6 +115,16 @@ fn stick_one_transition() {
 #[test]
 fn stick_two_transitions() {
     solve("stick-two-transitions");
+}
+
+#[test]
+fn stick_slide_regrasp_droop() {
+    solve("stick-slide-regrasp-droop");
+}
+
+#[test]
+fn duckboard_slide_droop() {
+    solve("duckboard-slide-droop");
 }
 
 #[test]

@@ -219,7 +219,7 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option
         }
     }
     println!(
-        "(`repose capability --tasks {n} --seed {seed}`; connect = reachable grasps at start and goal, search = combined-mode Dijkstra)"
+        "(`repose capability --tasks {n} --seed {seed}`; connect = reachable grasps at start and goal, search = combined-mode A*)"
     );
     Ok(())
 }

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use repose_planner::graph::build::World;
-use repose_planner::graph::{GraphSettings, Mode, Plan, search};
+use repose_planner::graph::{GraphSettings, Mode, Plan};
 use repose_planner::scenario::Scenario;
 use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
 

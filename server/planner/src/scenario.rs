@@ -66,6 +66,9 @@ pub struct Expect {
     /// The plan slides before its first regrasp or droop.
     #[serde(default)]
     pub slide_first: bool,
+    /// Regrasp-only and droop-only find no path: only the combination solves it.
+    #[serde(default)]
+    pub only_combined: bool,
 }
 
 /// Mode names as written in files.
@@ -96,10 +99,13 @@ pub enum ScenarioError {
     Invalid { file: PathBuf, field: String, message: String },
 }
 
-/// The built-in scenarios, embedded so a bare name works from any directory.
-pub const BUILTIN: [(&str, &str); 3] = [
+/// The built-in scenarios, embedded so a bare name works from any directory: the
+/// paper's four experiments in its order, then extra tasks.
+pub const BUILTIN: [(&str, &str); 5] = [
     ("stick-one-transition", include_str!("../../../assets/scenarios/stick-one-transition.toml")),
     ("stick-two-transitions", include_str!("../../../assets/scenarios/stick-two-transitions.toml")),
+    ("stick-slide-regrasp-droop", include_str!("../../../assets/scenarios/stick-slide-regrasp-droop.toml")),
+    ("duckboard-slide-droop", include_str!("../../../assets/scenarios/duckboard-slide-droop.toml")),
     (
         "duckboard-slide-regrasp-droop",
         include_str!("../../../assets/scenarios/duckboard-slide-regrasp-droop.toml"),

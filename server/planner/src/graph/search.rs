@@ -148,20 +148,30 @@ pub(super) fn edge_allowed(p: Primitive, mode: Mode) -> bool {
     }
 }
 
-/// Graph poses a query pose connects to by a slide: same orientation up to half
-/// a yaw step, within 1.5 grid spacings.
-fn near_poses(graph: &Graph, pose: &Iso) -> Vec<(u32, f64)> {
+/// Whether the object slides from `a` to `b` without leaving the table's plane:
+/// turned about the vertical only, by at most half a yaw step (and the same
+/// height), moved by at most 1.5 grid spacings.
+fn slides_to(graph: &Graph, a: &Iso, b: &Iso) -> bool {
     let s = &graph.settings;
     let yaw_tol = std::f64::consts::PI / s.yaw_steps as f64 + 0.5f64.to_radians();
+    let rel = b.rotation * a.rotation.inverse();
+    let d = b.translation.vector - a.translation.vector;
+    d.norm() <= 1.5 * s.grid_spacing
+        && d.z.abs() < 1e-4
+        && (rel * Vec3::z() - Vec3::z()).norm() < 1e-6
+        && rel.angle() <= yaw_tol
+}
+
+/// Graph poses a query pose connects to by a slide ([`slides_to`]).
+fn near_poses(graph: &Graph, pose: &Iso) -> Vec<(u32, f64)> {
     graph
         .poses
         .iter()
         .enumerate()
         .filter_map(|(i, p)| {
             let iso = p.iso();
-            let d = (iso.translation.vector - pose.translation.vector).norm();
-            (d <= 1.5 * s.grid_spacing && iso.rotation.angle_to(&pose.rotation) <= yaw_tol)
-                .then_some((i as u32, d))
+            slides_to(graph, pose, &iso)
+                .then(|| (i as u32, (iso.translation.vector - pose.translation.vector).norm()))
         })
         .collect()
 }
@@ -335,10 +345,7 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
         for (j, gt) in goals.iter().enumerate() {
             let goal = &query.goal_variants[gt.variant as usize];
             let d = (start.translation.vector - goal.translation.vector).norm();
-            if gt.grasp == t.grasp
-                && d <= 1.5 * graph.settings.grid_spacing
-                && start.rotation.angle_to(&goal.rotation) < 0.6
-            {
+            if gt.grasp == t.grasp && slides_to(graph, start, goal) {
                 out.push((g0 + j as u32, slide(d), Primitive::Slide));
             }
         }

@@ -60,13 +60,7 @@ enum Command {
         target: Target,
     },
     /// Plan a named scenario (`assets/scenarios/NAME.toml`) or a scenario file.
-    Plan {
-        #[arg(long)]
-        scenario: String,
-        /// regrasp-only, droop-only or combined (default: the scenario's).
-        #[arg(long)]
-        mode: Option<String>,
-    },
+    Plan(plan::PlanArgs),
     /// Solve a seeded set of random tasks per object in each mode and print the
     /// solvable fractions (the README's capability table).
     Capability {
@@ -141,7 +135,7 @@ fn main() -> std::process::ExitCode {
                 find.map(|mode| capability::Find { mode, no_lift, droop_runs, releases }),
             )
         }
-        Command::Plan { scenario, mode } => plan::run(&scenario, mode.as_deref()),
+        Command::Plan(args) => plan::run(&args),
         Command::Graph { target: Target { cell, object, out } } => graph::run(cell.as_deref(), &object, &out),
         Command::Grasps {
             command: GraspsCommand::Build { target: Target { cell, object, out }, seed, samples, step },

@@ -1,14 +1,72 @@
-//! `repose plan`: solve a named scenario with the task-level planner and print the
-//! sequence of critical poses.
+//! `repose plan`: solve a named scenario, a scenario file, or a start/goal given on
+//! the command line with the task and motion levels in process; print the critical
+//! poses and the motion, write the replay and the URScript.
 
-use std::collections::HashSet;
+use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
+use repose_planner::export::replay::Replay;
+use repose_planner::export::urscript;
 use repose_planner::graph::build::World;
 use repose_planner::graph::{GraphSettings, Mode, Plan};
-use repose_planner::scenario::Scenario;
+use repose_planner::motion::{self, MotionSettings, Trajectory};
+use repose_planner::scenario::{Expect, ModeName, Scenario, TablePose};
 use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
+
+#[derive(clap::Args, Debug)]
+pub struct PlanArgs {
+    /// A built-in scenario name or a scenario file (`.toml`).
+    #[arg(long, conflicts_with_all = ["start", "goal"])]
+    scenario: Option<String>,
+    /// With `--start`/`--goal`: the object to move.
+    #[arg(long, default_value = "stick")]
+    object: String,
+    /// Start resting pose `PLACEMENT,X,Y,YAW_DEG`.
+    #[arg(long, requires = "goal")]
+    start: Option<String>,
+    /// Goal pose `PLACEMENT,X,Y,YAW_DEG[,PITCH_DEG]` (with a pitch: tilted, its −x end
+    /// on the table at X, Y).
+    #[arg(long, requires = "start")]
+    goal: Option<String>,
+    /// regrasp-only, droop-only or combined (default: the scenario's; combined).
+    #[arg(long)]
+    mode: Option<String>,
+    /// Forbid lifted transfers (with `--start`/`--goal`).
+    #[arg(long)]
+    no_lift: bool,
+    /// Write the replay (`repose-replay/1` JSON) here (default: OUT/plans/NAME.replay.json).
+    #[arg(long)]
+    replay: Option<PathBuf>,
+    /// Write the URScript here (default: OUT/plans/NAME.script).
+    #[arg(long)]
+    urscript: Option<PathBuf>,
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Task level only: no motion, no files.
+    #[arg(long)]
+    task_only: bool,
+}
+
+fn table_pose(text: &str, tilted_ok: bool) -> Result<TablePose> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("pose `{text}`: expected numbers separated by commas"))?;
+    match v.as_slice() {
+        [p, x, y, yaw] => {
+            Ok(TablePose { placement: *p as usize, x: *x, y: *y, yaw_deg: *yaw, pitch_deg: None })
+        }
+        [p, x, y, yaw, pitch] if tilted_ok => {
+            Ok(TablePose { placement: *p as usize, x: *x, y: *y, yaw_deg: *yaw, pitch_deg: Some(*pitch) })
+        }
+        _ => bail!(
+            "pose `{text}`: expected PLACEMENT,X,Y,YAW_DEG{}",
+            if tilted_ok { "[,PITCH_DEG]" } else { "" }
+        ),
+    }
+}
 
 pub fn describe(plan: &Plan) -> String {
     let mut lines = vec![format!(
@@ -37,19 +95,50 @@ pub fn describe(plan: &Plan) -> String {
     lines.join("\n")
 }
 
-pub fn run(name: &str, mode: Option<&str>) -> Result<()> {
-    let scenario = Scenario::load(name)?;
+fn describe_motion(t: &Trajectory) -> String {
+    let sum = |v: &[f64]| v.iter().sum::<f64>() * 1e3;
+    let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max) * 1e3;
+    format!(
+        "  motion: {} points, {:.1} s; {} Cartesian segments ({:.1} ms, longest {:.1} ms), {} transits ({:.1} ms, longest {:.1} ms)",
+        t.points.len(),
+        t.duration(),
+        t.cartesian_seconds.len(),
+        sum(&t.cartesian_seconds),
+        max(&t.cartesian_seconds),
+        t.transit_seconds.len(),
+        sum(&t.transit_seconds),
+        max(&t.transit_seconds),
+    )
+}
+
+pub fn run(args: &PlanArgs) -> Result<()> {
+    let scenario = match (&args.scenario, &args.start, &args.goal) {
+        (Some(name), _, _) => Scenario::load(name)?,
+        (None, Some(start), Some(goal)) => Scenario {
+            name: "command-line".into(),
+            object: args.object.clone(),
+            mode: ModeName::Combined,
+            why: format!("{} from {start} to {goal}", args.object),
+            start: table_pose(start, false)?,
+            goal: table_pose(goal, true)?,
+            obstacles: Vec::new(),
+            lift: !args.no_lift,
+            goal_up_to_roll: false,
+            expect: Expect { droop_runs: 0, releases: 0, slide_first: false, only_combined: false },
+        },
+        _ => bail!("give --scenario NAME, or --start and --goal"),
+    };
     let cell = scenario.cell(&Cell::builtin());
     let section = cell
         .object(&scenario.object)
         .ok_or_else(|| anyhow::anyhow!("no object `{}` in the cell", scenario.object))?;
     let settings = GraphSettings::for_object(section);
-    let mode = match mode {
+    let mode = match args.mode.as_deref() {
         None => scenario.mode.into(),
         Some("regrasp-only") => Mode::RegraspOnly,
         Some("droop-only") => Mode::DroopOnly,
         Some("combined") => Mode::Combined,
-        Some(other) => anyhow::bail!("unknown mode `{other}` (regrasp-only, droop-only, combined)"),
+        Some(other) => bail!("unknown mode `{other}` (regrasp-only, droop-only, combined)"),
     };
     let (db, graph, seconds) = crate::graph::build_graph(&cell, &scenario.object, &settings)?;
     crate::graph::print_stats(&graph, db.grasps.len(), seconds);
@@ -57,13 +146,35 @@ pub fn run(name: &str, mode: Option<&str>) -> Result<()> {
     let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default())?;
     let world = World::new(&cell, &robot, &collision, &scenario.object, &db.grasps, settings.home)?;
     let (start, goal) = scenario.poses(&cell, &settings)?;
+    graph.search_index();
     let t = Instant::now();
-    let plan = scenario
-        .query(&graph, &world, &start, &goal)
-        .search(mode, &HashSet::new())
-        .with_context(|| format!("scenario {}", scenario.name))?;
+    let query = scenario.query(&graph, &world, &start, &goal);
     println!("{}: {}", scenario.name, scenario.why);
+    if args.task_only {
+        let plan =
+            query.search(mode, &Default::default()).with_context(|| format!("scenario {}", scenario.name))?;
+        println!("{}", describe(&plan));
+        println!("  searched in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+        return Ok(());
+    }
+    let motion_settings = MotionSettings::default();
+    let (plan, trajectory) = motion::solve(&query, &world, mode, &motion_settings, 200)
+        .with_context(|| format!("scenario {}", scenario.name))?;
     println!("{}", describe(&plan));
-    println!("  searched in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    println!("{}", describe_motion(&trajectory));
+    println!("  planned in {:.1} ms (connect, search, motion)", t.elapsed().as_secs_f64() * 1e3);
+    let dir = args.out.join("plans");
+    let replay_path =
+        args.replay.clone().unwrap_or_else(|| dir.join(format!("{}.replay.json", scenario.name)));
+    let script_path = args.urscript.clone().unwrap_or_else(|| dir.join(format!("{}.script", scenario.name)));
+    Replay::new(&cell, &scenario.object, &trajectory)?.write(&cell, &replay_path)?;
+    let script = urscript::program(
+        &cell,
+        &trajectory,
+        &format!("{} ({}): {:?}", scenario.name, scenario.why, plan.primitives()),
+        settings.mechanics.droop_force,
+    );
+    repose_planner::codec::write_atomic(&script_path, script.as_bytes())?;
+    println!("  wrote {} and {}", replay_path.display(), script_path.display());
     Ok(())
 }

@@ -46,6 +46,11 @@ pub struct PlanStep {
     pub joints: Option<Joints>,
     /// The node in the graph (`None` for the connected start and goal states).
     pub node: Option<u32>,
+    /// The search vertex: the graph node, or (for the connected start and goal
+    /// states) a query-local id above the graph's. Pairs of vertices are what
+    /// [`Query::search`] blocks, so a rejected connection can be blocked too.
+    #[serde(default)]
+    pub vertex: u32,
 }
 
 /// A found plan.
@@ -258,7 +263,8 @@ impl<'g> Query<'g> {
         (self.starts.iter().map(|t| t.grasp).collect(), self.goals.iter().map(|t| t.grasp).collect())
     }
 
-    /// Searches in `mode`, never using an edge in `blocked` (pairs of graph node ids).
+    /// Searches in `mode`, never using an edge in `blocked` (pairs of
+    /// [`PlanStep::vertex`] ids: graph nodes, or this query's start and goal states).
     pub fn search(&self, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Result<Plan, SearchError> {
         search_query(self, mode, blocked)
     }
@@ -448,12 +454,14 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
             }
             if let Some(list) = into_goal.get(&node) {
                 for &(to, w, p) in list {
-                    relax(to, w, p, &mut heap);
+                    if !blocked.contains(&(node, to)) {
+                        relax(to, w, p, &mut heap);
+                    }
                 }
             }
         } else if let Some(list) = virtual_out.get(&node) {
             for &(to, w, p) in list {
-                if to >= n || node_allowed(graph, to, mode) {
+                if (to >= n || node_allowed(graph, to, mode)) && !blocked.contains(&(node, to)) {
                     relax(to, w, p, &mut heap);
                 }
             }
@@ -490,7 +498,7 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
                 let t = &goals[(v - g0) as usize];
                 (query.goal_variants[t.variant as usize], Some(t.grasp), Some(t.joints), None)
             };
-            PlanStep { primitive, object: iso_to_wire(&object), grasp, joints, node }
+            PlanStep { primitive, object: iso_to_wire(&object), grasp, joints, node, vertex: v }
         })
         .collect::<Vec<_>>();
     Ok(Plan { mode, cost: dist[end as usize], steps })

@@ -1,0 +1,86 @@
+//! URScript for a UR controller: one program that replays the trajectory with
+//! `servoj` at the plan's own timing, and drives the Robotiq 2F-85 through the
+//! Robotiq Gripper URCap's functions (`rq_*`, which the URCap defines on the
+//! controller). The header comment says what the plan is.
+
+use std::fmt::Write;
+
+use crate::cell::Cell;
+use crate::motion::{Grip, Trajectory};
+
+/// Every command the generated program uses (first word of each statement), for
+/// checkers: a generated line is a comment, one of these calls, or `def`/`end`.
+pub const COMMANDS: [&str; 8] = [
+    "movej",
+    "servoj",
+    "stopj",
+    "sleep",
+    "textmsg",
+    "rq_activate_and_wait",
+    "rq_set_force",
+    "rq_move_and_wait_mm",
+];
+
+/// Grip force as the URCap's 0–255 setting, linear over the gripper's force range.
+fn force_setting(cell: &Cell, newtons: f64) -> u8 {
+    let [lo, hi] = cell.spec.gripper.grip_force;
+    (((newtons - lo) / (hi - lo)).clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// The program: `description` goes into the header comment.
+pub fn program(cell: &Cell, trajectory: &Trajectory, description: &str, droop_force: f64) -> String {
+    let mut s = String::new();
+    let pts = &trajectory.points;
+    let _ = writeln!(s, "# repose plan: {description}");
+    let _ = writeln!(
+        s,
+        "# {} points over {:.2} s; joint angles in radians, base to wrist ({}).",
+        pts.len(),
+        trajectory.duration(),
+        cell.spec.robot.joints.join(", ")
+    );
+    let _ = writeln!(s, "# Needs the Robotiq Gripper URCap (rq_* functions). Generated; do not edit.");
+    let _ = writeln!(s, "def repose_plan():");
+    let _ = writeln!(s, "  textmsg(\"repose: start\")");
+    let _ = writeln!(s, "  rq_activate_and_wait()");
+    let firm = force_setting(cell, cell.spec.gripper.grip_force[1]);
+    let _ = writeln!(s, "  rq_set_force({firm})");
+    let Some(first) = pts.first() else {
+        let _ = writeln!(s, "end");
+        return s;
+    };
+    let mm = |w: f64| w * 1e3;
+    let _ = writeln!(s, "  rq_move_and_wait_mm({:.1})", mm(first.width));
+    let q = |j: &[f64; 6]| j.iter().map(|a| format!("{a:.6}")).collect::<Vec<_>>().join(", ");
+    let _ = writeln!(s, "  movej([{}], a=1.0, v=0.5)", q(&first.joints));
+    let mut grip = first.grip;
+    for w in pts.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        if (b.width - a.width).abs() > 1e-6 {
+            // A grasp or a release: the jaws move, the arm stands.
+            if b.grip == Grip::Soft && grip != Grip::Soft {
+                let _ = writeln!(s, "  rq_set_force({})", force_setting(cell, droop_force));
+            }
+            let _ = writeln!(s, "  rq_move_and_wait_mm({:.1})", mm(b.width));
+            grip = b.grip;
+            continue;
+        }
+        if b.grip != grip {
+            // Soft for drooping, firm otherwise: the grip force changes, not the width.
+            let f = if b.grip == Grip::Soft { droop_force } else { cell.spec.gripper.grip_force[1] };
+            let _ = writeln!(s, "  rq_set_force({})", force_setting(cell, f));
+            grip = b.grip;
+        }
+        let _ = writeln!(
+            s,
+            "  servoj([{}], t={:.4}, lookahead_time=0.1, gain=300)",
+            q(&b.joints),
+            (b.t - a.t).max(0.002)
+        );
+    }
+    let _ = writeln!(s, "  stopj(2.0)");
+    let _ = writeln!(s, "  textmsg(\"repose: done\")");
+    let _ = writeln!(s, "end");
+    let _ = writeln!(s, "repose_plan()");
+    s
+}

@@ -1,0 +1,529 @@
+//! The motion level (paper §IV-C): robot motion between the states of a task-level
+//! [`Plan`], as one dense, timed trajectory.
+//!
+//! Each plan step becomes a segment, by the primitive that leads to it:
+//!
+//! * `Slide` (including the turn about the table contact across bouquet pitches):
+//!   Cartesian, the *object* interpolated so that it stays on the table (linear and
+//!   about the vertical for slides, about the contact for turns), the TCP following
+//!   it with the grasp kept ([`cartesian`]).
+//! * `Droop`: Cartesian, the TCP interpolated with its orientation kept while the
+//!   object turns in the soft grasp about the jaw axis so that its far end stays on
+//!   the table (the in-hand angle solved at every step).
+//! * `Lift` + `Place`: lift straight up, a joint-space transit with the object held
+//!   ([`transit`]), lower straight down.
+//! * `Release` / `Regrasp`: open to clear the object, depart along the approach axis,
+//!   transit to the next grasp's pre-grasp pose with the resting object as an
+//!   obstacle, approach, close.
+//!
+//! Every TCP step is at most [`MotionSettings::max_step`] and
+//! [`MotionSettings::max_turn_deg`]; IK follows the branch continuous with the
+//! previous step and a joint step above [`MotionSettings::max_joint_step`] fails the
+//! segment; every configuration is collision-checked with the object attached (or
+//! resting, when released). A failed segment names the graph edge it came from, so
+//! the task level can re-search without it ([`solve`]). Times come from
+//! [`timing`], within the arm's velocity and acceleration limits.
+
+pub mod cartesian;
+pub mod timing;
+pub mod transit;
+
+use std::collections::HashSet;
+
+use serde::{Deserialize, Serialize};
+
+use crate::collision::{Held, Scratch};
+use crate::graph::build::World;
+use crate::graph::{Mode, Plan, Primitive, Query, SearchError};
+use crate::grasp::Grasp;
+use crate::math::{Iso, Vec3, iso_from_wire};
+use crate::robot::Joints;
+
+/// What the robot does from a trajectory point to the next (the replay format's
+/// `primitive`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Motion {
+    Transit,
+    Approach,
+    Grasp,
+    Release,
+    Depart,
+    Transfer,
+    Slide,
+    Droop,
+}
+
+/// The jaws' state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Grip {
+    Open,
+    /// Firm: no in-hand motion.
+    Closed,
+    /// Soft: the object may turn in hand about the TCP y axis (drooping).
+    Soft,
+}
+
+/// One point of the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Waypoint {
+    pub t: f64,
+    pub joints: Joints,
+    pub tcp: Iso,
+    pub width: f64,
+    pub grip: Grip,
+    /// The object pose the planner predicts here.
+    pub object: Iso,
+    /// What happens from this point to the next.
+    pub motion: Motion,
+}
+
+/// Step, IK, collision, transit and timing settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MotionSettings {
+    /// Largest TCP travel between points, metres (the replay format allows 0.01).
+    pub max_step: f64,
+    /// Largest TCP or object rotation between points, degrees (the format allows 2).
+    pub max_turn_deg: f64,
+    /// Largest change of any joint between consecutive points, radians: beyond it
+    /// the IK branch is taken as discontinuous (a jump through a singularity).
+    pub max_joint_step: f64,
+    /// Pre-grasp distance along the approach axis, metres.
+    pub approach_distance: f64,
+    /// Height of a lifted transfer above the table pose, metres.
+    pub lift_height: f64,
+    /// The jaws open this much wider than the grasp to release, metres.
+    pub release_clearance: f64,
+    /// Joint acceleration limit, rad/s² (UR3: well inside its 3–5 rad/s² joint
+    /// limits of the data sheet's motion envelope).
+    pub max_acceleration: Joints,
+    /// Share of the joint velocity limits used in free motion.
+    pub velocity_scale: f64,
+    /// Share used while the object touches the table (slide, droop): the mechanics
+    /// is quasi-static, so contact motion is slow.
+    pub contact_velocity_scale: f64,
+    /// Duration of opening or closing the jaws, seconds.
+    pub gripper_seconds: f64,
+    /// Where the arm starts (default: [`ready`]).
+    pub start: Option<Joints>,
+    pub transit: transit::TransitSettings,
+}
+
+impl Default for MotionSettings {
+    fn default() -> Self {
+        MotionSettings {
+            max_step: 0.0095,
+            max_turn_deg: 1.9,
+            max_joint_step: 0.3,
+            approach_distance: 0.05,
+            lift_height: 0.05,
+            release_clearance: 0.02,
+            max_acceleration: [2.0; 6],
+            velocity_scale: 0.5,
+            contact_velocity_scale: 0.1,
+            gripper_seconds: 0.6,
+            start: None,
+            transit: transit::TransitSettings::default(),
+        }
+    }
+}
+
+/// Why a segment could not be planned.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SegmentFailure {
+    #[error("no IK solution within limits at {at:.0} % of the segment")]
+    Unreachable { at: f64 },
+    #[error("joint jump of {jump:.3} rad at {at:.0} % of the segment")]
+    JointJump { at: f64, jump: f64 },
+    #[error("collision at {at:.0} % of the segment: {what}")]
+    Collision { at: f64, what: String },
+    #[error("the object leaves the table by {gap:.4} m at {at:.0} % of the segment")]
+    LostContact { at: f64, gap: f64 },
+    #[error("no in-hand angle keeps the object on the table at {at:.0} % of the droop")]
+    NoDroopAngle { at: f64 },
+    #[error("no collision-free transit found")]
+    NoTransit,
+    #[error("the steps' poses do not form this primitive ({0})")]
+    Inconsistent(String),
+}
+
+/// Why a plan's motion failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MotionError {
+    #[error("step {step} ({primitive:?}): {failure}")]
+    Segment {
+        step: usize,
+        primitive: Primitive,
+        /// The search edge (vertex pair) of the step: block it and re-search.
+        edge: Option<(u32, u32)>,
+        failure: SegmentFailure,
+    },
+    #[error(transparent)]
+    Search(#[from] SearchError),
+    #[error("still no feasible motion after {0} re-searches; the last: {1}")]
+    GaveUp(usize, Box<MotionError>),
+}
+
+/// The motion of a whole plan, and what planning it cost.
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    pub points: Vec<Waypoint>,
+    /// Seconds spent planning, per segment kind (Cartesian, transit), and counts.
+    pub cartesian_seconds: Vec<f64>,
+    pub transit_seconds: Vec<f64>,
+}
+
+impl Trajectory {
+    pub fn duration(&self) -> f64 {
+        self.points.last().map_or(0.0, |p| p.t)
+    }
+}
+
+/// Untimed points of a segment under construction.
+struct Builder<'w> {
+    world: &'w World<'w>,
+    settings: MotionSettings,
+    points: Vec<Waypoint>,
+    cartesian_seconds: Vec<f64>,
+    transit_seconds: Vec<f64>,
+    scratch: Scratch,
+}
+
+impl Builder<'_> {
+    fn last(&self) -> &Waypoint {
+        self.points.last().expect("started")
+    }
+
+    /// Appends `path` (whose first point repeats the current last point) as the
+    /// motion `motion`, timed at `scale` of the velocity limits.
+    fn append(&mut self, motion: Motion, path: Vec<Waypoint>, scale: f64) {
+        let robot = self.world.robot;
+        let joints: Vec<Joints> = path.iter().map(|w| w.joints).collect();
+        let times = timing::time_path(&joints, &robot.max_velocity, &self.settings.max_acceleration, scale);
+        let t0 = self.last().t;
+        self.points.last_mut().expect("started").motion = motion;
+        for (w, t) in path.into_iter().zip(times).skip(1) {
+            self.points.push(Waypoint { t: t0 + t, motion, ..w });
+        }
+    }
+
+    /// Opens or closes the jaws to `width` in place.
+    fn jaws(&mut self, motion: Motion, width: f64, grip: Grip) {
+        let last = *self.last();
+        self.points.last_mut().expect("started").motion = motion;
+        self.points.push(Waypoint { t: last.t + self.settings.gripper_seconds, width, grip, motion, ..last });
+    }
+}
+
+/// The arm's ready configuration: the TCP 0.25 m above the table, 0.25 m in
+/// front of the base, pointing down; the collision-free IK branch nearest the
+/// graph's home. (The graph's home itself folds the hand behind the base, a
+/// pocket of configuration space that transits leave badly.)
+pub fn ready(world: &World) -> Joints {
+    let top = world.collision.table_top;
+    let base = world.robot.world_from_base.translation.vector;
+    let tcp = Iso::from_parts(
+        nalgebra::Translation3::new(base.x + 0.25, base.y, top + 0.25),
+        nalgebra::UnitQuaternion::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI),
+    );
+    let mut scratch = Scratch::default();
+    let mut sols: Vec<Joints> = world.robot.ik_near(&tcp, &world.home).as_slice().to_vec();
+    sols.sort_by(|a, b| {
+        crate::robot::ur::joint_distance2(a, &world.home)
+            .total_cmp(&crate::robot::ur::joint_distance2(b, &world.home))
+    });
+    let open = world.cell.spec.gripper.stroke[1];
+    sols.into_iter()
+        .find(|q| world.collision.is_free(world.robot, q, open, None, &mut scratch))
+        .unwrap_or(world.home)
+}
+
+/// The motion of `plan`, from the arm at `settings.start` (default [`ready`]) with
+/// the jaws open.
+pub fn plan_motion(world: &World, plan: &Plan, settings: &MotionSettings) -> Result<Trajectory, MotionError> {
+    let open = world.cell.spec.gripper.stroke[1];
+    let home = settings.start.unwrap_or_else(|| ready(world));
+    let start = iso_from_wire(&plan.steps[0].object);
+    let mut b = Builder {
+        world,
+        settings: *settings,
+        points: vec![Waypoint {
+            t: 0.0,
+            joints: home,
+            tcp: world.robot.tcp(&home),
+            width: open,
+            grip: Grip::Open,
+            object: start,
+            motion: Motion::Transit,
+        }],
+        cartesian_seconds: Vec::new(),
+        transit_seconds: Vec::new(),
+        scratch: Scratch::default(),
+    };
+    let steps = &plan.steps;
+    let mut k = 1;
+    while k < steps.len() {
+        let (prev, cur) = (&steps[k - 1], &steps[k]);
+        let primitive = cur.primitive.expect("every step after the first has a primitive");
+        let edge = Some((prev.vertex, cur.vertex));
+        let fail = |failure| MotionError::Segment { step: k, primitive, edge, failure };
+        let grasp =
+            |id: Option<u32>| -> &Grasp { &world.grasps[id.expect("held step has a grasp") as usize] };
+        match primitive {
+            Primitive::Regrasp => {
+                let g = grasp(cur.grasp);
+                let target = cur.joints.expect("a held step has joints");
+                take(&mut b, &iso_from_wire(&cur.object), g, &target).map_err(fail)?;
+            }
+            Primitive::Release => {
+                let g = grasp(prev.grasp);
+                release(&mut b, g).map_err(fail)?;
+            }
+            Primitive::Slide | Primitive::Droop => {
+                let (ga, gb) = (grasp(prev.grasp), grasp(cur.grasp));
+                let (a, bp) = (iso_from_wire(&prev.object), iso_from_wire(&cur.object));
+                let t = std::time::Instant::now();
+                let path = if primitive == Primitive::Droop {
+                    cartesian::droop(&mut b, &a, &bp, ga, gb)
+                } else {
+                    cartesian::slide(&mut b, &a, &bp, ga)
+                }
+                .map_err(fail)?;
+                b.cartesian_seconds.push(t.elapsed().as_secs_f64());
+                let motion = if primitive == Primitive::Droop { Motion::Droop } else { Motion::Slide };
+                b.append(motion, path, settings.contact_velocity_scale);
+            }
+            Primitive::Lift => {
+                // Lift + place: from the table pose before the hub to the one after.
+                let place = steps.get(k + 1).filter(|s| s.primitive == Some(Primitive::Place));
+                let Some(place) = place else {
+                    return Err(fail(SegmentFailure::Inconsistent("lift without place".into())));
+                };
+                let g = grasp(prev.grasp);
+                let target = place.joints.expect("a held step has joints");
+                transfer(&mut b, &iso_from_wire(&place.object), g, &target).map_err(|failure| {
+                    MotionError::Segment {
+                        step: k + 1,
+                        primitive: Primitive::Place,
+                        edge: Some((steps[k].vertex, steps[k + 1].vertex)),
+                        failure,
+                    }
+                })?;
+                k += 1;
+            }
+            Primitive::Place => {
+                return Err(fail(SegmentFailure::Inconsistent("place without lift".into())));
+            }
+        }
+        k += 1;
+    }
+    // A goal resting stably on the table is let go; a tilted one is held there.
+    let end = steps.last().expect("non-empty");
+    if let Some(g) = end.grasp
+        && rests_stably(world, &iso_from_wire(&end.object))
+    {
+        release(&mut b, &world.grasps[g as usize]).map_err(|failure| MotionError::Segment {
+            step: steps.len() - 1,
+            primitive: Primitive::Release,
+            edge: None,
+            failure,
+        })?;
+    }
+    Ok(Trajectory {
+        points: b.points,
+        cartesian_seconds: b.cartesian_seconds,
+        transit_seconds: b.transit_seconds,
+    })
+}
+
+/// The collision check of configuration `q` with the object resting at `object`
+/// (not held: the jaws at `width`).
+fn free_with_resting(b: &mut Builder, q: &Joints, object: &Iso, width: f64) -> bool {
+    let tcp = b.world.robot.tcp(q);
+    let held = Held { object: &b.world.object, tcp_from_object: tcp.inverse() * object };
+    b.world.collision.is_free(b.world.robot, q, width, Some(&held), &mut b.scratch)
+}
+
+/// The IK branches at `tcp`, nearest `from` first, with the graph node's own
+/// configuration `node` among them: the transit tries them in that order, since
+/// the branch nearest the current arm is the one a short transit reaches.
+fn branches_near(b: &Builder, tcp: &Iso, from: &Joints, node: &Joints) -> Vec<Joints> {
+    let mut sols: Vec<Joints> = b.world.robot.ik_near(tcp, from).as_slice().to_vec();
+    if !sols.iter().any(|q| crate::robot::ur::joint_distance2(q, node) < 1e-12) {
+        sols.push(*node);
+    }
+    sols.sort_by(|a, c| {
+        crate::robot::ur::joint_distance2(a, from).total_cmp(&crate::robot::ur::joint_distance2(c, from))
+    });
+    sols
+}
+
+/// Transit to the pre-grasp pose of `g` on the object resting at `object`,
+/// approach, close: at the graph node's pose (`node`: its configuration), in the
+/// collision-free IK branch nearest the arm that a transit reaches.
+fn take(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(), SegmentFailure> {
+    let open = b.world.cell.spec.gripper.stroke[1];
+    let tcp = object * g.object_from_tcp();
+    let back = tcp * Iso::translation(0.0, 0.0, -b.settings.approach_distance);
+    let from = b.last().joints;
+    let mut failure = SegmentFailure::NoTransit;
+    for target in branches_near(b, &tcp, &from, node) {
+        if !free_with_resting(b, &target, object, g.width) {
+            continue;
+        }
+        // The approach, planned backwards from the grasp: straight out along -z.
+        let t = std::time::Instant::now();
+        let retreat = match cartesian::straight(b, &target, &tcp, &back, object, open, Grip::Open, false) {
+            Ok(r) => r,
+            Err(e) => {
+                failure = e;
+                continue;
+            }
+        };
+        b.cartesian_seconds.push(t.elapsed().as_secs_f64());
+        let pre = retreat.last().expect("non-empty").joints;
+        let t = std::time::Instant::now();
+        let path = transit::connect(b, &from, &pre, |b, q| free_with_resting(b, q, object, open));
+        b.transit_seconds.push(t.elapsed().as_secs_f64());
+        let path = match path {
+            Ok(p) => p,
+            Err(e) => {
+                failure = e;
+                continue;
+            }
+        };
+        let dense = transit::densify(b, &path, |_| *object, open, Grip::Open);
+        let scale = b.settings.velocity_scale;
+        b.append(Motion::Transit, dense, scale);
+        let approach: Vec<Waypoint> = retreat.into_iter().rev().collect();
+        b.append(Motion::Approach, approach, scale);
+        b.jaws(Motion::Grasp, g.width, Grip::Closed);
+        return Ok(());
+    }
+    Err(failure)
+}
+
+/// Open to clear the object, depart along the approach axis.
+fn release(b: &mut Builder, g: &Grasp) -> Result<(), SegmentFailure> {
+    let stroke = b.world.cell.spec.gripper.stroke;
+    let width = (g.width + b.settings.release_clearance).min(stroke[1]);
+    b.jaws(Motion::Release, width, Grip::Open);
+    let last = *b.last();
+    let back = last.tcp * Iso::translation(0.0, 0.0, -b.settings.approach_distance);
+    let t = std::time::Instant::now();
+    let path =
+        cartesian::straight(b, &last.joints, &last.tcp, &back, &last.object, width, Grip::Open, false)?;
+    b.cartesian_seconds.push(t.elapsed().as_secs_f64());
+    let scale = b.settings.velocity_scale;
+    b.append(Motion::Depart, path, scale);
+    Ok(())
+}
+
+/// Lift straight up, transit with the object held, lower onto `object` (at the
+/// graph node's configuration `node` or another branch nearer the arm).
+fn transfer(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(), SegmentFailure> {
+    let up = Iso::translation(0.0, 0.0, b.settings.lift_height);
+    let last = *b.last();
+    let t = std::time::Instant::now();
+    let lift = cartesian::straight(
+        b,
+        &last.joints,
+        &last.tcp,
+        &(up * last.tcp),
+        &last.object,
+        g.width,
+        Grip::Closed,
+        true,
+    )?;
+    b.cartesian_seconds.push(t.elapsed().as_secs_f64());
+    let from = lift.last().expect("non-empty").joints;
+    let tcp_from_object = g.object_from_tcp().inverse();
+    let tcp = object * g.object_from_tcp();
+    let mut failure = SegmentFailure::NoTransit;
+    for target in branches_near(b, &tcp, &from, node) {
+        let h = Held { object: &b.world.object, tcp_from_object };
+        if !b.world.collision.is_free(b.world.robot, &target, g.width, Some(&h), &mut b.scratch) {
+            continue;
+        }
+        let t = std::time::Instant::now();
+        let lower_rev =
+            match cartesian::straight(b, &target, &tcp, &(up * tcp), object, g.width, Grip::Closed, true) {
+                Ok(r) => r,
+                Err(e) => {
+                    failure = e;
+                    continue;
+                }
+            };
+        b.cartesian_seconds.push(t.elapsed().as_secs_f64());
+        let to = lower_rev.last().expect("non-empty").joints;
+        let held = move |b: &mut Builder, q: &Joints| {
+            let h = Held { object: &b.world.object, tcp_from_object };
+            b.world.collision.is_free(b.world.robot, q, g.width, Some(&h), &mut b.scratch)
+        };
+        let t = std::time::Instant::now();
+        let path = transit::connect(b, &from, &to, held);
+        b.transit_seconds.push(t.elapsed().as_secs_f64());
+        let path = match path {
+            Ok(p) => p,
+            Err(e) => {
+                failure = e;
+                continue;
+            }
+        };
+        let scale = b.settings.velocity_scale;
+        b.append(Motion::Transfer, lift, scale);
+        let dense = transit::densify(b, &path, |tcp| tcp * tcp_from_object, g.width, Grip::Closed);
+        b.append(Motion::Transfer, dense, scale);
+        b.append(Motion::Transfer, lower_rev.into_iter().rev().collect(), scale);
+        return Ok(());
+    }
+    Err(failure)
+}
+
+/// Task level and motion level together: search, plan the motion, and when a
+/// segment of a graph edge fails, block that edge and search again (lazily).
+pub fn solve(
+    query: &Query,
+    world: &World,
+    mode: Mode,
+    settings: &MotionSettings,
+    max_researches: usize,
+) -> Result<(Plan, Trajectory), MotionError> {
+    let mut blocked = HashSet::new();
+    let mut last = None;
+    for _ in 0..=max_researches {
+        let plan = query.search(mode, &blocked)?;
+        match plan_motion(world, &plan, settings) {
+            Ok(t) => return Ok((plan, t)),
+            Err(e @ MotionError::Segment { edge: Some(edge), .. }) => {
+                if std::env::var_os("REPOSE_DEBUG_MOTION").is_some() {
+                    eprintln!("motion: {e}; blocking {edge:?}, re-searching");
+                }
+                blocked.insert(edge);
+                last = Some(e);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Err(MotionError::GaveUp(max_researches, Box::new(last.expect("a failure before giving up"))))
+}
+
+/// Whether the object at `pose` rests on one of its stable placements: the facet
+/// normal of a placement points straight down (within 1°) and the object touches
+/// the table.
+fn rests_stably(world: &World, pose: &Iso) -> bool {
+    let Some(section) = world.cell.object(&world.object.name) else { return false };
+    let Ok(placements) = crate::placement::stable_placements(section, &Default::default()) else {
+        return false;
+    };
+    let down = pose.rotation.inverse() * -Vec3::z();
+    let gap = world.object.geometry.placed(pose).lowest_point().z - world.collision.table_top;
+    gap.abs() < 1e-3
+        && placements.iter().any(|p| angle_between(&Vec3::from(p.normal), &down) < 1f64.to_radians())
+}
+
+/// The angle between the directions `a` and `b`.
+pub(crate) fn angle_between(a: &Vec3, b: &Vec3) -> f64 {
+    a.normalize().dot(&b.normalize()).clamp(-1.0, 1.0).acos()
+}

@@ -1,0 +1,218 @@
+//! Joint-space transit: RRT-Connect (seeded, so a plan is reproducible) with
+//! shortcutting, and densification of its straight joint-space edges into points
+//! within the Cartesian step limits.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::{Builder, Grip, Motion, SegmentFailure, Waypoint};
+use crate::math::Iso;
+use crate::robot::Joints;
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TransitSettings {
+    pub seed: u64,
+    pub max_iterations: usize,
+    /// Tree extension step, radians (max-norm).
+    pub step: f64,
+    /// Edges are checked at this joint resolution, radians (max-norm).
+    pub resolution: f64,
+    /// Shortcut attempts on a found path.
+    pub shortcuts: usize,
+    /// Samples lie within this margin around the box of start and goal, radians.
+    pub sample_margin: f64,
+}
+
+impl Default for TransitSettings {
+    fn default() -> Self {
+        TransitSettings {
+            seed: 1,
+            max_iterations: 3000,
+            step: 0.35,
+            resolution: 0.03,
+            shortcuts: 80,
+            sample_margin: 1.2,
+        }
+    }
+}
+
+fn max_norm(a: &Joints, b: &Joints) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+fn lerp(a: &Joints, b: &Joints, s: f64) -> Joints {
+    std::array::from_fn(|i| a[i] + (b[i] - a[i]) * s)
+}
+
+type Free<'f> = dyn FnMut(&mut Builder, &Joints) -> bool + 'f;
+
+fn edge_free(b: &mut Builder, free: &mut Free, a: &Joints, c: &Joints) -> bool {
+    let n = (max_norm(a, c) / b.settings.transit.resolution).ceil().max(1.0) as usize;
+    (1..=n).all(|k| free(b, &lerp(a, c, k as f64 / n as f64)))
+}
+
+struct Tree {
+    q: Vec<Joints>,
+    parent: Vec<usize>,
+}
+
+enum Extend {
+    Trapped,
+    Advanced(usize),
+    Reached(usize),
+}
+
+impl Tree {
+    fn nearest(&self, q: &Joints) -> usize {
+        (0..self.q.len())
+            .min_by(|&a, &b| max_norm(&self.q[a], q).total_cmp(&max_norm(&self.q[b], q)))
+            .unwrap()
+    }
+
+    fn extend(&mut self, b: &mut Builder, free: &mut Free, target: &Joints) -> Extend {
+        let near = self.nearest(target);
+        let from = self.q[near];
+        let d = max_norm(&from, target);
+        let step = b.settings.transit.step;
+        let (to, reached) = if d <= step { (*target, true) } else { (lerp(&from, target, step / d), false) };
+        if !edge_free(b, free, &from, &to) {
+            return Extend::Trapped;
+        }
+        self.q.push(to);
+        self.parent.push(near);
+        let i = self.q.len() - 1;
+        if reached { Extend::Reached(i) } else { Extend::Advanced(i) }
+    }
+
+    fn path_to_root(&self, mut i: usize) -> Vec<Joints> {
+        let mut out = vec![self.q[i]];
+        while i != 0 {
+            i = self.parent[i];
+            out.push(self.q[i]);
+        }
+        out
+    }
+}
+
+/// A collision-free joint path from `from` to `to` (both assumed free).
+pub(super) fn connect(
+    b: &mut Builder,
+    from: &Joints,
+    to: &Joints,
+    mut free: impl FnMut(&mut Builder, &Joints) -> bool,
+) -> Result<Vec<Joints>, SegmentFailure> {
+    let free: &mut Free = &mut free;
+    if !free(b, from) {
+        return Err(SegmentFailure::Collision { at: 0.0, what: "transit start".into() });
+    }
+    if !free(b, to) {
+        return Err(SegmentFailure::Collision { at: 100.0, what: "transit goal".into() });
+    }
+    if edge_free(b, free, from, to) {
+        return Ok(vec![*from, *to]);
+    }
+    let s = b.settings.transit;
+    let limits = b.world.robot.limits;
+    let lo: Joints = std::array::from_fn(|i| (from[i].min(to[i]) - s.sample_margin).max(limits.lower[i]));
+    let hi: Joints = std::array::from_fn(|i| (from[i].max(to[i]) + s.sample_margin).min(limits.upper[i]));
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+    let mut a = Tree { q: vec![*from], parent: vec![0] };
+    let mut c = Tree { q: vec![*to], parent: vec![0] };
+    let mut a_is_start = true;
+    for _ in 0..s.max_iterations {
+        let sample: Joints = std::array::from_fn(|i| rng.random_range(lo[i]..=hi[i]));
+        let new = match a.extend(b, free, &sample) {
+            Extend::Trapped => None,
+            Extend::Advanced(i) | Extend::Reached(i) => Some(i),
+        };
+        if let Some(i) = new {
+            let target = a.q[i];
+            loop {
+                match c.extend(b, free, &target) {
+                    Extend::Advanced(_) => continue,
+                    Extend::Trapped => break,
+                    Extend::Reached(j) => {
+                        let (mut head, tail) = (a.path_to_root(i), c.path_to_root(j));
+                        head.reverse();
+                        head.extend(tail.into_iter().skip(1));
+                        if !a_is_start {
+                            head.reverse();
+                        }
+                        return Ok(shortcut(b, free, head, &mut rng));
+                    }
+                }
+            }
+        }
+        std::mem::swap(&mut a, &mut c);
+        a_is_start = !a_is_start;
+    }
+    if std::env::var_os("REPOSE_DEBUG_RRT").is_some() {
+        let mut free_samples = 0;
+        for _ in 0..200 {
+            let q: Joints = std::array::from_fn(|i| rng.random_range(lo[i]..=hi[i]));
+            free_samples += free(b, &q) as usize;
+        }
+        eprintln!(
+            "rrt: trees {} + {}, {free_samples}/200 samples free, from {from:?} to {to:?}",
+            a.q.len(),
+            c.q.len()
+        );
+    }
+    Err(SegmentFailure::NoTransit)
+}
+
+fn shortcut(b: &mut Builder, free: &mut Free, mut path: Vec<Joints>, rng: &mut ChaCha8Rng) -> Vec<Joints> {
+    for _ in 0..b.settings.transit.shortcuts {
+        if path.len() < 3 {
+            break;
+        }
+        let i = rng.random_range(0..path.len() - 2);
+        let j = rng.random_range(i + 2..path.len());
+        if edge_free(b, free, &path[i], &path[j]) {
+            path.drain(i + 1..j);
+        }
+    }
+    path
+}
+
+/// Points along the joint path, each edge split so that the TCP moves at most
+/// `max_step` and turns at most `max_turn_deg` between points; `object_at` gives
+/// the object pose for a TCP pose (fixed when resting, rigid when held).
+pub(super) fn densify(
+    b: &Builder,
+    path: &[Joints],
+    object_at: impl Fn(&Iso) -> Iso,
+    width: f64,
+    grip: Grip,
+) -> Vec<Waypoint> {
+    let robot = b.world.robot;
+    let st = b.settings;
+    let max_turn = st.max_turn_deg.to_radians();
+    let point = |q: Joints| {
+        let tcp = robot.tcp(&q);
+        Waypoint { t: 0.0, joints: q, tcp, width, grip, object: object_at(&tcp), motion: Motion::Transit }
+    };
+    let mut out = vec![point(path[0])];
+    for w in path.windows(2) {
+        let mut n = (max_norm(&w[0], &w[1]) / 0.01).ceil().max(1.0) as usize;
+        let pts = loop {
+            let pts: Vec<Waypoint> =
+                (1..=n).map(|k| point(lerp(&w[0], &w[1], k as f64 / n as f64))).collect();
+            let mut prev = *out.last().expect("non-empty");
+            let ok = pts.iter().all(|p| {
+                let ok = (p.tcp.translation.vector - prev.tcp.translation.vector).norm() <= st.max_step
+                    && p.tcp.rotation.angle_to(&prev.tcp.rotation) <= max_turn
+                    && p.object.rotation.angle_to(&prev.object.rotation) <= max_turn;
+                prev = *p;
+                ok
+            });
+            if ok || n > 1 << 14 {
+                break pts;
+            }
+            n *= 2;
+        };
+        out.extend(pts);
+    }
+    out
+}

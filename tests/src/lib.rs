@@ -39,3 +39,39 @@ pub fn default_robot() -> (Cell, RobotModel) {
 /// The UR3's links that move with the arm joints, base to wrist (official names).
 pub const UR_MOVING_LINKS: [&str; 6] =
     ["shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link"];
+
+/// The built-in cell's default graph of one object, with what it was built from.
+pub struct Built {
+    pub cell: Cell,
+    pub robot: RobotModel,
+    pub collision: repose_planner::CollisionModel,
+    pub db: repose_planner::grasp::db::GraspDb,
+    pub graph: repose_planner::graph::Graph,
+}
+
+/// [`Built`] for `object`, built once per test binary.
+pub fn built(object: &str) -> &'static Built {
+    use repose_planner::graph::{GraphSettings, build};
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static CACHE: OnceLock<Mutex<HashMap<String, &'static Built>>> = OnceLock::new();
+    let mut cache = CACHE.get_or_init(Default::default).lock().unwrap();
+    cache.entry(object.to_string()).or_insert_with(|| {
+        let cell = Cell::builtin();
+        let robot = RobotModel::from_cell(&cell).unwrap();
+        let collision =
+            repose_planner::CollisionModel::new(&cell, &robot, repose_planner::CollisionSettings::default())
+                .unwrap();
+        let db = repose_planner::grasp::db::GraspDb::build(
+            &cell,
+            &robot,
+            &collision,
+            object,
+            &repose_planner::grasp::AnnotationSettings::default(),
+        )
+        .unwrap();
+        let settings = GraphSettings::for_object(cell.object(object).unwrap());
+        let graph = build(&cell, &robot, &collision, &db, &settings).unwrap();
+        Box::leak(Box::new(Built { cell, robot, collision, db, graph }))
+    })
+}

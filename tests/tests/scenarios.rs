@@ -2,46 +2,19 @@
 //! solved with the kind of sequence the paper reports, and physically valid: every
 //! droop edge satisfies the mechanics, every lifted transfer holds.
 
-use std::collections::{HashMap, HashSet};
-use std::sync::{Mutex, OnceLock};
+use std::collections::HashSet;
 
 use repose_planner::graph::build::{World, droop_valid};
-use repose_planner::graph::{Graph, GraphSettings, Node, Primitive, build};
-use repose_planner::grasp::AnnotationSettings;
-use repose_planner::grasp::db::GraspDb;
+use repose_planner::graph::{Node, Primitive};
 use repose_planner::math::Pt3;
 use repose_planner::mechanics::Mechanics;
 use repose_planner::scenario::Scenario;
-use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
-
-/// The default graph of one object in the built-in cell, built once for the file.
-struct Built {
-    cell: Cell,
-    robot: RobotModel,
-    collision: CollisionModel,
-    db: GraspDb,
-    graph: Graph,
-}
-
-fn built(object: &str) -> &'static Built {
-    static CACHE: OnceLock<Mutex<HashMap<String, &'static Built>>> = OnceLock::new();
-    let mut cache = CACHE.get_or_init(Default::default).lock().unwrap();
-    cache.entry(object.to_string()).or_insert_with(|| {
-        let cell = Cell::builtin();
-        let robot = RobotModel::from_cell(&cell).unwrap();
-        let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default()).unwrap();
-        let db = GraspDb::build(&cell, &robot, &collision, object, &AnnotationSettings::default()).unwrap();
-        let settings = GraphSettings::for_object(cell.object(object).unwrap());
-        let graph = build(&cell, &robot, &collision, &db, &settings).unwrap();
-        Box::leak(Box::new(Built { cell, robot, collision, db, graph }))
-    })
-}
 
 fn solve(name: &str) {
     let scenario = Scenario::load(name).unwrap();
     // The built-in scenarios add no obstacles, so the cell's default graph serves.
     assert!(scenario.obstacles.is_empty());
-    let b = built(&scenario.object);
+    let b = repose_tests::built(&scenario.object);
     let (cell, db, graph) = (&b.cell, &b.db, &b.graph);
     let settings = graph.settings;
     let world =

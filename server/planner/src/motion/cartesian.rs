@@ -116,6 +116,7 @@ fn follow(
             grip,
             object,
             motion: Motion::Transit,
+            grasp: None,
         });
         prev = q;
     }

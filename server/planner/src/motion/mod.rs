@@ -77,6 +77,8 @@ pub struct Waypoint {
     pub object: Iso,
     /// What happens from this point to the next.
     pub motion: Motion,
+    /// The grasp holding the object (`None` while it rests released).
+    pub grasp: Option<u32>,
 }
 
 /// Step, IK, collision, transit and timing settings.
@@ -188,6 +190,8 @@ struct Builder<'w> {
     cartesian_seconds: Vec<f64>,
     transit_seconds: Vec<f64>,
     scratch: Scratch,
+    /// The grasp now holding the object.
+    holding: Option<u32>,
 }
 
 impl Builder<'_> {
@@ -202,17 +206,23 @@ impl Builder<'_> {
         let joints: Vec<Joints> = path.iter().map(|w| w.joints).collect();
         let times = timing::time_path(&joints, &robot.max_velocity, &self.settings.max_acceleration, scale);
         let t0 = self.last().t;
-        self.points.last_mut().expect("started").motion = motion;
+        let last = self.points.last_mut().expect("started");
+        // The joint frame starts the new motion: its primitive and its grip (soft
+        // from the first frame of a droop).
+        last.motion = motion;
+        last.grip = path[0].grip;
         for (w, t) in path.into_iter().zip(times).skip(1) {
-            self.points.push(Waypoint { t: t0 + t, motion, ..w });
+            self.points.push(Waypoint { t: t0 + t, motion, grasp: self.holding, ..w });
         }
     }
 
     /// Opens or closes the jaws to `width` in place.
-    fn jaws(&mut self, motion: Motion, width: f64, grip: Grip) {
+    fn jaws(&mut self, motion: Motion, width: f64, grip: Grip, holding: Option<u32>) {
         let last = *self.last();
         self.points.last_mut().expect("started").motion = motion;
-        self.points.push(Waypoint { t: last.t + self.settings.gripper_seconds, width, grip, motion, ..last });
+        self.holding = holding;
+        let t = last.t + self.settings.gripper_seconds;
+        self.points.push(Waypoint { t, width, grip, motion, grasp: holding, ..last });
     }
 }
 
@@ -256,10 +266,12 @@ pub fn plan_motion(world: &World, plan: &Plan, settings: &MotionSettings) -> Res
             grip: Grip::Open,
             object: start,
             motion: Motion::Transit,
+            grasp: None,
         }],
         cartesian_seconds: Vec::new(),
         transit_seconds: Vec::new(),
         scratch: Scratch::default(),
+        holding: None,
     };
     let steps = &plan.steps;
     let mut k = 1;
@@ -398,7 +410,7 @@ fn take(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(), S
         b.append(Motion::Transit, dense, scale);
         let approach: Vec<Waypoint> = retreat.into_iter().rev().collect();
         b.append(Motion::Approach, approach, scale);
-        b.jaws(Motion::Grasp, g.width, Grip::Closed);
+        b.jaws(Motion::Grasp, g.width, Grip::Closed, Some(g.id));
         return Ok(());
     }
     Err(failure)
@@ -408,7 +420,7 @@ fn take(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(), S
 fn release(b: &mut Builder, g: &Grasp) -> Result<(), SegmentFailure> {
     let stroke = b.world.cell.spec.gripper.stroke;
     let width = (g.width + b.settings.release_clearance).min(stroke[1]);
-    b.jaws(Motion::Release, width, Grip::Open);
+    b.jaws(Motion::Release, width, Grip::Open, None);
     let last = *b.last();
     let back = last.tcp * Iso::translation(0.0, 0.0, -b.settings.approach_distance);
     let t = std::time::Instant::now();

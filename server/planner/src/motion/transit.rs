@@ -191,7 +191,16 @@ pub(super) fn densify(
     let max_turn = st.max_turn_deg.to_radians();
     let point = |q: Joints| {
         let tcp = robot.tcp(&q);
-        Waypoint { t: 0.0, joints: q, tcp, width, grip, object: object_at(&tcp), motion: Motion::Transit }
+        Waypoint {
+            t: 0.0,
+            joints: q,
+            tcp,
+            width,
+            grip,
+            object: object_at(&tcp),
+            motion: Motion::Transit,
+            grasp: None,
+        }
     };
     let mut out = vec![point(path[0])];
     for w in path.windows(2) {

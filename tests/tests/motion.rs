@@ -1,0 +1,217 @@
+//! The motion level on the paper's stick scenarios: every point's TCP is the FK of
+//! its joints; steps within 1 cm / 2°; joints within limits, continuous and
+//! within their velocity limits; no collision but the intended object–table
+//! contact; during slide and droop the object stays on the table and the grasp
+//! point between the pads; the plan ends at the goal. The replay file holds every
+//! field and convention of `repose-replay/1`, and the URScript is well-formed.
+
+use repose_planner::export::replay::Replay;
+use repose_planner::export::urscript;
+use repose_planner::graph::build::World;
+use repose_planner::math::{Iso, Vec3, iso_from_wire};
+use repose_planner::motion::{self, Grip, Motion, MotionSettings, Trajectory};
+use repose_planner::scenario::Scenario;
+use repose_planner::{Held, Scratch};
+use serde_json::Value;
+
+fn plan(name: &str) -> (Scenario, Trajectory, Iso) {
+    let scenario = Scenario::load(name).unwrap();
+    let b = repose_tests::built(&scenario.object);
+    let settings = b.graph.settings;
+    let world =
+        World::new(&b.cell, &b.robot, &b.collision, &scenario.object, &b.db.grasps, settings.home).unwrap();
+    let (start, goal) = scenario.poses(&b.cell, &settings).unwrap();
+    let query = scenario.query(&b.graph, &world, &start, &goal);
+    let (_, t) = motion::solve(&query, &world, scenario.mode.into(), &MotionSettings::default(), 200)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    (scenario, t, goal)
+}
+
+fn check(name: &str) {
+    let (scenario, t, goal) = plan(name);
+    let b = repose_tests::built(&scenario.object);
+    let world =
+        World::new(&b.cell, &b.robot, &b.collision, &scenario.object, &b.db.grasps, b.graph.settings.home)
+            .unwrap();
+    let robot = &b.robot;
+    let top = b.collision.table_top;
+    let pad = b.cell.spec.gripper.pad_size;
+    let mut scratch = Scratch::default();
+    let pts = &t.points;
+    assert!(pts.len() > 20, "{name}: {} points", pts.len());
+    for (k, p) in pts.iter().enumerate() {
+        let fk = robot.tcp(&p.joints);
+        assert!(
+            (fk.translation.vector - p.tcp.translation.vector).norm() < 1e-6,
+            "{name}: point {k} TCP ≠ FK"
+        );
+        assert!(fk.rotation.angle_to(&p.tcp.rotation) < 1e-6);
+        assert!(robot.limits.contains(&p.joints), "{name}: point {k} out of limits");
+        // Collision-free with the object attached (held) or where it rests.
+        let held = Held { object: &world.object, tcp_from_object: p.tcp.inverse() * p.object };
+        assert!(
+            b.collision.is_free(robot, &p.joints, p.width, Some(&held), &mut scratch),
+            "{name}: point {k} ({:?}) collides",
+            p.motion
+        );
+        assert!(p.width >= 0.0 && p.width <= b.cell.spec.gripper.stroke[1] + 1e-12);
+        if matches!(p.motion, Motion::Slide | Motion::Droop) {
+            let low = world.object.geometry.placed(&p.object).lowest_point().z - top;
+            assert!(low.abs() <= 3e-3, "{name}: point {k} object {low} m off the table");
+            // The grasp point between the pads: within the pad's extent in the TCP frame.
+            let g = &b.db.grasps[p.grasp.expect("held while sliding or drooping") as usize];
+            let gp = p.tcp.inverse() * (p.object * g.grasp_point());
+            assert!(
+                gp.y.abs() <= p.width / 2.0 + 1e-6,
+                "{name}: point {k} grasp point {gp:?} not between the jaws"
+            );
+            assert!(
+                gp.x.abs() <= pad[0] / 2.0 + 1e-6 && gp.z.abs() <= pad[1] / 2.0 + 1e-6,
+                "{gp:?} off the pads"
+            );
+            assert_eq!(p.grip, if p.motion == Motion::Droop { Grip::Soft } else { Grip::Closed });
+        }
+    }
+    let max_turn = 2f64.to_radians();
+    for (k, w) in pts.windows(2).enumerate() {
+        let (a, c) = (&w[0], &w[1]);
+        assert!(c.t > a.t, "{name}: time not increasing at {k}");
+        let d = (a.tcp.translation.vector - c.tcp.translation.vector).norm();
+        assert!(d <= 0.01 + 1e-9, "{name}: TCP step {d} m at {k} ({:?})", a.motion);
+        assert!(a.tcp.rotation.angle_to(&c.tcp.rotation) <= max_turn + 1e-9, "{name}: TCP turn at {k}");
+        assert!(
+            a.object.rotation.angle_to(&c.object.rotation) <= max_turn + 1e-9,
+            "{name}: object turn at {k}"
+        );
+        for i in 0..6 {
+            let dq = (c.joints[i] - a.joints[i]).abs();
+            assert!(dq <= 0.3, "{name}: joint {i} jumps {dq} rad at {k}");
+            assert!(
+                dq / (c.t - a.t) <= robot.max_velocity[i] * (1.0 + 1e-6),
+                "{name}: joint {i} too fast at {k}"
+            );
+        }
+        // The object only moves while held.
+        if a.grasp.is_none() && c.grasp.is_none() {
+            assert!((a.object.translation.vector - c.object.translation.vector).norm() < 1e-12);
+        }
+    }
+    // Ends at the goal: within 5 mm / 2° (up to the roll where the scenario says so).
+    let end = pts.last().unwrap().object;
+    assert!((end.translation.vector - goal.translation.vector).norm() < 5e-3, "{name}: ends off the goal");
+    if scenario.goal_up_to_roll {
+        assert!(motion_axis_angle(&end, &goal) < max_turn);
+    } else {
+        assert!(end.rotation.angle_to(&goal.rotation) < max_turn, "{name}: ends turned from the goal");
+    }
+    // The replay and the URScript.
+    let dir = std::env::temp_dir().join(format!("repose-motion-test-{}-{name}", std::process::id()));
+    let path = dir.join(format!("{name}.replay.json"));
+    Replay::new(&b.cell, &scenario.object, &t).unwrap().write(&b.cell, &path).unwrap();
+    check_replay(&std::fs::read_to_string(&path).unwrap(), robot, &b.cell);
+    let script = urscript::program(&b.cell, &t, name, 20.0);
+    check_urscript(&script);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn motion_axis_angle(a: &Iso, b: &Iso) -> f64 {
+    (a.rotation * Vec3::x()).angle(&(b.rotation * Vec3::x()))
+}
+
+fn pose(v: &Value) -> Iso {
+    let p: Vec<f64> = v["p"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let q: Vec<f64> = v["q"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert_eq!((p.len(), q.len()), (3, 4));
+    let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!((n - 1.0).abs() < 1e-9, "quaternion not unit: {q:?}");
+    iso_from_wire(&repose_proto::Pose { p: [p[0], p[1], p[2]], q: [q[0], q[1], q[2], q[3]] })
+}
+
+/// Every required field and convention of `repose-replay/1`, read as plain JSON.
+fn check_replay(text: &str, robot: &repose_planner::RobotModel, cell: &repose_planner::Cell) {
+    let v: Value = serde_json::from_str(text).unwrap();
+    assert_eq!(v["format"], "repose-replay/1");
+    assert_eq!(v["gravity"], serde_json::json!([0.0, 0.0, -9.81]));
+    let table = &v["table"];
+    assert_eq!(table["top_z"].as_f64().unwrap(), cell.spec.table.top_z);
+    assert_eq!(table["center"].as_array().unwrap().len(), 2);
+    assert_eq!(table["size"].as_array().unwrap().len(), 2);
+    let object = &v["object"];
+    assert!(object["name"].is_string() && object["mass"].is_f64() && object["friction"].is_f64());
+    assert_eq!(object["com"].as_array().unwrap().len(), 3);
+    match object["shape"]["kind"].as_str().unwrap() {
+        "cylinder" => assert!(object["shape"]["radius"].is_f64() && object["shape"]["length"].is_f64()),
+        "box" => assert_eq!(object["shape"]["size"].as_array().unwrap().len(), 3),
+        "mesh" => assert!(object["shape"]["path"].is_string()),
+        k => panic!("shape kind {k}"),
+    }
+    assert!(v["gripper"]["name"].is_string());
+    let max_width = v["gripper"]["max_width"].as_f64().unwrap();
+    let base = pose(&v["robot"]["base"]);
+    assert!(v["robot"]["name"].is_string());
+    assert_eq!(v["robot"]["joints"].as_array().unwrap().len(), 6);
+    let frames = v["frames"].as_array().unwrap();
+    let mut last_t = f64::NEG_INFINITY;
+    let primitives = ["transit", "approach", "grasp", "release", "depart", "transfer", "slide", "droop"];
+    for f in frames {
+        let t = f["t"].as_f64().unwrap();
+        assert!(t > last_t);
+        last_t = t;
+        assert!(primitives.contains(&f["primitive"].as_str().unwrap()), "{}", f["primitive"]);
+        assert!(["open", "closed", "soft"].contains(&f["grip"].as_str().unwrap()));
+        let w = f["width"].as_f64().unwrap();
+        assert!((0.0..=max_width).contains(&w));
+        let q: Vec<f64> = f["joints"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        let q: [f64; 6] = q.try_into().unwrap();
+        // tcp = robot.base · FK(joints) · flange-to-TCP, with FK from the base frame.
+        let tcp = base * robot.kinematics.forward(&q) * robot.flange_from_tcp;
+        let got = pose(&f["tcp"]);
+        assert!((tcp.translation.vector - got.translation.vector).norm() < 1e-6);
+        assert!(tcp.rotation.angle_to(&got.rotation) < 1e-6);
+        pose(&f["object"]);
+    }
+}
+
+/// Every line is a comment, the program's `def`/`end`/call, or a known command.
+fn check_urscript(script: &str) {
+    assert!(script.starts_with("# repose plan: "));
+    let mut depth = 0;
+    for line in script.lines() {
+        let l = line.trim();
+        if l.starts_with('#') || l.is_empty() {
+            continue;
+        }
+        if l == "def repose_plan():" {
+            depth += 1;
+            continue;
+        }
+        if l == "end" {
+            depth -= 1;
+            continue;
+        }
+        if l == "repose_plan()" {
+            assert_eq!(depth, 0);
+            continue;
+        }
+        let cmd = l.split('(').next().unwrap();
+        assert!(urscript::COMMANDS.contains(&cmd), "unknown command in `{l}`");
+        assert!(l.ends_with(')') && l.matches('(').count() == l.matches(')').count(), "malformed `{l}`");
+        assert_eq!(depth, 1, "`{l}` outside the program");
+    }
+    assert_eq!(depth, 0);
+}
+
+#[test]
+fn stick_one_transition_motion() {
+    check("stick-one-transition");
+}
+
+#[test]
+fn stick_two_transitions_motion() {
+    check("stick-two-transitions");
+}
+
+#[test]
+fn stick_slide_regrasp_droop_motion() {
+    check("stick-slide-regrasp-droop");
+}

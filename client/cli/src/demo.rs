@@ -164,31 +164,36 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
         println!("{}: {} stable placements; wrote {}", o.name, placements.len(), path.display());
     }
 
-    // The task level: the stick's regrasp + drooping graph and the first scenario.
+    // The task and motion levels: the stick's regrasp + drooping graph and the
+    // paper's three stick scenarios, each written as a replay and a URScript.
     if cell_path.is_none() {
-        let scenario = repose_planner::scenario::Scenario::load("stick-one-transition")?;
-        let section = cell.object(&scenario.object).context("scenario object")?;
-        let settings = repose_planner::graph::GraphSettings::for_object(section);
-        let (db, graph, seconds) = crate::graph::build_graph(&cell, &scenario.object, &settings)?;
+        let settings =
+            repose_planner::graph::GraphSettings::for_object(cell.object("stick").context("stick")?);
+        let (db, graph, seconds) = crate::graph::build_graph(&cell, "stick", &settings)?;
         crate::graph::print_stats(&graph, db.grasps.len(), seconds);
-        let path = out.join("graphs").join(format!("{}.{}.graph", cell.spec.name, scenario.object));
+        let path = out.join("graphs").join(format!("{}.stick.graph", cell.spec.name));
         graph.save(&path)?;
         let world = repose_planner::graph::build::World::new(
             &cell,
             &robot,
             &collision,
-            &scenario.object,
+            "stick",
             &db.grasps,
             settings.home,
         )?;
-        let (start, goal) = scenario.poses(&cell, &settings)?;
-        let plan = repose_planner::graph::Query::new(&graph, &world, &start, &goal)
-            .search(scenario.mode.into(), &std::collections::HashSet::new())
-            .with_context(|| format!("scenario {}", scenario.name))?;
-        println!("{}: {}", scenario.name, crate::plan::describe(&plan));
-        let path = out.join("plans").join(format!("{}.json", scenario.name));
-        repose_planner::codec::write_atomic(&path, serde_json::to_string_pretty(&plan)?.as_bytes())?;
-        println!("wrote {}", path.display());
+        for name in ["stick-one-transition", "stick-two-transitions", "stick-slide-regrasp-droop"] {
+            let scenario = repose_planner::scenario::Scenario::load(name)?;
+            println!("{}: {}", scenario.name, scenario.why);
+            let dir = out.join("plans");
+            crate::plan::solve_and_write(
+                &scenario,
+                &graph,
+                &world,
+                scenario.mode.into(),
+                &dir.join(format!("{name}.replay.json")),
+                &dir.join(format!("{name}.script")),
+            )?;
+        }
     }
     Ok(())
 }

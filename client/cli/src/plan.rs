@@ -146,35 +146,52 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default())?;
     let world = World::new(&cell, &robot, &collision, &scenario.object, &db.grasps, settings.home)?;
     let (start, goal) = scenario.poses(&cell, &settings)?;
-    graph.search_index();
-    let t = Instant::now();
-    let query = scenario.query(&graph, &world, &start, &goal);
     println!("{}: {}", scenario.name, scenario.why);
     if args.task_only {
-        let plan =
-            query.search(mode, &Default::default()).with_context(|| format!("scenario {}", scenario.name))?;
+        graph.search_index();
+        let t = Instant::now();
+        let plan = scenario
+            .query(&graph, &world, &start, &goal)
+            .search(mode, &Default::default())
+            .with_context(|| format!("scenario {}", scenario.name))?;
         println!("{}", describe(&plan));
         println!("  searched in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
         return Ok(());
     }
-    let motion_settings = MotionSettings::default();
-    let (plan, trajectory) = motion::solve(&query, &world, mode, &motion_settings, 200)
+    let dir = args.out.join("plans");
+    let replay = args.replay.clone().unwrap_or_else(|| dir.join(format!("{}.replay.json", scenario.name)));
+    let script = args.urscript.clone().unwrap_or_else(|| dir.join(format!("{}.script", scenario.name)));
+    solve_and_write(&scenario, &graph, &world, mode, &replay, &script)
+}
+
+/// Task and motion level for `scenario` on `graph` (lazy re-search over rejected
+/// edges), the sequence and motion printed, the replay and URScript written.
+pub fn solve_and_write(
+    scenario: &Scenario,
+    graph: &repose_planner::graph::Graph,
+    world: &World,
+    mode: Mode,
+    replay_path: &std::path::Path,
+    script_path: &std::path::Path,
+) -> Result<()> {
+    let cell = world.cell;
+    let (start, goal) = scenario.poses(cell, &graph.settings)?;
+    graph.search_index();
+    let t = Instant::now();
+    let query = scenario.query(graph, world, &start, &goal);
+    let (plan, trajectory) = motion::solve(&query, world, mode, &MotionSettings::default(), 200)
         .with_context(|| format!("scenario {}", scenario.name))?;
     println!("{}", describe(&plan));
     println!("{}", describe_motion(&trajectory));
     println!("  planned in {:.1} ms (connect, search, motion)", t.elapsed().as_secs_f64() * 1e3);
-    let dir = args.out.join("plans");
-    let replay_path =
-        args.replay.clone().unwrap_or_else(|| dir.join(format!("{}.replay.json", scenario.name)));
-    let script_path = args.urscript.clone().unwrap_or_else(|| dir.join(format!("{}.script", scenario.name)));
-    Replay::new(&cell, &scenario.object, &trajectory)?.write(&cell, &replay_path)?;
+    Replay::new(cell, &scenario.object, &trajectory)?.write(cell, replay_path)?;
     let script = urscript::program(
-        &cell,
+        cell,
         &trajectory,
         &format!("{} ({}): {:?}", scenario.name, scenario.why, plan.primitives()),
-        settings.mechanics.droop_force,
+        graph.settings.mechanics.droop_force,
     );
-    repose_planner::codec::write_atomic(&script_path, script.as_bytes())?;
+    repose_planner::codec::write_atomic(script_path, script.as_bytes())?;
     println!("  wrote {} and {}", replay_path.display(), script_path.display());
     Ok(())
 }

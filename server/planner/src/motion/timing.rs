@@ -48,3 +48,40 @@ pub fn time_path(q: &[Joints], v_max: &Joints, a_max: &Joints, scale: f64) -> Ve
     }
     t
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Along a straight joint path the profile starts and ends at rest, never
+    /// exceeds the velocity limits, and its mean accelerations between points
+    /// stay within the limits; a short path never reaches full speed.
+    #[test]
+    fn trapezoid_respects_velocity_and_acceleration() {
+        let v = [3.14, 3.14, 3.14, 6.28, 6.28, 6.28];
+        let a = [2.0; 6];
+        for (len, scale) in [(2.0, 0.5), (0.05, 0.5), (1.0, 0.1)] {
+            let q: Vec<Joints> = (0..=400)
+                .map(|k| [len * k as f64 / 400.0, -0.5 * len * k as f64 / 400.0, 0.0, 0.0, 0.0, 0.0])
+                .collect();
+            let t = time_path(&q, &v, &a, scale);
+            let speed: Vec<(f64, f64)> = q
+                .windows(2)
+                .zip(t.windows(2))
+                .map(|(w, tt)| (0.5 * (tt[0] + tt[1]), (w[1][0] - w[0][0]) / (tt[1] - tt[0])))
+                .collect();
+            let peak = speed.iter().map(|s| s.1).fold(0.0, f64::max);
+            assert!(peak <= scale * v[0] * (1.0 + 1e-9), "peak {peak}");
+            for w in speed.windows(2) {
+                let acc = (w[1].1 - w[0].1).abs() / (w[1].0 - w[0].0);
+                assert!(acc <= a[0] * 1.05, "acceleration {acc} for a {len} rad path");
+            }
+            // Starts and ends slowly: the first and last pieces are the slowest.
+            assert!(speed[0].1 < 0.2 * peak && speed.last().unwrap().1 < 0.2 * peak);
+            // Long enough paths cruise at the scaled limit; short ones do not reach it.
+            let a_s = (0..6).map(|i| a[i] / (scale * v[i])).fold(f64::INFINITY, f64::min);
+            let cruise = len / (scale * v[0]) > 1.0 / a_s;
+            assert_eq!(peak > 0.99 * scale * v[0], cruise, "len {len}: peak {peak}");
+        }
+    }
+}

@@ -1,8 +1,15 @@
 //! Wire types of repose, shared by the server, the thin client and exported files.
 //!
 //! This crate owns the *shape* of data that crosses a process boundary (Zenoh
-//! messages, cell files, replay files). It has no geometry code: converting to and
+//! messages, cell files, replay files), the Zenoh key expressions ([`keys`]) and
+//! the bincode codec ([`codec`]). It has no geometry code: converting to and
 //! from the planner's nalgebra types happens in `repose-planner::math`.
+
+pub mod codec;
+pub mod keys;
+mod messages;
+
+pub use messages::*;
 
 use serde::{Deserialize, Serialize};
 

@@ -22,7 +22,7 @@ fn plan(name: &str) -> (Scenario, Trajectory, Iso) {
         World::new(&b.cell, &b.robot, &b.collision, &scenario.object, &b.db.grasps, settings.home).unwrap();
     let (start, goal) = scenario.poses(&b.cell, &settings).unwrap();
     let query = scenario.query(&b.graph, &world, &start, &goal);
-    let (_, t) = motion::solve(&query, &world, scenario.mode.into(), &MotionSettings::default(), 200)
+    let (_, t, _) = motion::solve(&query, &world, scenario.mode.into(), &MotionSettings::default(), 200)
         .unwrap_or_else(|e| panic!("{name}: {e}"));
     (scenario, t, goal)
 }

@@ -494,20 +494,21 @@ fn transfer(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(
 }
 
 /// Task level and motion level together: search, plan the motion, and when a
-/// segment of a graph edge fails, block that edge and search again (lazily).
+/// segment of a graph edge fails, block that edge and search again (lazily);
+/// also returns how many re-searches it took.
 pub fn solve(
     query: &Query,
     world: &World,
     mode: Mode,
     settings: &MotionSettings,
     max_researches: usize,
-) -> Result<(Plan, Trajectory), MotionError> {
+) -> Result<(Plan, Trajectory, usize), MotionError> {
     let mut blocked = HashSet::new();
     let mut last = None;
-    for _ in 0..=max_researches {
+    for researches in 0..=max_researches {
         let plan = query.search(mode, &blocked)?;
         match plan_motion(world, &plan, settings) {
-            Ok(t) => return Ok((plan, t)),
+            Ok(t) => return Ok((plan, t, researches)),
             Err(e @ MotionError::Segment { edge: Some(edge), .. }) => {
                 if std::env::var_os("REPOSE_DEBUG_MOTION").is_some() {
                     eprintln!("motion: {e}; blocking {edge:?}, re-searching");

@@ -179,7 +179,7 @@ pub fn solve_and_write(
     graph.search_index();
     let t = Instant::now();
     let query = scenario.query(graph, world, &start, &goal);
-    let (plan, trajectory) = motion::solve(&query, world, mode, &MotionSettings::default(), 200)
+    let (plan, trajectory, _) = motion::solve(&query, world, mode, &MotionSettings::default(), 200)
         .with_context(|| format!("scenario {}", scenario.name))?;
     println!("{}", describe(&plan));
     println!("{}", describe_motion(&trajectory));

@@ -84,6 +84,8 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64) -> Vec<Task> {
 pub struct Find {
     pub mode: String,
     pub no_lift: bool,
+    /// The motion level must succeed too, keeping the structure.
+    pub motion: bool,
     pub droop_runs: usize,
     pub releases: Option<usize>,
 }
@@ -195,11 +197,27 @@ pub fn run(objects: &[String], n: usize, seed: u64, examples: bool, find: Option
                     "regrasp-only" => Mode::RegraspOnly,
                     _ => Mode::Combined,
                 };
-                if let Ok(plan) = query.search(mode, &HashSet::new())
-                    && plan.droop_runs() >= find.droop_runs
-                    && find
-                        .releases
-                        .is_none_or(|r| if r == 0 { plan.regrasps() == 0 } else { plan.regrasps() >= r })
+                let structure = |plan: &repose_planner::graph::Plan| {
+                    plan.droop_runs() >= find.droop_runs
+                        && find
+                            .releases
+                            .is_none_or(|r| if r == 0 { plan.regrasps() == 0 } else { plan.regrasps() >= r })
+                };
+                let found_plan = if find.motion {
+                    repose_planner::motion::solve(
+                        &query,
+                        &world,
+                        mode,
+                        &repose_planner::motion::MotionSettings::default(),
+                        60,
+                    )
+                    .ok()
+                    .map(|(p, _, _)| p)
+                } else {
+                    query.search(mode, &HashSet::new()).ok()
+                };
+                if let Some(plan) = found_plan
+                    && structure(&plan)
                 {
                     println!("    match {:?}: {}", plan.primitives(), t.describe);
                     found += 1;

@@ -1,0 +1,211 @@
+//! # repose-client
+//!
+//! The thin client of a repose planning server: it speaks the wire contract of
+//! [`repose_proto`] over a Zenoh session and links no planner. [`Client`] is async
+//! (tokio); [`blocking::Client`] wraps it for programs without a runtime.
+//!
+//! ```no_run
+//! # fn main() -> Result<(), repose_client::ClientError> {
+//! let client = repose_client::blocking::Client::connect("tcp/127.0.0.1:7447", "ur3-2f85")?;
+//! let plan = client.plan(&repose_proto::PlanRequest::scenario("stick-one-transition"))?;
+//! println!("{:?}", plan.primitives);
+//! # Ok(()) }
+//! ```
+
+use std::time::Duration;
+
+use repose_proto::{
+    GraspReply, GraspResource, ObjectList, PlanError, PlanReply, PlanRequest, PlanResult, codec, keys,
+};
+
+/// Why a call failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ClientError {
+    /// The server answered with a typed planning error.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    #[error(transparent)]
+    Grasp(#[from] repose_proto::GraspError),
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    #[error("no server answered `{0}` within {1:?}")]
+    NoReply(String, Duration),
+    #[error(transparent)]
+    Decode(#[from] codec::DecodeError),
+}
+
+fn zenoh_error(e: impl std::fmt::Display) -> ClientError {
+    ClientError::Zenoh(e.to_string())
+}
+
+/// A Zenoh configuration for a thin client: client mode, connected to `endpoint`
+/// (`tcp/127.0.0.1:7447`), no multicast scouting.
+pub fn client_config(endpoint: &str) -> Result<zenoh::Config, ClientError> {
+    let mut c = zenoh::Config::default();
+    c.insert_json5("mode", "\"client\"").map_err(zenoh_error)?;
+    c.insert_json5("connect/endpoints", &format!("[\"{endpoint}\"]")).map_err(zenoh_error)?;
+    c.insert_json5("scouting/multicast/enabled", "false").map_err(zenoh_error)?;
+    Ok(c)
+}
+
+/// An async client bound to one cell.
+pub struct Client {
+    session: zenoh::Session,
+    cell: String,
+    /// How long to wait for a reply beyond the request's own deadline.
+    pub timeout: Duration,
+}
+
+impl Client {
+    /// Opens a client-mode session to `endpoint`.
+    pub async fn connect(endpoint: &str, cell: &str) -> Result<Client, ClientError> {
+        Self::with_config(client_config(endpoint)?, cell).await
+    }
+
+    /// Opens a session from any Zenoh configuration (e.g. a router with TLS).
+    pub async fn with_config(config: zenoh::Config, cell: &str) -> Result<Client, ClientError> {
+        let session = zenoh::open(config).await.map_err(zenoh_error)?;
+        Ok(Client { session, cell: cell.into(), timeout: Duration::from_secs(120) })
+    }
+
+    pub fn cell(&self) -> &str {
+        &self.cell
+    }
+
+    /// One query with a bincode payload; the first reply's bytes.
+    async fn get(
+        &self,
+        key: &str,
+        payload: Option<Vec<u8>>,
+        timeout: Duration,
+    ) -> Result<Vec<u8>, ClientError> {
+        let mut q = self.session.get(key).timeout(timeout);
+        if let Some(p) = payload {
+            q = q.payload(p);
+        }
+        let replies = q.await.map_err(zenoh_error)?;
+        match replies.recv_async().await {
+            Ok(reply) => match reply.result() {
+                Ok(sample) => Ok(sample.payload().to_bytes().into_owned()),
+                Err(e) => Err(ClientError::Zenoh(format!(
+                    "error reply: {}",
+                    String::from_utf8_lossy(&e.payload().to_bytes())
+                ))),
+            },
+            Err(_) => Err(ClientError::NoReply(key.into(), timeout)),
+        }
+    }
+
+    /// Plans on the server; a typed [`PlanError`] comes back as [`ClientError::Plan`].
+    pub async fn plan(&self, request: &PlanRequest) -> Result<PlanResult, ClientError> {
+        let timeout = Duration::from_millis(request.deadline_ms as u64) + self.timeout;
+        let bytes = self.get(&keys::plan(&self.cell), Some(codec::encode(request)), timeout).await?;
+        let reply: PlanReply = codec::decode(&bytes)?;
+        Ok(reply?)
+    }
+
+    /// Sends raw bytes as a plan request (for fault tests: malformed input).
+    pub async fn plan_raw(&self, bytes: Vec<u8>) -> Result<PlanReply, ClientError> {
+        let bytes = self.get(&keys::plan(&self.cell), Some(bytes), self.timeout).await?;
+        Ok(codec::decode(&bytes)?)
+    }
+
+    pub async fn objects(&self) -> Result<ObjectList, ClientError> {
+        let bytes = self.get(&keys::objects(&self.cell), None, self.timeout).await?;
+        Ok(codec::decode(&bytes)?)
+    }
+
+    /// The grasp database of (`gripper`, `object`).
+    pub async fn grasps(&self, gripper: &str, object: &str) -> Result<GraspResource, ClientError> {
+        let bytes = self.get(&keys::grasps(gripper, object), None, self.timeout).await?;
+        let reply: GraspReply = codec::decode(&bytes)?;
+        Ok(reply?)
+    }
+
+    /// Replaces the grasp database of (`gripper`, `object`) with `file` (the
+    /// server validates it and rebuilds the dependent graph).
+    pub async fn put_grasps(
+        &self,
+        gripper: &str,
+        object: &str,
+        file: Vec<u8>,
+    ) -> Result<GraspResource, ClientError> {
+        let key = format!("{}?op=put", keys::grasps(gripper, object));
+        let bytes = self.get(&key, Some(file), self.timeout).await?;
+        let reply: GraspReply = codec::decode(&bytes)?;
+        Ok(reply?)
+    }
+
+    /// Deletes an uploaded grasp database: the server returns to its own annotation.
+    pub async fn delete_grasps(&self, gripper: &str, object: &str) -> Result<GraspResource, ClientError> {
+        let key = format!("{}?op=delete", keys::grasps(gripper, object));
+        let bytes = self.get(&key, None, self.timeout).await?;
+        let reply: GraspReply = codec::decode(&bytes)?;
+        Ok(reply?)
+    }
+
+    /// The ids of the running servers (their liveliness tokens).
+    pub async fn servers(&self) -> Result<Vec<String>, ClientError> {
+        let replies = self
+            .session
+            .liveliness()
+            .get(keys::ALL_SERVERS)
+            .timeout(Duration::from_secs(2))
+            .await
+            .map_err(zenoh_error)?;
+        let mut out = Vec::new();
+        while let Ok(r) = replies.recv_async().await {
+            if let Ok(s) = r.result() {
+                out.push(s.key_expr().as_str().trim_start_matches("repose/servers/").to_string());
+            }
+        }
+        out.sort();
+        Ok(out)
+    }
+
+    pub async fn close(self) -> Result<(), ClientError> {
+        self.session.close().await.map_err(zenoh_error)
+    }
+}
+
+/// A blocking wrapper: its own runtime, the same calls.
+pub mod blocking {
+    use super::*;
+
+    pub struct Client {
+        runtime: tokio::runtime::Runtime,
+        inner: super::Client,
+    }
+
+    impl Client {
+        pub fn connect(endpoint: &str, cell: &str) -> Result<Client, ClientError> {
+            let runtime = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(1)
+                .enable_all()
+                .build()
+                .map_err(zenoh_error)?;
+            let inner = runtime.block_on(super::Client::connect(endpoint, cell))?;
+            Ok(Client { runtime, inner })
+        }
+
+        pub fn plan(&self, request: &PlanRequest) -> Result<PlanResult, ClientError> {
+            self.runtime.block_on(self.inner.plan(request))
+        }
+
+        pub fn objects(&self) -> Result<ObjectList, ClientError> {
+            self.runtime.block_on(self.inner.objects())
+        }
+
+        pub fn grasps(&self, gripper: &str, object: &str) -> Result<GraspResource, ClientError> {
+            self.runtime.block_on(self.inner.grasps(gripper, object))
+        }
+
+        pub fn servers(&self) -> Result<Vec<String>, ClientError> {
+            self.runtime.block_on(self.inner.servers())
+        }
+
+        pub fn inner(&self) -> &super::Client {
+            &self.inner
+        }
+    }
+}

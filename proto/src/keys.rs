@@ -1,0 +1,45 @@
+//! Every Zenoh key expression repose uses, in one place. `<cell>` is a cell's name
+//! (`ur3-2f85`), `<gripper>` a gripper's (`robotiq-2f85`), `<object>` an object's,
+//! `<digest>` a graph's content digest (hex SHA-256), `<id>` a server's id.
+//!
+//! | key | kind | payload |
+//! | --- | --- | --- |
+//! | `repose/<cell>/plan` | queryable | [`crate::PlanRequest`] → [`crate::PlanReply`] |
+//! | `repose/<cell>/objects` | queryable | → [`crate::ObjectList`] |
+//! | `repose/<cell>/progress` | publication | [`crate::Progress`] |
+//! | `repose/grasps/<gripper>/<object>` | queryable | → [`crate::GraspReply`]; `?op=put` with a grasp database, `?op=delete` |
+//! | `repose/graphs/<digest>` | queryable | → the graph file (framed, digest-checked bytes) |
+//! | `repose/servers/<id>` | liveliness token | — (one per running server) |
+
+/// The root of every repose key.
+pub const ROOT: &str = "repose";
+
+pub fn plan(cell: &str) -> String {
+    format!("{ROOT}/{cell}/plan")
+}
+
+pub fn objects(cell: &str) -> String {
+    format!("{ROOT}/{cell}/objects")
+}
+
+pub fn progress(cell: &str) -> String {
+    format!("{ROOT}/{cell}/progress")
+}
+
+pub fn grasps(gripper: &str, object: &str) -> String {
+    format!("{ROOT}/grasps/{gripper}/{object}")
+}
+
+/// Every grasp database of every server (for listing).
+pub const ALL_GRASPS: &str = "repose/grasps/*/*";
+
+pub fn graph(digest: &str) -> String {
+    format!("{ROOT}/graphs/{digest}")
+}
+
+pub fn server(id: &str) -> String {
+    format!("{ROOT}/servers/{id}")
+}
+
+/// Every server's liveliness token.
+pub const ALL_SERVERS: &str = "repose/servers/*";

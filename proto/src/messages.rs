@@ -1,0 +1,209 @@
+//! Plan requests and replies, and the typed errors a robot program matches on (in
+//! the spirit of MoveIt's error codes).
+
+use serde::{Deserialize, Serialize};
+
+use crate::Pose;
+
+/// The protocol version; a request of another version gets
+/// [`PlanError::VersionMismatch`].
+pub const PROTOCOL_VERSION: u16 = 1;
+
+/// Which adjustments the planner may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Mode {
+    RegraspOnly,
+    DroopOnly,
+    Combined,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlanOptions {
+    /// Lifted transfers allowed.
+    pub lift: bool,
+    /// Accept the goal turned about the object's long axis (axisymmetric objects).
+    pub goal_up_to_roll: bool,
+    /// Plan the motion too (else the task level only).
+    pub motion: bool,
+    /// Re-searches allowed when a motion segment fails.
+    pub max_researches: u32,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        PlanOptions { lift: true, goal_up_to_roll: false, motion: true, max_researches: 200 }
+    }
+}
+
+/// Move `object` resting at `start` to `goal` (world poses of the object frame).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanRequest {
+    pub version: u16,
+    /// A scenario the server knows by name: its object, poses, mode and options
+    /// replace the request's own.
+    pub scenario: Option<String>,
+    pub object: String,
+    pub start: Pose,
+    pub goal: Pose,
+    pub mode: Mode,
+    pub options: PlanOptions,
+    /// The reply must come within this many milliseconds of the server receiving
+    /// the request, or it is [`PlanError::DeadlineExceeded`].
+    pub deadline_ms: u32,
+}
+
+impl PlanRequest {
+    pub fn new(object: &str, start: Pose, goal: Pose, mode: Mode) -> PlanRequest {
+        PlanRequest {
+            version: PROTOCOL_VERSION,
+            scenario: None,
+            object: object.into(),
+            start,
+            goal,
+            mode,
+            options: PlanOptions::default(),
+            deadline_ms: 10_000,
+        }
+    }
+}
+
+impl PlanRequest {
+    /// The server's built-in scenario `name`.
+    pub fn scenario(name: &str) -> PlanRequest {
+        PlanRequest {
+            scenario: Some(name.into()),
+            ..PlanRequest::new("", Pose::IDENTITY, Pose::IDENTITY, Mode::Combined)
+        }
+    }
+}
+
+/// One critical pose: the primitive that leads to it, the grasp, the object pose.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CriticalPose {
+    /// `start`, `regrasp`, `slide`, `droop`, `release`, `lift`, `place`.
+    pub primitive: String,
+    pub grasp: Option<u32>,
+    pub object: Pose,
+}
+
+/// What planning cost, milliseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PlanStats {
+    pub queued_ms: f64,
+    pub connect_ms: f64,
+    pub search_ms: f64,
+    pub motion_ms: f64,
+    pub total_ms: f64,
+    pub researches: u32,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanResult {
+    /// The scenario's name, or `request`.
+    pub name: String,
+    pub object: String,
+    pub mode: Mode,
+    pub cost: f64,
+    /// The primitives in order (slide runs merged).
+    pub primitives: Vec<String>,
+    pub critical: Vec<CriticalPose>,
+    pub regrasps: u32,
+    pub droop_runs: u32,
+    /// Trajectory points and duration (0 without motion).
+    pub points: u32,
+    pub duration_s: f64,
+    /// The `repose-replay/1` document (empty without motion).
+    pub replay_json: String,
+    /// The URScript program (empty without motion).
+    pub urscript: String,
+    pub stats: PlanStats,
+}
+
+/// Why there is no plan. The server keeps serving after every one of these.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, thiserror::Error)]
+pub enum PlanError {
+    #[error("invalid request: {0}")]
+    InvalidRequest(String),
+    #[error("protocol version mismatch: server {server}, request {request}")]
+    VersionMismatch { server: u16, request: u16 },
+    #[error("unknown cell `{0}`")]
+    UnknownCell(String),
+    #[error("unknown object `{0}` (known: {1})")]
+    UnknownObject(String, String),
+    #[error("start pose not on the table: {0}")]
+    StartNotOnTable(String),
+    #[error("goal pose not on the table: {0}")]
+    GoalNotOnTable(String),
+    #[error("no reachable collision-free grasp at the start")]
+    StartUnreachable,
+    #[error("no reachable collision-free grasp at the goal")]
+    GoalUnreachable,
+    #[error("no path from start to goal in mode {0:?}")]
+    NoPath(Mode),
+    #[error("no feasible motion: {0}")]
+    MotionFailed(String),
+    #[error("deadline of {0} ms exceeded")]
+    DeadlineExceeded(u32),
+    #[error("server busy: {0} requests queued")]
+    ServerBusy(u32),
+    #[error("the graph is not ready yet: {0}")]
+    NotReady(String),
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+pub type PlanReply = Result<PlanResult, PlanError>;
+
+/// The objects a cell's server plans for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectInfo {
+    pub name: String,
+    pub gripper: String,
+    pub grasps: u32,
+    /// The graph's digest, once built or loaded.
+    pub graph: Option<String>,
+    /// The grasp database was uploaded (a put), not the server's own annotation.
+    pub uploaded_grasps: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectList {
+    pub cell: String,
+    pub objects: Vec<ObjectInfo>,
+}
+
+/// Progress of a long job (loading or building a grasp database or graph).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    pub cell: String,
+    pub object: String,
+    /// `grasps`, `graph`, `ready`.
+    pub stage: String,
+    /// `built`, `loaded from cache`, `fetched from a peer`, …
+    pub detail: String,
+    pub seconds: f64,
+}
+
+/// A grasp database resource: the file bytes (framed and digest-checked as on
+/// disk), or why not.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, thiserror::Error)]
+pub enum GraspError {
+    #[error("no grasp database for `{0}`")]
+    Unknown(String),
+    #[error("invalid grasp database: {0}")]
+    Invalid(String),
+    #[error("{0}")]
+    Other(String),
+}
+
+pub type GraspReply = Result<GraspResource, GraspError>;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GraspResource {
+    pub gripper: String,
+    pub object: String,
+    pub grasps: u32,
+    pub digest: String,
+    /// The database file (empty for put/delete acknowledgements).
+    pub bytes: Vec<u8>,
+}

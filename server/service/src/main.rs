@@ -1,0 +1,292 @@
+//! `repose-server`: the planning server of repose, and its offline tools.
+//!
+//! `serve` runs the server over Zenoh; `demo` is the main job (a server on
+//! loopback and the paper's scenarios through the thin client). The other commands
+//! run the planner in process: `report`, `graph`, `grasps`, `plan`, `capability`,
+//! `bench`, `fit-capsules`.
+
+mod bench;
+mod capability;
+mod demo;
+mod graph;
+mod grasps;
+mod mainjob;
+mod plan;
+mod serve;
+mod state;
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Args, Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "repose-server",
+    version,
+    about = "Plan reposing of long, heavy objects by regrasping and constrained drooping"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Which cell, which object, where outputs go.
+#[derive(Args)]
+struct Target {
+    /// Cell file (default: the built-in UR3 + 2F-85 cell).
+    #[arg(long)]
+    cell: Option<PathBuf>,
+    /// Object of the cell.
+    #[arg(long, default_value = "stick")]
+    object: String,
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The main job: a server on loopback with the built-in cell, the paper's four
+    /// scenarios planned through the client over Zenoh, a summary table, replays and
+    /// URScripts under `OUT/plans/`.
+    Demo {
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Serve plan queries over Zenoh until SIGINT/SIGTERM.
+    Serve {
+        /// Cell file (default: the built-in UR3 + 2F-85 cell).
+        #[arg(long)]
+        cell: Option<PathBuf>,
+        /// A zenoh JSON5 configuration (default: peer mode, listening on `--listen`).
+        #[arg(long)]
+        zenoh_config: Option<PathBuf>,
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        listen: String,
+        /// Content-addressed cache of grasp databases and graphs.
+        #[arg(long, default_value = "out/cache")]
+        cache: PathBuf,
+        #[arg(long, default_value_t = 2)]
+        workers: usize,
+        /// Requests waiting beyond the workers; more get `ServerBusy`.
+        #[arg(long, default_value_t = 64)]
+        queue: usize,
+        /// Objects to prepare (default: all of the cell).
+        #[arg(long = "object")]
+        objects: Vec<String>,
+    },
+    /// IK and collision status of top grasps on an object, grasp databases and
+    /// placements of every object, the stick's graph and scenarios in process.
+    Report {
+        #[command(flatten)]
+        target: Target,
+    },
+    /// Build or inspect grasp databases.
+    Grasps {
+        #[command(subcommand)]
+        command: GraspsCommand,
+    },
+    /// Build the regrasp + drooping graph of an object and write `OUT/graphs/<cell>.<object>.graph`.
+    Graph {
+        #[command(flatten)]
+        target: Target,
+    },
+    /// Plan a named scenario (`assets/scenarios/NAME.toml`) or a scenario file.
+    Plan(plan::PlanArgs),
+    /// Solve a seeded set of random tasks per object in each mode and print the
+    /// solvable fractions (the README's capability table).
+    Capability {
+        #[arg(long = "object", default_values_t = ["stick".to_string(), "duckboard".to_string()])]
+        objects: Vec<String>,
+        #[arg(long, default_value_t = 200)]
+        tasks: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Also print one task per distinct primitive sequence.
+        #[arg(long)]
+        examples: bool,
+        /// Print tasks whose plan in this mode has at least `--droop-runs` droop runs
+        /// (and `--releases` regrasps): how the scenarios were chosen.
+        #[arg(long)]
+        find: Option<String>,
+        #[arg(long, default_value_t = 1)]
+        droop_runs: usize,
+        #[arg(long)]
+        releases: Option<usize>,
+        /// With `--find`: forbid lifted transfers.
+        #[arg(long)]
+        no_lift: bool,
+        /// With `--find`: also require the motion level to succeed (with lazy re-search).
+        #[arg(long)]
+        motion: bool,
+    },
+    /// Time IK, FK and collision checks on this machine (medians; build with --release).
+    Bench,
+    /// Fit capsules enclosing a URDF's collision geometry and print them as URDF
+    /// `<collision>` elements (one per `FRAME=LINK[,LINK...]` group).
+    FitCapsules {
+        urdf: PathBuf,
+        /// Groups `FRAME=LINK,LINK`: the capsule encloses those links' geometry and
+        /// is expressed in FRAME; a trailing `:cylinder` fits a cylinder along FRAME's z instead, `:split2` / `:split3` two or three capsules. Default: one capsule per link with collision geometry.
+        #[arg(long = "group")]
+        groups: Vec<String>,
+        /// Radius margin added to every capsule, metres.
+        #[arg(long, default_value_t = 0.0005)]
+        margin: f64,
+    },
+}
+
+#[derive(Subcommand)]
+enum GraspsCommand {
+    /// Annotate antipodal grasps on an object and write `OUT/grasps/<cell>.<object>.grasps`.
+    Build {
+        #[command(flatten)]
+        target: Target,
+        /// Sampler seed.
+        #[arg(long, default_value_t = repose_planner::grasp::AnnotationSettings::default().seed)]
+        seed: u64,
+        /// Surface points sampled.
+        #[arg(long, default_value_t = repose_planner::grasp::AnnotationSettings::default().contact_samples)]
+        samples: usize,
+        /// Rotation step about the jaw axis, degrees.
+        #[arg(long, default_value_t = repose_planner::grasp::AnnotationSettings::default().rotation_step_deg)]
+        step: f64,
+    },
+    /// Print counts, the width histogram and per-rotation counts of a database.
+    Inspect { file: PathBuf },
+}
+
+fn runtime() -> Result<tokio::runtime::Runtime> {
+    Ok(tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?)
+}
+
+fn main() -> std::process::ExitCode {
+    zenoh::init_log_from_env_or("error");
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Demo { out } => runtime().and_then(|rt| rt.block_on(mainjob::run(&out))),
+        Command::Serve { cell, zenoh_config, listen, cache, workers, queue, objects } => (|| {
+            let cell = match cell {
+                Some(p) => repose_planner::Cell::load(&p)?,
+                None => repose_planner::Cell::builtin(),
+            };
+            let s = serve::ServeSettings { zenoh_config, listen, cache, workers, queue, objects };
+            runtime()?.block_on(serve::run(cell, &s))
+        })(),
+        Command::Report { target: Target { cell, object, out } } => demo::run(cell.as_deref(), &object, &out),
+        Command::Bench => bench::run(),
+        Command::Capability {
+            objects,
+            tasks,
+            seed,
+            examples,
+            find,
+            droop_runs,
+            releases,
+            no_lift,
+            motion,
+        } => capability::run(
+            &objects,
+            tasks,
+            seed,
+            examples,
+            find.map(|mode| capability::Find { mode, no_lift, droop_runs, releases, motion }),
+        ),
+        Command::Plan(args) => plan::run(&args),
+        Command::Graph { target: Target { cell, object, out } } => graph::run(cell.as_deref(), &object, &out),
+        Command::Grasps {
+            command: GraspsCommand::Build { target: Target { cell, object, out }, seed, samples, step },
+        } => {
+            let settings = repose_planner::grasp::AnnotationSettings {
+                seed,
+                contact_samples: samples,
+                rotation_step_deg: step,
+                ..Default::default()
+            };
+            grasps::run_build(cell.as_deref(), &object, &settings, &out)
+        }
+        Command::Grasps { command: GraspsCommand::Inspect { file } } => grasps::run_inspect(&file),
+        Command::FitCapsules { urdf, groups, margin } => fit_capsules(&urdf, &groups, margin),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // The chain of contexts on one line: what failed, and why.
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn fit_capsules(urdf: &std::path::Path, groups: &[String], margin: f64) -> Result<()> {
+    use repose_planner::robot::{Chain, fit};
+    let chain = Chain::load(urdf).with_context(|| format!("loading {}", urdf.display()))?;
+    let groups: Vec<(String, Vec<String>)> = if groups.is_empty() {
+        chain
+            .urdf
+            .links
+            .iter()
+            .filter(|l| !l.collision.is_empty())
+            .map(|l| (l.name.clone(), vec![l.name.clone()]))
+            .collect()
+    } else {
+        groups
+            .iter()
+            .map(|g| {
+                let (frame, links) =
+                    g.split_once('=').with_context(|| format!("group `{g}`: expected FRAME=LINK,LINK"))?;
+                Ok((frame.to_owned(), links.split(',').map(str::to_owned).collect()))
+            })
+            .collect::<Result<_>>()?
+    };
+    for (frame, links) in groups {
+        let last = links.last().cloned().unwrap_or_default();
+        let (links, kind) = match last.split_once(':') {
+            Some((l, kind)) => ([&links[..links.len() - 1], &[l.to_owned()]].concat(), kind.to_owned()),
+            None => (links, String::new()),
+        };
+        let cylinder = kind == "cylinder";
+        if let Some(pieces) = kind.strip_prefix("split") {
+            let pieces = pieces.parse().unwrap_or(2);
+            let refs: Vec<&str> = links.iter().map(String::as_str).collect();
+            let points = fit::group_points(&chain, &refs, &frame)?;
+            match fit::split_capsules(&points, pieces) {
+                Some(pair) => {
+                    let volume: f64 = pair.iter().map(|c| c.volume()).sum();
+                    println!(
+                        "<!-- {frame} <- {} ({pieces} capsules): volume {volume:.3e} m^3 -->",
+                        links.join(",")
+                    );
+                    for c in &pair {
+                        println!("{}", fit::capsule_urdf(c, margin));
+                    }
+                }
+                None => eprintln!("{frame}: no collision geometry in {}", links.join(",")),
+            }
+            continue;
+        }
+        let refs: Vec<&str> = links.iter().map(String::as_str).collect();
+        if cylinder {
+            match fit::fit_cylinder_z(&chain, &refs, &frame)? {
+                Some(c) => println!(
+                    "<!-- {frame} <- {} (cylinder) -->\n{}",
+                    links.join(","),
+                    fit::cylinder_urdf(&c, margin)
+                ),
+                None => eprintln!("{frame}: no collision geometry in {}", links.join(",")),
+            }
+            continue;
+        }
+        match fit::fit_capsule(&chain, &refs, &frame)? {
+            Some(c) => println!(
+                "<!-- {frame} <- {}: volume {:.3e} m^3 -->\n{}",
+                links.join(","),
+                c.volume(),
+                fit::capsule_urdf(&c, margin)
+            ),
+            None => eprintln!("{frame}: no collision geometry in {}", links.join(",")),
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,91 @@
+//! `repose-server demo`, the main job: a server on loopback with the built-in cell
+//! (peer mode, no router, cache under `OUT/cache`), the paper's four scenarios
+//! planned through the thin client over Zenoh, a summary table, the replays and
+//! URScripts written under `OUT/plans/`, then a clean shutdown.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Result;
+use repose_proto::PlanRequest;
+
+use crate::serve::{ServeSettings, Server};
+
+/// The paper's four experiments, in its order.
+pub const PAPER_SCENARIOS: [&str; 4] =
+    ["stick-one-transition", "stick-two-transitions", "stick-slide-regrasp-droop", "duckboard-slide-droop"];
+
+/// A free loopback TCP port for this run (so a demo never collides with a
+/// server already listening on the default port).
+pub fn free_endpoint() -> Result<String> {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+    Ok(format!("tcp/127.0.0.1:{port}"))
+}
+
+pub async fn run(out: &Path) -> Result<()> {
+    let t0 = Instant::now();
+    let settings = ServeSettings {
+        listen: free_endpoint()?,
+        cache: out.join("cache"),
+        objects: vec!["stick".into(), "duckboard".into()],
+        ..Default::default()
+    };
+    println!(
+        "starting a server for the built-in cell on {} (cache {})",
+        settings.listen,
+        settings.cache.display()
+    );
+    let server = Server::start(repose_planner::Cell::builtin(), &settings).await?;
+    println!("  ready in {:.1} s", t0.elapsed().as_secs_f64());
+    let client = repose_client::Client::connect(&settings.listen, server.cell.name()).await?;
+    let dir = out.join("plans");
+    println!();
+    println!(
+        "| scenario | sequence | regrasps | droop runs | points | motion | plan (server) | round trip |"
+    );
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    let mut failures = 0;
+    for name in PAPER_SCENARIOS {
+        let t = Instant::now();
+        match client.plan(&PlanRequest::scenario(name)).await {
+            Ok(p) => {
+                let rtt = t.elapsed().as_secs_f64() * 1e3;
+                println!(
+                    "| {name} | {} | {} | {} | {} | {:.1} s | {:.0} ms | {:.0} ms |",
+                    p.primitives.join(", "),
+                    p.regrasps,
+                    p.droop_runs,
+                    p.points,
+                    p.duration_s,
+                    p.stats.total_ms,
+                    rtt
+                );
+                repose_planner::codec::write_atomic(
+                    &dir.join(format!("{name}.replay.json")),
+                    p.replay_json.as_bytes(),
+                )?;
+                repose_planner::codec::write_atomic(
+                    &dir.join(format!("{name}.script")),
+                    p.urscript.as_bytes(),
+                )?;
+            }
+            Err(e) => {
+                failures += 1;
+                println!(
+                    "| {name} | **failed**: {e} | | | | | | {:.0} ms |",
+                    t.elapsed().as_secs_f64() * 1e3
+                );
+            }
+        }
+    }
+    println!();
+    println!("wrote the replays and URScripts to {}", dir.display());
+    client.close().await?;
+    server.shutdown().await?;
+    println!(
+        "done in {:.1} s ({failures} of {} scenarios without a plan)",
+        t0.elapsed().as_secs_f64(),
+        PAPER_SCENARIOS.len()
+    );
+    Ok(())
+}

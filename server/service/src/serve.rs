@@ -1,0 +1,335 @@
+//! The service layer: a Zenoh session, the queryables of [`repose_proto::keys`],
+//! planning on worker threads behind a bounded queue, graceful shutdown.
+//!
+//! Planning never runs on the async executor: a query is decoded, checked and put
+//! on a bounded queue (full → `ServerBusy`), a worker thread plans and sends the
+//! reply back through a oneshot channel. Bad bytes get a typed error and the
+//! server keeps serving.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use repose_proto::{
+    GraspError, GraspReply, GraspResource, ObjectInfo, ObjectList, PlanError, PlanReply, PlanRequest,
+    Progress, codec, keys,
+};
+use tokio::sync::oneshot;
+
+use crate::state::{CellState, Source};
+
+/// Server settings (the `serve` command's flags).
+#[derive(Debug, Clone)]
+pub struct ServeSettings {
+    /// A zenoh JSON5 configuration file; default: peer mode on loopback.
+    pub zenoh_config: Option<PathBuf>,
+    /// With the default configuration: the loopback endpoint to listen on.
+    pub listen: String,
+    pub cache: PathBuf,
+    pub workers: usize,
+    pub queue: usize,
+    /// Objects to prepare at start (default: every object of the cell).
+    pub objects: Vec<String>,
+}
+
+impl Default for ServeSettings {
+    fn default() -> Self {
+        ServeSettings {
+            zenoh_config: None,
+            listen: "tcp/127.0.0.1:7447".into(),
+            cache: PathBuf::from("out/cache"),
+            workers: 2,
+            queue: 64,
+            objects: Vec::new(),
+        }
+    }
+}
+
+/// The zenoh configuration: the file's, or peer mode listening on `listen` only,
+/// multicast scouting off (it opens silently otherwise).
+pub fn zenoh_config(s: &ServeSettings) -> Result<zenoh::Config> {
+    if let Some(path) = &s.zenoh_config {
+        return zenoh::Config::from_file(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()));
+    }
+    let mut c = zenoh::Config::default();
+    let e = |e: Box<dyn std::error::Error + Send + Sync>| anyhow::anyhow!("zenoh config: {e}");
+    c.insert_json5("mode", "\"peer\"").map_err(e)?;
+    c.insert_json5("listen/endpoints", &format!("[\"{}\"]", s.listen)).map_err(e)?;
+    c.insert_json5("scouting/multicast/enabled", "false").map_err(e)?;
+    Ok(c)
+}
+
+struct Job {
+    request: PlanRequest,
+    received: Instant,
+    reply: oneshot::Sender<PlanReply>,
+}
+
+/// A running server.
+pub struct Server {
+    pub cell: Arc<CellState>,
+    session: zenoh::Session,
+    jobs: SyncSender<Job>,
+    workers: Vec<std::thread::JoinHandle<()>>,
+}
+
+fn queued(tx: &SyncSender<Job>, job: Job, queue: usize) -> Result<(), PlanReply> {
+    match tx.try_send(job) {
+        Ok(()) => Ok(()),
+        Err(TrySendError::Full(_)) => Err(Err(PlanError::ServerBusy(queue as u32))),
+        Err(TrySendError::Disconnected(_)) => Err(Err(PlanError::Internal("shutting down".into()))),
+    }
+}
+
+impl Server {
+    /// Opens the session, prepares the objects (cache → peers → build, with
+    /// progress published), and declares the queryables.
+    pub async fn start(cell: repose_planner::Cell, s: &ServeSettings) -> Result<Server> {
+        let session = zenoh::open(zenoh_config(s)?).await.map_err(|e| anyhow::anyhow!("zenoh: {e}"))?;
+        let cell = Arc::new(CellState::new(cell, &s.cache)?);
+        let name = cell.name().to_string();
+        // Serve graphs (ours, from the cache) before preparing, so peers starting
+        // at the same time can fetch from us.
+        let graphs = session.declare_queryable(format!("{}/graphs/*", keys::ROOT)).await.map_err(anyhow_z)?;
+        let c = cell.clone();
+        tokio::spawn(async move {
+            while let Ok(q) = graphs.recv_async().await {
+                let digest = q.key_expr().as_str().rsplit('/').next().unwrap_or("").to_string();
+                let path = c.graph_path(&digest);
+                let bytes =
+                    tokio::task::spawn_blocking(move || std::fs::read(path).ok()).await.ok().flatten();
+                if let Some(b) = bytes {
+                    let _ = q.reply(q.key_expr().clone(), b).await;
+                }
+            }
+        });
+        let objects: Vec<String> = if s.objects.is_empty() {
+            cell.cell.spec.objects.iter().map(|o| o.name.clone()).collect()
+        } else {
+            s.objects.clone()
+        };
+        for object in &objects {
+            let t = Instant::now();
+            let (c, o, sess) = (cell.clone(), object.clone(), session.clone());
+            let (source, _) = tokio::task::spawn_blocking(move || {
+                let fetch = |digest: &str| fetch_graph(&sess, digest);
+                c.prepare(&o, &fetch)
+            })
+            .await??;
+            let detail = match source {
+                Source::Cache => "loaded from the cache",
+                Source::Peer => "fetched from a peer",
+                Source::Built => "built",
+            };
+            tracing::info!("{name}/{object}: graph {detail} in {:.2} s", t.elapsed().as_secs_f64());
+            let p = Progress {
+                cell: name.clone(),
+                object: object.clone(),
+                stage: "graph".into(),
+                detail: detail.into(),
+                seconds: t.elapsed().as_secs_f64(),
+            };
+            session.put(keys::progress(&name), codec::encode(&p)).await.map_err(anyhow_z)?;
+        }
+
+        // Workers.
+        let (tx, rx) = sync_channel::<Job>(s.queue);
+        let rx = Arc::new(std::sync::Mutex::new(rx));
+        let workers = (0..s.workers.max(1))
+            .map(|i| {
+                let (rx, c) = (rx.clone(), cell.clone());
+                std::thread::Builder::new()
+                    .name(format!("repose-worker-{i}"))
+                    .spawn(move || {
+                        loop {
+                            let job = rx.lock().expect("queue").recv();
+                            let Ok(job) = job else { break };
+                            let waited = job.received.elapsed();
+                            let deadline = Duration::from_millis(job.request.deadline_ms as u64);
+                            let reply = if waited > deadline {
+                                Err(PlanError::DeadlineExceeded(job.request.deadline_ms))
+                            } else {
+                                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                                    crate::state::plan(&c, &job.request, waited.as_secs_f64() * 1e3)
+                                }))
+                                .unwrap_or_else(|_| Err(PlanError::Internal("the planner panicked".into())));
+                                if job.received.elapsed() > deadline {
+                                    Err(PlanError::DeadlineExceeded(job.request.deadline_ms))
+                                } else {
+                                    r
+                                }
+                            };
+                            let _ = job.reply.send(reply);
+                        }
+                    })
+                    .expect("spawn a worker")
+            })
+            .collect();
+
+        // Plan queries.
+        let plans = session.declare_queryable(keys::plan(&name)).await.map_err(anyhow_z)?;
+        let (jobs, queue) = (tx.clone(), s.queue);
+        tokio::spawn(async move {
+            while let Ok(q) = plans.recv_async().await {
+                let jobs = jobs.clone();
+                tokio::spawn(async move {
+                    let bytes = q.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
+                    let reply: PlanReply = match codec::decode::<PlanRequest>(&bytes) {
+                        Err(e) => Err(PlanError::InvalidRequest(e.to_string())),
+                        Ok(request) => {
+                            let (reply, rx) = oneshot::channel();
+                            match queued(&jobs, Job { request, received: Instant::now(), reply }, queue) {
+                                Err(r) => r,
+                                Ok(()) => rx
+                                    .await
+                                    .unwrap_or_else(|_| Err(PlanError::Internal("worker lost".into()))),
+                            }
+                        }
+                    };
+                    let _ = q.reply(q.key_expr().clone(), codec::encode(&reply)).await;
+                });
+            }
+        });
+
+        // Objects.
+        let listing = session.declare_queryable(keys::objects(&name)).await.map_err(anyhow_z)?;
+        let c = cell.clone();
+        tokio::spawn(async move {
+            while let Ok(q) = listing.recv_async().await {
+                let list = object_list(&c);
+                let _ = q.reply(q.key_expr().clone(), codec::encode(&list)).await;
+            }
+        });
+
+        // Grasp databases: get, put, delete.
+        let grasps = session
+            .declare_queryable(format!("{}/grasps/{}/*", keys::ROOT, cell.gripper()))
+            .await
+            .map_err(anyhow_z)?;
+        let (c, sess) = (cell.clone(), session.clone());
+        tokio::spawn(async move {
+            while let Ok(q) = grasps.recv_async().await {
+                let object = q.key_expr().as_str().rsplit('/').next().unwrap_or("").to_string();
+                let op = q.parameters().get("op").unwrap_or("get").to_string();
+                let payload = q.payload().map(|p| p.to_bytes().into_owned());
+                let (c, sess) = (c.clone(), sess.clone());
+                let reply: GraspReply =
+                    tokio::task::spawn_blocking(move || grasp_op(&c, &sess, &object, &op, payload))
+                        .await
+                        .unwrap_or_else(|e| Err(GraspError::Other(e.to_string())));
+                let _ = q.reply(q.key_expr().clone(), codec::encode(&reply)).await;
+            }
+        });
+
+        let id = format!("{name}-{}", std::process::id());
+        let token = session.liveliness().declare_token(keys::server(&id)).await.map_err(anyhow_z)?;
+        std::mem::forget(token); // Alive as long as the session.
+        tracing::info!("{name}: serving as {id}");
+        Ok(Server { cell, session, jobs: tx, workers })
+    }
+
+    /// Stops taking queries, lets the workers finish, closes the session.
+    pub async fn shutdown(self) -> Result<()> {
+        let Server { session, jobs, workers, .. } = self;
+        session.close().await.map_err(anyhow_z)?;
+        drop(jobs);
+        for w in workers {
+            let _ = tokio::task::spawn_blocking(move || w.join()).await;
+        }
+        Ok(())
+    }
+}
+
+fn anyhow_z(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow::anyhow!("zenoh: {e}")
+}
+
+/// A graph from any peer serving `repose/graphs/<digest>` (blocking; the caller
+/// verifies it).
+fn fetch_graph(session: &zenoh::Session, digest: &str) -> Option<Vec<u8>> {
+    use zenoh::Wait;
+    let replies = session.get(keys::graph(digest)).timeout(Duration::from_secs(30)).wait().ok()?;
+    while let Ok(r) = replies.recv() {
+        if let Ok(sample) = r.result() {
+            return Some(sample.payload().to_bytes().into_owned());
+        }
+    }
+    None
+}
+
+fn object_list(c: &CellState) -> ObjectList {
+    let objects = c.objects.read().expect("lock");
+    ObjectList {
+        cell: c.name().into(),
+        objects: c
+            .cell
+            .spec
+            .objects
+            .iter()
+            .map(|o| ObjectInfo {
+                name: o.name.clone(),
+                gripper: c.gripper().into(),
+                grasps: objects.get(&o.name).map_or(0, |s| s.db.grasps.len() as u32),
+                graph: objects.get(&o.name).map(|s| s.graph.digest.clone()),
+                uploaded_grasps: objects.get(&o.name).is_some_and(|s| s.uploaded),
+            })
+            .collect(),
+    }
+}
+
+fn grasp_op(
+    c: &CellState,
+    session: &zenoh::Session,
+    object: &str,
+    op: &str,
+    payload: Option<Vec<u8>>,
+) -> GraspReply {
+    let fetch = |digest: &str| fetch_graph(session, digest);
+    let resource = |db: &repose_planner::grasp::db::GraspDb, bytes: Vec<u8>| GraspResource {
+        gripper: db.gripper.clone(),
+        object: db.object.clone(),
+        grasps: db.grasps.len() as u32,
+        digest: db.digest.clone(),
+        bytes,
+    };
+    match op {
+        "get" => {
+            let objects = c.objects.read().expect("lock");
+            let s = objects.get(object).ok_or_else(|| GraspError::Unknown(object.into()))?;
+            let bytes = s.db.to_bytes().map_err(|e| GraspError::Other(e.to_string()))?;
+            Ok(resource(&s.db, bytes))
+        }
+        "put" => {
+            let bytes = payload.ok_or_else(|| GraspError::Invalid("no payload".into()))?;
+            if c.cell.object(object).is_none() {
+                return Err(GraspError::Unknown(object.into()));
+            }
+            let db =
+                c.put_grasps(object, &bytes, &fetch).map_err(|e| GraspError::Invalid(format!("{e:#}")))?;
+            Ok(resource(&db, Vec::new()))
+        }
+        "delete" => {
+            if c.cell.object(object).is_none() {
+                return Err(GraspError::Unknown(object.into()));
+            }
+            let db = c.delete_grasps(object, &fetch).map_err(|e| GraspError::Other(format!("{e:#}")))?;
+            Ok(resource(&db, Vec::new()))
+        }
+        other => Err(GraspError::Other(format!("unknown op `{other}` (get, put, delete)"))),
+    }
+}
+
+/// `repose-server serve`: serve until SIGINT or SIGTERM.
+pub async fn run(cell: repose_planner::Cell, s: &ServeSettings) -> Result<()> {
+    let server = Server::start(cell, s).await.context("starting the server")?;
+    println!("repose-server: serving cell {} on {}", server.cell.name(), s.listen);
+    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
+    tokio::select! {
+        _ = tokio::signal::ctrl_c() => {}
+        _ = term.recv() => {}
+    }
+    println!("repose-server: shutting down");
+    server.shutdown().await
+}

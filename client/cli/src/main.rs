@@ -1,1 +1,300 @@
-fn main() {}
+//! `repose`: the command-line client of a repose planning server. It links only
+//! the wire contract and the thin client (no planner): every answer comes from a
+//! server over Zenoh (`repose-server serve`, or the main job's).
+//!
+//! Exit codes: 0 success, 2 the server answered with a typed error (no plan,
+//! invalid request, …), 3 no server reachable or no reply, 1 anything else.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use repose_client::{Client, ClientError};
+use repose_proto::{Mode, PlanRequest, Pose};
+
+#[derive(Parser)]
+#[command(name = "repose", version, about = "Client of the repose planning server (Zenoh)")]
+struct Cli {
+    /// The server's (or a router's) endpoint.
+    #[arg(long, global = true, default_value = "tcp/127.0.0.1:7447")]
+    connect: String,
+    /// The cell to plan in.
+    #[arg(long, global = true, default_value = "ur3-2f85")]
+    cell: String,
+    /// Print results as JSON.
+    #[arg(long, global = true)]
+    json: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan a server-known scenario, or an object from a start to a goal pose.
+    Plan {
+        #[arg(long, conflicts_with_all = ["start", "goal"])]
+        scenario: Option<String>,
+        #[arg(long, default_value = "stick")]
+        object: String,
+        /// Start object pose `X,Y,Z,QW,QX,QY,QZ` (world, object frame).
+        #[arg(long, requires = "goal")]
+        start: Option<String>,
+        #[arg(long, requires = "start")]
+        goal: Option<String>,
+        /// regrasp-only, droop-only, combined.
+        #[arg(long, default_value = "combined")]
+        mode: String,
+        #[arg(long)]
+        no_lift: bool,
+        /// Task level only (no motion, no files).
+        #[arg(long)]
+        task_only: bool,
+        #[arg(long, default_value_t = 30_000)]
+        deadline_ms: u32,
+        /// Write the replay here.
+        #[arg(long)]
+        replay: Option<PathBuf>,
+        /// Write the URScript here.
+        #[arg(long)]
+        urscript: Option<PathBuf>,
+    },
+    /// The cell's objects, their grasp counts and graph digests.
+    Objects,
+    /// Grasp databases as resources.
+    Grasps {
+        #[command(subcommand)]
+        command: GraspsCommand,
+    },
+    /// Running servers (liveliness tokens).
+    Servers,
+    /// Plan queries end to end: latency percentiles and throughput.
+    Bench {
+        #[arg(long, default_value = "stick-one-transition")]
+        scenario: String,
+        #[arg(long, default_value_t = 200)]
+        queries: usize,
+        /// Clients in parallel (each its own session).
+        #[arg(long, default_value_t = 4)]
+        clients: usize,
+        /// Task level only (the graph search; what most queries of a robot program are).
+        #[arg(long)]
+        task_only: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum GraspsCommand {
+    /// Fetch a database and write it to FILE.
+    Get {
+        object: String,
+        file: PathBuf,
+        #[arg(long, default_value = "robotiq-2f85")]
+        gripper: String,
+    },
+    /// Upload a database (validated by the server; the graph is rebuilt).
+    Put {
+        object: String,
+        file: PathBuf,
+        #[arg(long, default_value = "robotiq-2f85")]
+        gripper: String,
+    },
+    /// Remove an uploaded database (back to the server's own annotation).
+    Delete {
+        object: String,
+        #[arg(long, default_value = "robotiq-2f85")]
+        gripper: String,
+    },
+    /// Every object's database on this cell's server.
+    List,
+}
+
+fn pose(text: &str) -> Result<Pose> {
+    let v: Vec<f64> =
+        text.split(',').map(|x| x.trim().parse()).collect::<Result<_, _>>().context("pose numbers")?;
+    let [x, y, z, w, a, b, c] = v.as_slice() else { bail!("pose `{text}`: expected X,Y,Z,QW,QX,QY,QZ") };
+    Ok(Pose { p: [*x, *y, *z], q: [*w, *a, *b, *c] })
+}
+
+fn mode(m: &str) -> Result<Mode> {
+    Ok(match m {
+        "regrasp-only" => Mode::RegraspOnly,
+        "droop-only" => Mode::DroopOnly,
+        "combined" => Mode::Combined,
+        _ => bail!("unknown mode `{m}` (regrasp-only, droop-only, combined)"),
+    })
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    sorted[((sorted.len() as f64 - 1.0) * p).round() as usize]
+}
+
+async fn run(cli: Cli) -> Result<()> {
+    let client = Client::connect(&cli.connect, &cli.cell).await?;
+    match cli.command {
+        Command::Plan {
+            scenario,
+            object,
+            start,
+            goal,
+            mode: m,
+            no_lift,
+            task_only,
+            deadline_ms,
+            replay,
+            urscript,
+        } => {
+            let mut request = match (scenario, start, goal) {
+                (Some(name), _, _) => PlanRequest::scenario(&name),
+                (None, Some(s), Some(g)) => PlanRequest::new(&object, pose(&s)?, pose(&g)?, mode(&m)?),
+                _ => bail!("give --scenario NAME, or --start and --goal"),
+            };
+            request.options.lift = !no_lift;
+            request.options.motion = !task_only;
+            request.deadline_ms = deadline_ms;
+            let t = Instant::now();
+            let plan = client.plan(&request).await?;
+            let rtt = t.elapsed().as_secs_f64() * 1e3;
+            if cli.json {
+                let mut v = serde_json::to_value(&plan)?;
+                v["replay_json"] = serde_json::Value::Null;
+                v["urscript"] = serde_json::Value::Null;
+                println!("{}", serde_json::to_string_pretty(&v)?);
+            } else {
+                println!(
+                    "{} ({}): {:?}, cost {:.1}, {} regrasps, {} droop runs",
+                    plan.name, plan.object, plan.mode, plan.cost, plan.regrasps, plan.droop_runs
+                );
+                for (i, c) in plan.critical.iter().enumerate() {
+                    println!(
+                        "  ({}) {:<8} grasp {:<6} object p [{:.3} {:.3} {:.3}]",
+                        i + 1,
+                        c.primitive,
+                        c.grasp.map(|g| g.to_string()).unwrap_or_else(|| "-".into()),
+                        c.object.p[0],
+                        c.object.p[1],
+                        c.object.p[2]
+                    );
+                }
+                println!(
+                    "  {} points, {:.1} s of motion; planned in {:.1} ms on the server ({} re-searches), {rtt:.1} ms round trip",
+                    plan.points, plan.duration_s, plan.stats.total_ms, plan.stats.researches
+                );
+            }
+            if let Some(path) = replay {
+                std::fs::write(&path, &plan.replay_json).with_context(|| path.display().to_string())?;
+            }
+            if let Some(path) = urscript {
+                std::fs::write(&path, &plan.urscript).with_context(|| path.display().to_string())?;
+            }
+        }
+        Command::Objects => {
+            let list = client.objects().await?;
+            if cli.json {
+                println!("{}", serde_json::to_string_pretty(&list)?);
+            } else {
+                for o in &list.objects {
+                    println!(
+                        "{} / {}: {} grasps ({}), graph {}",
+                        list.cell,
+                        o.name,
+                        o.grasps,
+                        if o.uploaded_grasps { "uploaded" } else { "own" },
+                        o.graph.as_deref().unwrap_or("not ready")
+                    );
+                }
+            }
+        }
+        Command::Grasps { command } => match command {
+            GraspsCommand::Get { object, file, gripper } => {
+                let r = client.grasps(&gripper, &object).await?;
+                std::fs::write(&file, &r.bytes)?;
+                println!(
+                    "{gripper}/{object}: {} grasps, digest {}; wrote {}",
+                    r.grasps,
+                    r.digest,
+                    file.display()
+                );
+            }
+            GraspsCommand::Put { object, file, gripper } => {
+                let bytes = std::fs::read(&file).with_context(|| file.display().to_string())?;
+                let r = client.put_grasps(&gripper, &object, bytes).await?;
+                println!(
+                    "{gripper}/{object}: {} grasps accepted (digest {}); graph rebuilt",
+                    r.grasps, r.digest
+                );
+            }
+            GraspsCommand::Delete { object, gripper } => {
+                let r = client.delete_grasps(&gripper, &object).await?;
+                println!("{gripper}/{object}: back to the server's own {} grasps", r.grasps);
+            }
+            GraspsCommand::List => {
+                for o in client.objects().await?.objects {
+                    println!("{}/{}: {} grasps", o.gripper, o.name, o.grasps);
+                }
+            }
+        },
+        Command::Servers => {
+            for s in client.servers().await? {
+                println!("{s}");
+            }
+        }
+        Command::Bench { scenario, queries, clients, task_only } => {
+            // Warm: one query first.
+            let mut request = PlanRequest::scenario(&scenario);
+            request.options.motion = !task_only;
+            client.plan(&request).await?;
+            let per = queries.div_ceil(clients);
+            let t = Instant::now();
+            let mut tasks = Vec::new();
+            for _ in 0..clients {
+                let (endpoint, cell, request) = (cli.connect.clone(), cli.cell.clone(), request.clone());
+                tasks.push(tokio::spawn(async move {
+                    let c = Client::connect(&endpoint, &cell).await?;
+                    let mut times = Vec::new();
+                    for _ in 0..per {
+                        let t = Instant::now();
+                        c.plan(&request).await?;
+                        times.push(t.elapsed().as_secs_f64() * 1e3);
+                    }
+                    Ok::<_, ClientError>(times)
+                }));
+            }
+            let mut times = Vec::new();
+            for task in tasks {
+                times.extend(task.await??);
+            }
+            let wall = t.elapsed().as_secs_f64();
+            times.sort_by(f64::total_cmp);
+            println!(
+                "{scenario} ({}): {} queries from {clients} clients: p50 {:.2} ms, p99 {:.2} ms, {:.0} plans/s",
+                if task_only { "task level" } else { "task + motion" },
+                times.len(),
+                percentile(&times, 0.5),
+                percentile(&times, 0.99),
+                times.len() as f64 / wall
+            );
+        }
+    }
+    client.close().await?;
+    Ok(())
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let rt =
+        tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().expect("runtime");
+    match rt.block_on(async { tokio::time::timeout(Duration::from_secs(3600), run(cli)).await }) {
+        Ok(Ok(())) => std::process::ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            eprintln!("error: {e:#}");
+            let code = match e.downcast_ref::<ClientError>() {
+                Some(ClientError::Plan(_) | ClientError::Grasp(_)) => 2,
+                Some(ClientError::NoReply(..) | ClientError::Zenoh(_)) => 3,
+                _ => 1,
+            };
+            std::process::ExitCode::from(code)
+        }
+        Err(_) => std::process::ExitCode::from(3),
+    }
+}

@@ -64,6 +64,9 @@ enum Command {
         zenoh_config: Option<PathBuf>,
         #[arg(long, default_value = "tcp/127.0.0.1:7447")]
         listen: String,
+        /// Peers to connect to (other servers sharing graphs, or a router).
+        #[arg(long = "peer")]
+        peers: Vec<String>,
         /// Content-addressed cache of grasp databases and graphs.
         #[arg(long, default_value = "out/cache")]
         cache: PathBuf,
@@ -166,12 +169,12 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Demo { out } => runtime().and_then(|rt| rt.block_on(mainjob::run(&out))),
-        Command::Serve { cell, zenoh_config, listen, cache, workers, queue, objects } => (|| {
+        Command::Serve { cell, zenoh_config, listen, peers, cache, workers, queue, objects } => (|| {
             let cell = match cell {
                 Some(p) => repose_planner::Cell::load(&p)?,
                 None => repose_planner::Cell::builtin(),
             };
-            let s = serve::ServeSettings { zenoh_config, listen, cache, workers, queue, objects };
+            let s = serve::ServeSettings { zenoh_config, listen, peers, cache, workers, queue, objects };
             runtime()?.block_on(serve::run(cell, &s))
         })(),
         Command::Report { target: Target { cell, object, out } } => demo::run(cell.as_deref(), &object, &out),

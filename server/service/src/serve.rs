@@ -27,6 +27,8 @@ pub struct ServeSettings {
     pub zenoh_config: Option<PathBuf>,
     /// With the default configuration: the loopback endpoint to listen on.
     pub listen: String,
+    /// With the default configuration: peers to connect to (other servers, a router).
+    pub peers: Vec<String>,
     pub cache: PathBuf,
     pub workers: usize,
     pub queue: usize,
@@ -39,6 +41,7 @@ impl Default for ServeSettings {
         ServeSettings {
             zenoh_config: None,
             listen: "tcp/127.0.0.1:7447".into(),
+            peers: Vec::new(),
             cache: PathBuf::from("out/cache"),
             workers: 2,
             queue: 64,
@@ -58,6 +61,10 @@ pub fn zenoh_config(s: &ServeSettings) -> Result<zenoh::Config> {
     c.insert_json5("mode", "\"peer\"").map_err(e)?;
     c.insert_json5("listen/endpoints", &format!("[\"{}\"]", s.listen)).map_err(e)?;
     c.insert_json5("scouting/multicast/enabled", "false").map_err(e)?;
+    if !s.peers.is_empty() {
+        let list: Vec<String> = s.peers.iter().map(|p| format!("\"{p}\"")).collect();
+        c.insert_json5("connect/endpoints", &format!("[{}]", list.join(","))).map_err(e)?;
+    }
     Ok(c)
 }
 
@@ -123,7 +130,8 @@ impl Server {
                 Source::Peer => "fetched from a peer",
                 Source::Built => "built",
             };
-            tracing::info!("{name}/{object}: graph {detail} in {:.2} s", t.elapsed().as_secs_f64());
+            // On stdout too: operators and the fault tests read it.
+            println!("{name}/{object}: graph {detail} in {:.2} s", t.elapsed().as_secs_f64());
             let p = Progress {
                 cell: name.clone(),
                 object: object.clone(),

@@ -164,9 +164,13 @@ impl CellState {
         bytes: &[u8],
         fetch: &dyn Fn(&str) -> Option<Vec<u8>>,
     ) -> Result<GraspDb> {
-        let db = GraspDb::from_bytes(bytes, Path::new("upload"), None)?;
+        let mut db = GraspDb::from_bytes(bytes, Path::new("upload"), None)?;
         anyhow::ensure!(db.object == object, "the database is for `{}`, not `{object}`", db.object);
         validate(self, &db)?;
+        // An upload is identified by its content: the graph over it gets a digest
+        // of its own, so a changed database invalidates the cached graph.
+        let content = repose_planner::codec::to_bytes(&db.grasps)?;
+        db.digest = format!("upload-{}", repose_planner::codec::sha256_hex(&content));
         db.save(&self.grasp_path(object, true))?;
         self.prepare(object, fetch)?;
         Ok(db)

@@ -1,0 +1,312 @@
+//! The planning service over real Zenoh sessions on loopback, against separate
+//! `repose-server` processes: plan round trips of the paper's scenarios; typed
+//! errors for malformed bytes, NaN poses, an unknown object and an off-table start,
+//! each followed by a served query; 32 concurrent clients × 20 queries; a restart
+//! served from the disk cache; a second server fetching the graph from the first;
+//! a server killed (SIGKILL) while building, and a corrupt cache file, both
+//! repaired at the next start; grasp database get / put / delete and invalidation.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+use repose_client::{Client, ClientError};
+use repose_planner::grasp::db::GraspDb;
+use repose_proto::{Mode, PlanError, PlanRequest, Pose};
+
+/// The server binary of this workspace's build (`cargo test --workspace` builds it
+/// for `server/service/tests`).
+fn server_binary() -> PathBuf {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repose_tests::workspace().join("target"));
+    let exe = target.join("debug").join("repose-server");
+    assert!(exe.exists(), "{} not built (run `cargo test --workspace`)", exe.display());
+    exe
+}
+
+struct Server {
+    child: Child,
+    endpoint: String,
+    lines: mpsc::Receiver<String>,
+}
+
+impl Server {
+    /// Starts a server and waits until it serves; returns it and its start-up lines.
+    fn start(cache: &Path, objects: &[&str], peers: &[&str]) -> (Server, Vec<String>) {
+        let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let mut cmd = Command::new(server_binary());
+        cmd.args(["serve", "--listen", &endpoint, "--cache"]).arg(cache);
+        for o in objects {
+            cmd.args(["--object", o]);
+        }
+        for p in peers {
+            cmd.args(["--peer", p]);
+        }
+        let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::null()).spawn().unwrap();
+        let stdout = child.stdout.take().unwrap();
+        let (tx, lines) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let mut server = Server { child, endpoint, lines };
+        let startup = server.wait_for("serving cell");
+        (server, startup)
+    }
+
+    fn wait_for(&mut self, what: &str) -> Vec<String> {
+        let mut seen = Vec::new();
+        loop {
+            match self.lines.recv_timeout(Duration::from_secs(300)) {
+                Ok(l) => {
+                    let done = l.contains(what);
+                    seen.push(l);
+                    if done {
+                        return seen;
+                    }
+                }
+                Err(e) => panic!("server never printed `{what}` ({e}); saw {seen:?}"),
+            }
+        }
+    }
+
+    fn stop(mut self) {
+        // SIGTERM: a graceful shutdown.
+        Command::new("kill").arg(self.child.id().to_string()).status().unwrap();
+        let status = self.child.wait().unwrap();
+        assert!(status.success(), "graceful shutdown exits 0, got {status}");
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("repose-service-{}-{name}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    d
+}
+
+fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap()
+}
+
+fn stick_flat(x: f64, y: f64) -> Pose {
+    // The stick lying along world x, its axis 16 mm over the table.
+    Pose { p: [x, y, 0.016], q: [1.0, 0.0, 0.0, 0.0] }
+}
+
+#[test]
+fn the_service_over_zenoh() {
+    let rt = runtime();
+    let cache_a = tmp("a");
+    let (a, startup) = Server::start(&cache_a, &["stick", "duckboard"], &[]);
+    assert!(startup.iter().any(|l| l.contains("stick: graph built")), "{startup:?}");
+    rt.block_on(async {
+        let c = Client::connect(&a.endpoint, "ur3-2f85").await.unwrap();
+
+        // The paper's scenarios: structure as the scenario files expect.
+        for name in ["stick-one-transition", "stick-two-transitions", "stick-slide-regrasp-droop"] {
+            let p = c.plan(&PlanRequest::scenario(name)).await.unwrap_or_else(|e| panic!("{name}: {e}"));
+            let s = repose_planner::scenario::Scenario::load(name).unwrap();
+            assert_eq!(p.droop_runs as usize, s.expect.droop_runs, "{name}");
+            assert!(
+                p.points > 100
+                    && p.replay_json.contains("repose-replay/1")
+                    && p.urscript.contains("def repose_plan")
+            );
+            let replay: serde_json::Value = serde_json::from_str(&p.replay_json).unwrap();
+            assert_eq!(replay["frames"].as_array().unwrap().len(), p.points as usize);
+        }
+        // The duck-board's set 2 task 2 has no executable motion here (README): a
+        // typed answer, not a hang.
+        match c.plan(&PlanRequest::scenario("duckboard-slide-droop")).await {
+            Err(ClientError::Plan(PlanError::NoPath(_) | PlanError::MotionFailed(_))) => {}
+            other => panic!("duckboard-slide-droop: {other:?}"),
+        }
+
+        // Bad input: typed errors, and the next query is served.
+        let good = {
+            let mut r = PlanRequest::scenario("stick-one-transition");
+            r.options.motion = false;
+            r
+        };
+        let bad: Vec<(&str, Result<repose_proto::PlanReply, ClientError>)> = vec![
+            ("malformed", c.plan_raw(vec![0xff, 0x00, 0x13, 0x37]).await),
+            ("nan", {
+                let mut r =
+                    PlanRequest::new("stick", stick_flat(0.3, 0.0), stick_flat(0.3, 0.1), Mode::Combined);
+                r.start.p[0] = f64::NAN;
+                c.plan_raw(repose_proto::codec::encode(&r)).await
+            }),
+            ("unknown object", {
+                let r = PlanRequest::new("chair", stick_flat(0.3, 0.0), stick_flat(0.3, 0.1), Mode::Combined);
+                c.plan_raw(repose_proto::codec::encode(&r)).await
+            }),
+            ("off the table", {
+                let r = PlanRequest::new(
+                    "stick",
+                    stick_flat(0.3, 0.0).with_z(0.5),
+                    stick_flat(0.3, 0.1),
+                    Mode::Combined,
+                );
+                c.plan_raw(repose_proto::codec::encode(&r)).await
+            }),
+            ("old version", {
+                let mut r = good.clone();
+                r.version = 0;
+                c.plan_raw(repose_proto::codec::encode(&r)).await
+            }),
+        ];
+        for (what, reply) in bad {
+            let err = reply.unwrap().expect_err(what);
+            let ok = match what {
+                "malformed" | "nan" => matches!(err, PlanError::InvalidRequest(_)),
+                "unknown object" => matches!(err, PlanError::UnknownObject(..)),
+                "off the table" => matches!(err, PlanError::StartNotOnTable(_)),
+                _ => matches!(err, PlanError::VersionMismatch { server: 1, request: 0 }),
+            };
+            assert!(ok, "{what}: {err:?}");
+            assert!(c.plan(&good).await.is_ok(), "served after {what}");
+        }
+
+        // 32 concurrent clients × 20 queries, every answer right.
+        let expected = c.plan(&good).await.unwrap().primitives;
+        let mut tasks = Vec::new();
+        for _ in 0..32 {
+            let (endpoint, good, expected) = (a.endpoint.clone(), good.clone(), expected.clone());
+            tasks.push(tokio::spawn(async move {
+                let c = Client::connect(&endpoint, "ur3-2f85").await.unwrap();
+                for _ in 0..20 {
+                    let p = c.plan(&good).await.unwrap();
+                    assert_eq!(p.primitives, expected);
+                }
+                c.close().await.unwrap();
+            }));
+        }
+        for t in tasks {
+            t.await.unwrap();
+        }
+
+        // Grasp databases: get, put (validated; a changed database changes the
+        // graph's digest), a tampered one refused, delete restores the own.
+        let own = c.grasps("robotiq-2f85", "stick").await.unwrap();
+        let digest_before = graph_digest(&c, "stick").await;
+        let mut db = GraspDb::from_bytes(&own.bytes, Path::new("got"), None).unwrap();
+        assert_eq!(db.grasps.len() as u32, own.grasps);
+        db.grasps.truncate(db.grasps.len() / 2);
+        let half = db.to_bytes().unwrap();
+        let put = c.put_grasps("robotiq-2f85", "stick", half).await.unwrap();
+        assert_eq!(put.grasps as usize, db.grasps.len());
+        let list = c.objects().await.unwrap();
+        let stick = list.objects.iter().find(|o| o.name == "stick").unwrap();
+        assert!(stick.uploaded_grasps && stick.grasps == put.grasps);
+        assert_ne!(stick.graph.as_deref(), Some(digest_before.as_str()), "the graph was rebuilt");
+        db.grasps[0].width = 0.5; // beyond the 85 mm stroke
+        match c.put_grasps("robotiq-2f85", "stick", db.to_bytes().unwrap()).await {
+            Err(ClientError::Grasp(repose_proto::GraspError::Invalid(m))) => {
+                assert!(m.contains("stroke"), "{m}")
+            }
+            other => panic!("tampered put: {other:?}"),
+        }
+        let back = c.delete_grasps("robotiq-2f85", "stick").await.unwrap();
+        assert_eq!(back.grasps, own.grasps);
+        assert_eq!(graph_digest(&c, "stick").await, digest_before);
+
+        // Liveliness.
+        assert_eq!(c.servers().await.unwrap().len(), 1);
+        c.close().await.unwrap();
+    });
+
+    // A second server with an empty cache, peered with the first: it fetches.
+    let cache_b = tmp("b");
+    let (b, startup) = Server::start(&cache_b, &["stick"], &[&a.endpoint]);
+    assert!(startup.iter().any(|l| l.contains("stick: graph fetched from a peer")), "{startup:?}");
+    rt.block_on(async {
+        let c = Client::connect(&b.endpoint, "ur3-2f85").await.unwrap();
+        assert!(c.plan(&PlanRequest::scenario("stick-one-transition")).await.is_ok());
+        assert_eq!(c.servers().await.unwrap().len(), 2, "both servers alive");
+        c.close().await.unwrap();
+    });
+    b.stop();
+
+    // A restart serves from the disk cache without building.
+    a.stop();
+    let (a, startup) = Server::start(&cache_a, &["stick"], &[]);
+    assert!(startup.iter().any(|l| l.contains("stick: graph loaded from the cache")), "{startup:?}");
+    a.stop();
+
+    // A corrupt cache file (flipped bytes) is detected and rebuilt, never trusted.
+    let graphs: Vec<PathBuf> =
+        std::fs::read_dir(cache_a.join("graphs")).unwrap().map(|e| e.unwrap().path()).collect();
+    for g in &graphs {
+        let mut bytes = std::fs::read(g).unwrap();
+        let n = bytes.len();
+        bytes[n / 2] ^= 0xff;
+        std::fs::write(g, &bytes).unwrap();
+    }
+    let (a, startup) = Server::start(&cache_a, &["stick"], &[]);
+    assert!(startup.iter().any(|l| l.contains("stick: graph built")), "{startup:?}");
+    a.stop();
+
+    // SIGKILL while building: the next start finds no half-written graph and
+    // serves (atomic writes: temporary file, then rename).
+    let cache_c = tmp("c");
+    let mut cmd = Command::new(server_binary());
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let mut child = cmd
+        .args(["serve", "--object", "stick", "--listen", &format!("tcp/127.0.0.1:{port}"), "--cache"])
+        .arg(&cache_c)
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(2500));
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    for dir in ["graphs", "grasps"] {
+        for e in std::fs::read_dir(cache_c.join(dir)).into_iter().flatten() {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            // Whatever is there under a final name is whole: it loads and verifies.
+            if name.ends_with(".graph") {
+                repose_planner::graph::Graph::load(&p).unwrap();
+            }
+        }
+    }
+    let (c_server, _) = Server::start(&cache_c, &["stick"], &[]);
+    rt.block_on(async {
+        let c = Client::connect(&c_server.endpoint, "ur3-2f85").await.unwrap();
+        assert!(c.plan(&PlanRequest::scenario("stick-one-transition")).await.is_ok());
+        c.close().await.unwrap();
+    });
+    c_server.stop();
+    for d in [cache_a, cache_b, cache_c] {
+        std::fs::remove_dir_all(d).ok();
+    }
+}
+
+async fn graph_digest(c: &Client, object: &str) -> String {
+    c.objects().await.unwrap().objects.into_iter().find(|o| o.name == object).unwrap().graph.unwrap()
+}
+
+trait WithZ {
+    fn with_z(self, z: f64) -> Self;
+}
+
+impl WithZ for Pose {
+    fn with_z(mut self, z: f64) -> Pose {
+        self.p[2] = z;
+        self
+    }
+}

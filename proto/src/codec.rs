@@ -1,6 +1,6 @@
 //! The one bincode codec of repose (bincode 2, serde, standard configuration, a
-//! size limit): every message on the wire and every cached file's body goes
-//! through here.
+//! size limit): every message on the wire and every file's body (the planner's
+//! framed files wrap it) goes through here.
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -18,7 +18,12 @@ fn config() -> impl bincode::config::Config {
 pub struct DecodeError(pub String);
 
 pub fn encode<T: Serialize>(value: &T) -> Vec<u8> {
-    bincode::serde::encode_to_vec(value, config()).expect("serde values encode")
+    try_encode(value).expect("serde values encode")
+}
+
+/// Encodes `value`, reporting (rather than panicking on) a value serde cannot encode.
+pub fn try_encode<T: Serialize>(value: &T) -> Result<Vec<u8>, String> {
+    bincode::serde::encode_to_vec(value, config()).map_err(|e| e.to_string())
 }
 
 /// Decodes `bytes` whole: trailing bytes are an error too.

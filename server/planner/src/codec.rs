@@ -1,5 +1,5 @@
-//! The one place where repose encodes data to bytes: bincode 2 (serde, standard
-//! configuration) inside a framed, checksummed container, written atomically.
+//! Files: the bincode body of [`repose_proto::codec`] (the one codec) inside a
+//! framed, checksummed, versioned container, written atomically.
 //!
 //! Frame: `magic (8) | format version (u32 LE) | payload length (u64 LE) |
 //! SHA-256 of the payload (32) | payload`. A reader rejects a wrong magic, an unknown
@@ -44,13 +44,9 @@ pub struct Format {
     pub version: u32,
 }
 
-fn config() -> bincode::config::Configuration {
-    bincode::config::standard()
-}
-
 /// Encodes `value` as a bare bincode payload (no frame): for digests and wire use.
 pub fn to_bytes<T: Serialize>(value: &T) -> Result<Vec<u8>, CodecError> {
-    bincode::serde::encode_to_vec(value, config()).map_err(|e| CodecError::Encode(e.to_string()))
+    repose_proto::codec::try_encode(value).map_err(CodecError::Encode)
 }
 
 /// SHA-256 of some bytes, as lower-case hex.
@@ -96,15 +92,7 @@ pub fn decode_framed<T: DeserializeOwned>(
     if Sha256::digest(payload).as_slice() != &bytes[20..52] {
         return Err(CodecError::Checksum { path: path_buf() });
     }
-    let (value, used) = bincode::serde::decode_from_slice(payload, config())
-        .map_err(|e| CodecError::Decode { path: path_buf(), message: e.to_string() })?;
-    if used != payload.len() {
-        return Err(CodecError::Decode {
-            path: path_buf(),
-            message: format!("{} trailing bytes", payload.len() - used),
-        });
-    }
-    Ok(value)
+    repose_proto::codec::decode(payload).map_err(|e| CodecError::Decode { path: path_buf(), message: e.0 })
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, synced, then

@@ -27,11 +27,13 @@ pub struct PlanOptions {
     pub motion: bool,
     /// Re-searches allowed when a motion segment fails.
     pub max_researches: u32,
+    /// Also draw the storyboard and the graph figure (SVG).
+    pub pictures: bool,
 }
 
 impl Default for PlanOptions {
     fn default() -> Self {
-        PlanOptions { lift: true, goal_up_to_roll: false, motion: true, max_researches: 200 }
+        PlanOptions { lift: true, goal_up_to_roll: false, motion: true, max_researches: 200, pictures: false }
     }
 }
 
@@ -116,6 +118,9 @@ pub struct PlanResult {
     pub replay_json: String,
     /// The URScript program (empty without motion).
     pub urscript: String,
+    /// The storyboard and the graph figure, SVG (empty unless asked for).
+    pub storyboard_svg: String,
+    pub graph_svg: String,
     pub stats: PlanStats,
 }
 

@@ -192,6 +192,7 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
                 scenario.mode.into(),
                 &dir.join(format!("{name}.replay.json")),
                 &dir.join(format!("{name}.script")),
+                Some(&dir),
             )?;
         }
     }

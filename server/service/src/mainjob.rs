@@ -47,7 +47,9 @@ pub async fn run(out: &Path) -> Result<()> {
     let mut failures = 0;
     for name in PAPER_SCENARIOS {
         let t = Instant::now();
-        match client.plan(&PlanRequest::scenario(name)).await {
+        let mut request = PlanRequest::scenario(name);
+        request.options.pictures = true;
+        match client.plan(&request).await {
             Ok(p) => {
                 let rtt = t.elapsed().as_secs_f64() * 1e3;
                 println!(
@@ -68,6 +70,7 @@ pub async fn run(out: &Path) -> Result<()> {
                     &dir.join(format!("{name}.script")),
                     p.urscript.as_bytes(),
                 )?;
+                crate::plan::write_pictures(&dir, name, &p.storyboard_svg, &p.graph_svg)?;
             }
             Err(e) => {
                 failures += 1;
@@ -79,7 +82,10 @@ pub async fn run(out: &Path) -> Result<()> {
         }
     }
     println!();
-    println!("wrote the replays and URScripts to {}", dir.display());
+    println!(
+        "wrote the replays, URScripts and pictures (storyboard, graph; SVG and PNG) to {}",
+        dir.display()
+    );
     client.close().await?;
     server.shutdown().await?;
     println!(

@@ -46,6 +46,9 @@ pub struct PlanArgs {
     /// Task level only: no motion, no files.
     #[arg(long)]
     task_only: bool,
+    /// Also draw the storyboard and the graph figure (SVG and PNG) into this directory.
+    #[arg(long)]
+    pictures: Option<PathBuf>,
 }
 
 fn table_pose(text: &str, tilted_ok: bool) -> Result<TablePose> {
@@ -161,7 +164,20 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     let dir = args.out.join("plans");
     let replay = args.replay.clone().unwrap_or_else(|| dir.join(format!("{}.replay.json", scenario.name)));
     let script = args.urscript.clone().unwrap_or_else(|| dir.join(format!("{}.script", scenario.name)));
-    solve_and_write(&scenario, &graph, &world, mode, &replay, &script)
+    solve_and_write(&scenario, &graph, &world, mode, &replay, &script, args.pictures.as_deref())
+}
+
+/// Writes `NAME.storyboard.{svg,png}` and `NAME.graph.{svg,png}` into `dir`.
+pub fn write_pictures(dir: &std::path::Path, name: &str, storyboard: &str, graph: &str) -> Result<()> {
+    use repose_planner::export::pictures::to_png;
+    for (kind, svg) in [("storyboard", storyboard), ("graph", graph)] {
+        if svg.is_empty() {
+            continue;
+        }
+        repose_planner::codec::write_atomic(&dir.join(format!("{name}.{kind}.svg")), svg.as_bytes())?;
+        repose_planner::codec::write_atomic(&dir.join(format!("{name}.{kind}.png")), &to_png(svg)?)?;
+    }
+    Ok(())
 }
 
 /// Task and motion level for `scenario` on `graph` (lazy re-search over rejected
@@ -173,6 +189,7 @@ pub fn solve_and_write(
     mode: Mode,
     replay_path: &std::path::Path,
     script_path: &std::path::Path,
+    pictures: Option<&std::path::Path>,
 ) -> Result<()> {
     let cell = world.cell;
     let (start, goal) = scenario.poses(cell, &graph.settings)?;
@@ -193,5 +210,20 @@ pub fn solve_and_write(
     );
     repose_planner::codec::write_atomic(script_path, script.as_bytes())?;
     println!("  wrote {} and {}", replay_path.display(), script_path.display());
+    if let Some(dir) = pictures {
+        use repose_planner::export::pictures;
+        let ready = motion::ready(world);
+        let board = pictures::storyboard(
+            world.robot,
+            cell,
+            world.grasps,
+            &scenario.object,
+            &plan,
+            &ready,
+            &scenario.name,
+        );
+        write_pictures(dir, &scenario.name, &board, &pictures::graph_figure(graph, &plan, &scenario.name))?;
+        println!("  wrote the storyboard and the graph figure to {}", dir.display());
+    }
     Ok(())
 }

@@ -375,8 +375,19 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
         }
         None => (String::new(), String::new(), 0, 0.0),
     };
+    let name = r.scenario.clone().unwrap_or_else(|| "request".into());
+    let (storyboard_svg, graph_svg) = if r.options.pictures {
+        use repose_planner::export::pictures;
+        let ready = motion::ready(&world);
+        (
+            pictures::storyboard(&cell.robot, &cell.cell, &state.db.grasps, &r.object, &plan, &ready, &name),
+            pictures::graph_figure(graph, &plan, &name),
+        )
+    } else {
+        (String::new(), String::new())
+    };
     Ok(PlanResult {
-        name: r.scenario.clone().unwrap_or_else(|| "request".into()),
+        name,
         object: r.object.clone(),
         mode: mode_to(plan.mode),
         cost: plan.cost,
@@ -399,6 +410,8 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
         duration_s,
         replay_json,
         urscript,
+        storyboard_svg,
+        graph_svg,
         stats: PlanStats {
             queued_ms,
             connect_ms,

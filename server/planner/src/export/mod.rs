@@ -1,7 +1,8 @@
 //! Plan exports for other tools: the replay format `repose-replay/1`
 //! (`../shared/spec/replay-format.md`, for simulators, viewers and drivers) and
-//! URScript for a UR controller.
+//! URScript for a UR controller; pictures (storyboard and graph figure, SVG and PNG).
 
+pub mod pictures;
 pub mod replay;
 pub mod urscript;
 

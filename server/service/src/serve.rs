@@ -79,6 +79,8 @@ pub struct Server {
     pub cell: Arc<CellState>,
     session: zenoh::Session,
     jobs: SyncSender<Job>,
+    /// The liveliness token `repose/servers/<id>`, held while serving.
+    _alive: zenoh::liveliness::LivelinessToken,
     workers: Vec<std::thread::JoinHandle<()>>,
 }
 
@@ -233,14 +235,14 @@ impl Server {
 
         let id = format!("{name}-{}", std::process::id());
         let token = session.liveliness().declare_token(keys::server(&id)).await.map_err(anyhow_z)?;
-        std::mem::forget(token); // Alive as long as the session.
         tracing::info!("{name}: serving as {id}");
-        Ok(Server { cell, session, jobs: tx, workers })
+        Ok(Server { cell, session, jobs: tx, workers, _alive: token })
     }
 
     /// Stops taking queries, lets the workers finish, closes the session.
     pub async fn shutdown(self) -> Result<()> {
-        let Server { session, jobs, workers, .. } = self;
+        let Server { session, jobs, workers, _alive, .. } = self;
+        drop(_alive);
         session.close().await.map_err(anyhow_z)?;
         drop(jobs);
         for w in workers {

@@ -147,18 +147,6 @@ pub(super) fn connect(
         std::mem::swap(&mut a, &mut c);
         a_is_start = !a_is_start;
     }
-    if std::env::var_os("REPOSE_DEBUG_RRT").is_some() {
-        let mut free_samples = 0;
-        for _ in 0..200 {
-            let q: Joints = std::array::from_fn(|i| rng.random_range(lo[i]..=hi[i]));
-            free_samples += free(b, &q) as usize;
-        }
-        eprintln!(
-            "rrt: trees {} + {}, {free_samples}/200 samples free, from {from:?} to {to:?}",
-            a.q.len(),
-            c.q.len()
-        );
-    }
     Err(SegmentFailure::NoTransit)
 }
 

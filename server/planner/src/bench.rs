@@ -1,4 +1,4 @@
-//! Workloads shared by the criterion benches and `repose bench`: the same inputs,
+//! Workloads shared by the criterion benches and `repose-server bench`: the same inputs,
 //! so the two report comparable figures.
 
 use crate::cell::{ObstacleSection, ShapeSpec};

@@ -58,6 +58,9 @@ enum Command {
         /// Write the URScript here.
         #[arg(long)]
         urscript: Option<PathBuf>,
+        /// Write the storyboard and the graph figure (SVG and PNG) into this directory.
+        #[arg(long)]
+        pictures: Option<PathBuf>,
     },
     /// The cell's objects, their grasp counts and graph digests.
     Objects,
@@ -125,6 +128,15 @@ fn mode(m: &str) -> Result<Mode> {
     })
 }
 
+/// An SVG the server drew, rasterised here (the client has no planner).
+fn png(svg: &str) -> Result<Vec<u8>> {
+    let tree = resvg::usvg::Tree::from_str(svg, &resvg::usvg::Options::default())?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).context("empty picture")?;
+    resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    Ok(pixmap.encode_png()?)
+}
+
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() as f64 - 1.0) * p).round() as usize]
 }
@@ -143,6 +155,7 @@ async fn run(cli: Cli) -> Result<()> {
             deadline_ms,
             replay,
             urscript,
+            pictures,
         } => {
             let mut request = match (scenario, start, goal) {
                 (Some(name), _, _) => PlanRequest::scenario(&name),
@@ -152,6 +165,7 @@ async fn run(cli: Cli) -> Result<()> {
             request.options.lift = !no_lift;
             request.options.motion = !task_only;
             request.deadline_ms = deadline_ms;
+            request.options.pictures = pictures.is_some();
             let t = Instant::now();
             let plan = client.plan(&request).await?;
             let rtt = t.elapsed().as_secs_f64() * 1e3;
@@ -186,6 +200,14 @@ async fn run(cli: Cli) -> Result<()> {
             }
             if let Some(path) = urscript {
                 std::fs::write(&path, &plan.urscript).with_context(|| path.display().to_string())?;
+            }
+            if let Some(dir) = pictures {
+                std::fs::create_dir_all(&dir)?;
+                for (kind, svg) in [("storyboard", &plan.storyboard_svg), ("graph", &plan.graph_svg)] {
+                    std::fs::write(dir.join(format!("{}.{kind}.svg", plan.name)), svg)?;
+                    std::fs::write(dir.join(format!("{}.{kind}.png", plan.name)), png(svg)?)?;
+                }
+                println!("  wrote the storyboard and the graph figure to {}", dir.display());
             }
         }
         Command::Objects => {

@@ -371,6 +371,45 @@ fn branches_near(b: &Builder, tcp: &Iso, from: &Joints, node: &Joints) -> Vec<Jo
     sols
 }
 
+/// The first IK branch at `tcp` (in [`branches_near`]'s order) that is free
+/// (`free_at`), whose straight leg (planned outward from it by `leg`) succeeds, and
+/// that a transit from `from` to the leg's far end reaches (checked by `free`):
+/// that leg and the transit path.
+fn reach_branch(
+    b: &mut Builder,
+    from: &Joints,
+    tcp: &Iso,
+    node: &Joints,
+    mut free_at: impl FnMut(&mut Builder, &Joints) -> bool,
+    mut leg: impl FnMut(&mut Builder, &Joints) -> Result<Vec<Waypoint>, SegmentFailure>,
+    free: impl FnMut(&mut Builder, &Joints) -> bool + Clone,
+) -> Result<(Vec<Waypoint>, Vec<Joints>), SegmentFailure> {
+    let mut failure = SegmentFailure::NoTransit;
+    for target in branches_near(b, tcp, from, node) {
+        if !free_at(b, &target) {
+            continue;
+        }
+        let t = std::time::Instant::now();
+        let leg = match leg(b, &target) {
+            Ok(l) => l,
+            Err(e) => {
+                failure = e;
+                continue;
+            }
+        };
+        b.cartesian_seconds.push(t.elapsed().as_secs_f64());
+        let end = leg.last().expect("non-empty").joints;
+        let t = std::time::Instant::now();
+        let path = transit::connect(b, from, &end, free.clone());
+        b.transit_seconds.push(t.elapsed().as_secs_f64());
+        match path {
+            Ok(p) => return Ok((leg, p)),
+            Err(e) => failure = e,
+        }
+    }
+    Err(failure)
+}
+
 /// Transit to the pre-grasp pose of `g` on the object resting at `object`,
 /// approach, close: at the graph node's pose (`node`: its configuration), in the
 /// collision-free IK branch nearest the arm that a transit reaches.
@@ -379,41 +418,23 @@ fn take(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(), S
     let tcp = object * g.object_from_tcp();
     let back = tcp * Iso::translation(0.0, 0.0, -b.settings.approach_distance);
     let from = b.last().joints;
-    let mut failure = SegmentFailure::NoTransit;
-    for target in branches_near(b, &tcp, &from, node) {
-        if !free_with_resting(b, &target, object, g.width) {
-            continue;
-        }
-        // The approach, planned backwards from the grasp: straight out along -z.
-        let t = std::time::Instant::now();
-        let retreat = match cartesian::straight(b, &target, &tcp, &back, object, open, Grip::Open, false) {
-            Ok(r) => r,
-            Err(e) => {
-                failure = e;
-                continue;
-            }
-        };
-        b.cartesian_seconds.push(t.elapsed().as_secs_f64());
-        let pre = retreat.last().expect("non-empty").joints;
-        let t = std::time::Instant::now();
-        let path = transit::connect(b, &from, &pre, |b, q| free_with_resting(b, q, object, open));
-        b.transit_seconds.push(t.elapsed().as_secs_f64());
-        let path = match path {
-            Ok(p) => p,
-            Err(e) => {
-                failure = e;
-                continue;
-            }
-        };
-        let dense = transit::densify(b, &path, |_| *object, open, Grip::Open);
-        let scale = b.settings.velocity_scale;
-        b.append(Motion::Transit, dense, scale);
-        let approach: Vec<Waypoint> = retreat.into_iter().rev().collect();
-        b.append(Motion::Approach, approach, scale);
-        b.jaws(Motion::Grasp, g.width, Grip::Closed, Some(g.id));
-        return Ok(());
-    }
-    Err(failure)
+    // The approach, planned backwards from the grasp: straight out along -z.
+    let (retreat, path) = reach_branch(
+        b,
+        &from,
+        &tcp,
+        node,
+        |b, q| free_with_resting(b, q, object, g.width),
+        |b, q| cartesian::straight(b, q, &tcp, &back, object, open, Grip::Open, false),
+        |b, q| free_with_resting(b, q, object, open),
+    )?;
+    let dense = transit::densify(b, &path, |_| *object, open, Grip::Open);
+    let scale = b.settings.velocity_scale;
+    b.append(Motion::Transit, dense, scale);
+    let approach: Vec<Waypoint> = retreat.into_iter().rev().collect();
+    b.append(Motion::Approach, approach, scale);
+    b.jaws(Motion::Grasp, g.width, Grip::Closed, Some(g.id));
+    Ok(())
 }
 
 /// Open to clear the object, depart along the approach axis.
@@ -452,45 +473,26 @@ fn transfer(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(
     let from = lift.last().expect("non-empty").joints;
     let tcp_from_object = g.object_from_tcp().inverse();
     let tcp = object * g.object_from_tcp();
-    let mut failure = SegmentFailure::NoTransit;
-    for target in branches_near(b, &tcp, &from, node) {
+    let held = move |b: &mut Builder, q: &Joints| {
         let h = Held { object: &b.world.object, tcp_from_object };
-        if !b.world.collision.is_free(b.world.robot, &target, g.width, Some(&h), &mut b.scratch) {
-            continue;
-        }
-        let t = std::time::Instant::now();
-        let lower_rev =
-            match cartesian::straight(b, &target, &tcp, &(up * tcp), object, g.width, Grip::Closed, true) {
-                Ok(r) => r,
-                Err(e) => {
-                    failure = e;
-                    continue;
-                }
-            };
-        b.cartesian_seconds.push(t.elapsed().as_secs_f64());
-        let to = lower_rev.last().expect("non-empty").joints;
-        let held = move |b: &mut Builder, q: &Joints| {
-            let h = Held { object: &b.world.object, tcp_from_object };
-            b.world.collision.is_free(b.world.robot, q, g.width, Some(&h), &mut b.scratch)
-        };
-        let t = std::time::Instant::now();
-        let path = transit::connect(b, &from, &to, held);
-        b.transit_seconds.push(t.elapsed().as_secs_f64());
-        let path = match path {
-            Ok(p) => p,
-            Err(e) => {
-                failure = e;
-                continue;
-            }
-        };
-        let scale = b.settings.velocity_scale;
-        b.append(Motion::Transfer, lift, scale);
-        let dense = transit::densify(b, &path, |tcp| tcp * tcp_from_object, g.width, Grip::Closed);
-        b.append(Motion::Transfer, dense, scale);
-        b.append(Motion::Transfer, lower_rev.into_iter().rev().collect(), scale);
-        return Ok(());
-    }
-    Err(failure)
+        b.world.collision.is_free(b.world.robot, q, g.width, Some(&h), &mut b.scratch)
+    };
+    // The descent, planned backwards from the table pose: straight up.
+    let (lower_rev, path) = reach_branch(
+        b,
+        &from,
+        &tcp,
+        node,
+        held,
+        |b, q| cartesian::straight(b, q, &tcp, &(up * tcp), object, g.width, Grip::Closed, true),
+        held,
+    )?;
+    let scale = b.settings.velocity_scale;
+    b.append(Motion::Transfer, lift, scale);
+    let dense = transit::densify(b, &path, |tcp| tcp * tcp_from_object, g.width, Grip::Closed);
+    b.append(Motion::Transfer, dense, scale);
+    b.append(Motion::Transfer, lower_rev.into_iter().rev().collect(), scale);
+    Ok(())
 }
 
 /// Task level and motion level together: search, plan the motion, and when a

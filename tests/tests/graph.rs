@@ -7,7 +7,9 @@ use std::collections::HashSet;
 use std::sync::OnceLock;
 
 use repose_planner::graph::build::World;
-use repose_planner::graph::{Graph, GraphSettings, Mode, Node, PoseKind, Primitive, Query, build};
+use repose_planner::graph::{
+    Graph, GraphSettings, Mode, Node, PoseKind, Primitive, Query, SearchError, build,
+};
 use repose_planner::grasp::AnnotationSettings;
 use repose_planner::grasp::db::GraspDb;
 use repose_planner::math::{Pt3, Vec3};
@@ -330,17 +332,35 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
     let flats: Vec<_> = poses.iter().filter(|p| p.is_flat()).step_by(7).take(6).collect();
     let goals: Vec<_> = poses.iter().step_by(97).take(8).collect();
     let mut solved = 0;
+    // Terminal grasps connected: narrowed per mode, and all useful ones.
+    let mut narrowed = (0, 0);
     for s in &flats {
         for g in &goals {
             let (start, goal) = (s.iso(), g.iso());
             for lift in [true, false] {
                 let q = Query::new(&f.graph, &world, &start, &goal);
                 let q = if lift { q } else { q.without_lifts() };
-                let reference = Query::new(&f.graph, &world, &start, &goal).uninformed();
+                let reference = Query::new(&f.graph, &world, &start, &goal).uninformed(&world);
                 let reference = if lift { reference } else { reference.without_lifts() };
+                let count = |q: &Query| q.terminal_grasps().0.len() + q.terminal_grasps().1.len();
                 for mode in [Mode::RegraspOnly, Mode::DroopOnly, Mode::Combined] {
+                    // Connected for one mode, grasps narrowed to those whose ways
+                    // into the graph can meet: the same answer.
+                    let scoped = Query::for_mode(&f.graph, &world, &start, &goal, mode, lift);
                     let (a, b) = (q.search(mode, &HashSet::new()), reference.search(mode, &HashSet::new()));
+                    let c = scoped.search(mode, &HashSet::new());
                     assert_eq!(a.is_ok(), b.is_ok(), "{mode:?} lift {lift}: {a:?} vs {b:?}");
+                    assert_eq!(c.as_ref().err(), b.as_ref().err(), "{mode:?} lift {lift}: for_mode");
+                    if let (Ok(c), Ok(b)) = (&c, &b) {
+                        assert!(
+                            (c.cost - b.cost).abs() < 1e-6,
+                            "{mode:?} for_mode: {} vs {}",
+                            c.cost,
+                            b.cost
+                        );
+                    }
+                    narrowed.0 += count(&scoped);
+                    narrowed.1 += count(&reference);
                     if let (Ok(a), Ok(b)) = (a, b) {
                         solved += 1;
                         assert!((a.cost - b.cost).abs() < 1e-6, "{mode:?}: {} vs {}", a.cost, b.cost);
@@ -358,4 +378,14 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
         }
     }
     assert!(solved >= 20, "only {solved} solved");
+    assert!(2 * narrowed.0 < narrowed.1, "narrowing kept {} of {} terminal grasps", narrowed.0, narrowed.1);
+    // Out of reach (3 m along the table) is unreachable, never merely no path.
+    let (start, goal) = (flats[0].iso(), flats[1].iso());
+    let far = |p: &repose_planner::math::Iso| repose_planner::math::Iso::translation(3.0, 0.0, 0.0) * p;
+    for mode in [Mode::RegraspOnly, Mode::DroopOnly, Mode::Combined] {
+        let q = Query::for_mode(&f.graph, &world, &far(&start), &goal, mode, false);
+        assert_eq!(q.search(mode, &HashSet::new()).err(), Some(SearchError::StartUnreachable));
+        let q = Query::for_mode(&f.graph, &world, &start, &far(&goal), mode, false);
+        assert_eq!(q.search(mode, &HashSet::new()).err(), Some(SearchError::GoalUnreachable));
+    }
 }

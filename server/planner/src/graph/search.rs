@@ -209,6 +209,31 @@ fn terminals(
         .collect()
 }
 
+/// One reachable grasp at `pose` (the first found, all grasps tried), if any:
+/// the witness that an end without useful terminals is reachable nonetheless.
+fn any_terminal(
+    world: &World,
+    s: &GraphSettings,
+    pose: &Iso,
+    variant: u16,
+    backing_out: bool,
+) -> Vec<Terminal> {
+    use rayon::prelude::*;
+    world
+        .grasps
+        .par_iter()
+        .map_init(Scratch::default, |scratch, g| {
+            let sols = world.solve_branches(pose, g, s.max_branches, scratch);
+            sols.into_iter()
+                .find(|q| !backing_out || world.backs_out(pose, g, q, s, scratch))
+                .map(|joints| Terminal { grasp: g.id, joints, variant })
+        })
+        .find_any(|t| t.is_some())
+        .flatten()
+        .into_iter()
+        .collect()
+}
+
 /// A start and a goal attached to a graph: the reachable grasps at each (computed
 /// once, in parallel) and the graph poses each connects to. Search it in any mode,
 /// as often as a lazy re-search needs.
@@ -248,15 +273,8 @@ fn useful_grasps(
         return vec![true; n];
     }
     let mut useful = vec![false; n];
-    for &(p, _) in near {
-        let (a, b) = (graph.pose_offsets[p as usize], graph.pose_offsets[p as usize + 1]);
-        for k in a..b {
-            if let Node::Held { grasp, .. } = graph.nodes[k as usize]
-                && mode.is_none_or(|m| node_allowed(graph, k, m))
-            {
-                useful[grasp as usize] = true;
-            }
-        }
+    for (_, grasp) in entries(graph, near, mode) {
+        useful[grasp as usize] = true;
     }
     if lift {
         for &g in graph.search_index().lifted_hub.keys() {
@@ -266,11 +284,76 @@ fn useful_grasps(
     useful
 }
 
+/// The held nodes a query pose with graph neighbours `near` slides into (those
+/// `mode` may visit), with their grasps.
+fn entries(graph: &Graph, near: &[(u32, f64)], mode: Option<Mode>) -> impl Iterator<Item = (u32, u32)> {
+    near.iter().flat_map(move |&(p, _)| {
+        (graph.pose_offsets[p as usize]..graph.pose_offsets[p as usize + 1]).filter_map(move |k| match graph
+            .nodes[k as usize]
+        {
+            Node::Held { grasp, .. } if mode.is_none_or(|m| node_allowed(graph, k, m)) => Some((k, grasp)),
+            _ => None,
+        })
+    })
+}
+
+/// Narrows the useful grasps of both ends to those that can meet: a search under
+/// `filter` never leaves the weakly connected component it enters the graph in,
+/// so a grasp whose every way in (slides to the neighbours' nodes, a lift to its
+/// hub) lies in a component the other end cannot reach is a dead end, however
+/// reachable. On the stick graph without lifts (over 100,000 components) this
+/// leaves a few dozen of the thousands of grasps a pose has.
+fn meeting_grasps(
+    graph: &Graph,
+    filter: EdgeFilter,
+    near_start: &[(u32, f64)],
+    near_goals: &[Vec<(u32, f64)>],
+    useful_start: &mut [bool],
+    useful_goals: &mut [Vec<bool>],
+) {
+    let index = graph.search_index();
+    let mode = Some(filter.mode);
+    // (component, grasp) of every way in at one end.
+    let ways_in = |near: &[(u32, f64)], useful: &[bool]| -> Vec<(u32, u32)> {
+        let mut v: Vec<(u32, u32)> = entries(graph, near, mode)
+            .filter(|&(_, g)| useful[g as usize])
+            .map(|(k, g)| (index.component(filter, k), g))
+            .collect();
+        if filter.lift {
+            for (&g, &hub) in &index.lifted_hub {
+                if useful[g as usize] {
+                    v.push((index.component(filter, hub), g));
+                }
+            }
+        }
+        v
+    };
+    let at_start = ways_in(near_start, useful_start);
+    let at_goals: Vec<Vec<(u32, u32)>> =
+        near_goals.iter().zip(useful_goals.iter()).map(|(near, useful)| ways_in(near, useful)).collect();
+    let components =
+        |ways: &mut dyn Iterator<Item = &(u32, u32)>| -> HashSet<u32> { ways.map(|w| w.0).collect() };
+    let start_components = components(&mut at_start.iter());
+    let goal_components = components(&mut at_goals.iter().flatten());
+    let keep = |ways: &[(u32, u32)], useful: &mut [bool], other: &HashSet<u32>| {
+        useful.iter_mut().for_each(|u| *u = false);
+        for &(c, g) in ways {
+            if other.contains(&c) {
+                useful[g as usize] = true;
+            }
+        }
+    };
+    keep(&at_start, useful_start, &goal_components);
+    for (ways, useful) in at_goals.iter().zip(useful_goals.iter_mut()) {
+        keep(ways, useful, &start_components);
+    }
+}
+
 impl<'g> Query<'g> {
     /// A query searchable in every mode, lifts allowed unless
     /// [`Query::without_lifts`] forbids them.
     pub fn new(graph: &'g Graph, world: &World, start: &Iso, goal: &Iso) -> Query<'g> {
-        Self::scoped(graph, world, start, goal, true, None)
+        Self::connect(graph, world, start, vec![*goal], true, None, true)
     }
 
     /// A query that forbids lifted transfers from the start (the object stays on
@@ -278,7 +361,7 @@ impl<'g> Query<'g> {
     /// lift"); cheaper to connect than [`Query::new`] followed by
     /// [`Query::without_lifts`], since grasps useful only for a lift are not tried.
     pub fn new_without_lifts(graph: &'g Graph, world: &World, start: &Iso, goal: &Iso) -> Query<'g> {
-        Self::scoped(graph, world, start, goal, false, None)
+        Self::connect(graph, world, start, vec![*goal], false, None, true)
     }
 
     /// A query for one search mode only (as a server plans a request): grasps
@@ -292,36 +375,67 @@ impl<'g> Query<'g> {
         mode: Mode,
         lift: bool,
     ) -> Query<'g> {
-        Self::scoped(graph, world, start, goal, lift && mode != Mode::DroopOnly, Some(mode))
+        Self::connect(graph, world, start, vec![*goal], lift && mode != Mode::DroopOnly, Some(mode), true)
     }
 
-    fn scoped(
+    /// Connects `start` and every pose of `goals` (the goal and its variants).
+    /// `informed`: grasps are narrowed to those whose ways in can meet
+    /// ([`meeting_grasps`]). An end left with no terminal gets one reachable grasp
+    /// of any kind if there is one, so that "unreachable" means no grasp of the
+    /// database holds the object there, and a missing path is a missing path.
+    fn connect(
         graph: &'g Graph,
         world: &World,
         start: &Iso,
-        goal: &Iso,
+        goals: Vec<Iso>,
         lift: bool,
         mode: Option<Mode>,
+        informed: bool,
     ) -> Query<'g> {
-        let goal_stable = is_stable_pose(graph, goal, world.collision.table_top);
+        let goal = goals[0];
+        let goal_stable = is_stable_pose(graph, &goal, world.collision.table_top);
         let s = &graph.settings;
-        let (near_start, near_goal) = (near_poses(graph, start), near_poses(graph, goal));
-        let direct = slides_to(graph, start, goal);
+        let near_start = near_poses(graph, start);
+        let near_goal: Vec<Vec<(u32, f64)>> = goals.iter().map(|g| near_poses(graph, g)).collect();
+        let direct = goals.iter().any(|g| slides_to(graph, start, g));
         let useful = |near: &[(u32, f64)]| useful_grasps(graph, world, near, lift, direct, mode);
-        let starts = terminals(world, s, start, 0, true, &useful(&near_start));
-        let goals = terminals(world, s, goal, 0, goal_stable, &useful(&near_goal));
+        let mut useful_start = useful(&near_start);
+        let mut useful_goals: Vec<Vec<bool>> = near_goal.iter().map(|near| useful(near)).collect();
+        if informed && !direct {
+            let filter = EdgeFilter { mode: mode.unwrap_or(Mode::Combined), lift };
+            meeting_grasps(graph, filter, &near_start, &near_goal, &mut useful_start, &mut useful_goals);
+        }
+        let mut starts = terminals(world, s, start, 0, true, &useful_start);
+        if starts.is_empty() {
+            starts = any_terminal(world, s, start, 0, true);
+        }
+        let mut goal_list: Vec<Terminal> = goals
+            .iter()
+            .zip(&useful_goals)
+            .enumerate()
+            .flat_map(|(k, (g, useful))| terminals(world, s, g, k as u16, goal_stable, useful))
+            .collect();
+        if goal_list.is_empty() {
+            goal_list = goals
+                .iter()
+                .enumerate()
+                .find_map(|(k, g)| {
+                    Some(any_terminal(world, s, g, k as u16, goal_stable)).filter(|t| !t.is_empty())
+                })
+                .unwrap_or_default();
+        }
         Query {
             graph,
             start: *start,
-            goal: *goal,
+            goal,
             starts,
-            goals,
+            goals: goal_list,
             near_start,
-            goal_variants: vec![*goal],
-            near_goal: vec![near_goal],
+            goal_variants: goals,
+            near_goal,
             goal_stable,
             allow_lift: lift,
-            informed: true,
+            informed,
             mode,
         }
     }
@@ -329,20 +443,12 @@ impl<'g> Query<'g> {
     /// Accept the goal turned about the object's long axis (local x) by any whole
     /// multiple of `step` (radians): for an axisymmetric object (a cylinder with its
     /// COM on the axis) those poses are the same physical state. Opt-in: a plan
-    /// then ends at one of them, not necessarily at the goal's frame.
-    pub fn with_roll_symmetry(mut self, world: &World, step: f64) -> Self {
+    /// then ends at one of them, not necessarily at the goal's frame. Connects the
+    /// query again (start grasps that meet only a rolled goal are needed now).
+    pub fn with_roll_symmetry(self, world: &World, step: f64) -> Self {
         let n = (std::f64::consts::TAU / step).round() as usize;
-        for k in 1..n {
-            let rolled = self.goal * Iso::rotation(Vec3::x() * (k as f64 * step));
-            let near = near_poses(self.graph, &rolled);
-            let direct = slides_to(self.graph, &self.start, &rolled);
-            let useful = useful_grasps(self.graph, world, &near, self.allow_lift, direct, self.mode);
-            let s = &self.graph.settings;
-            self.goals.extend(terminals(world, s, &rolled, k as u16, self.goal_stable, &useful));
-            self.near_goal.push(near);
-            self.goal_variants.push(rolled);
-        }
-        self
+        let goals = (0..n).map(|k| self.goal * Iso::rotation(Vec3::x() * (k as f64 * step))).collect();
+        Self::connect(self.graph, world, &self.start, goals, self.allow_lift, self.mode, self.informed)
     }
 
     /// Forbid lifted transfers: the object stays on the table throughout (the
@@ -352,11 +458,12 @@ impl<'g> Query<'g> {
         self
     }
 
-    /// Plain Dijkstra: no heuristic, no component rejection. Same answers, slower;
-    /// the reference the tests hold the informed search to.
-    pub fn uninformed(mut self) -> Self {
-        self.informed = false;
-        self
+    /// Plain Dijkstra: no heuristic, no component rejection, every useful grasp
+    /// connected (so the query is connected again). Same answers, slower; the
+    /// reference the tests hold the informed search to.
+    pub fn uninformed(self, world: &World) -> Self {
+        let Query { graph, start, goal_variants, allow_lift, mode, .. } = self;
+        Self::connect(graph, world, &start, goal_variants, allow_lift, mode, false)
     }
 
     /// The grasps reachable at the start and at the goal (each once, however many
@@ -548,6 +655,16 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
     let start_pitch = pitch_of_near(near_start);
     let start_h =
         (index.rate * to_goal(&start.translation.vector)).max(start_pitch.map_or(0.0, pitch_bound)).min(cap);
+    // A graph node reaches the goal only inside a (weakly connected) component of
+    // this search's edges that holds a goal entry: any other is never queued.
+    let mut goal_components: Vec<u32> = into_goal
+        .keys()
+        .filter(|&&k| node_allowed(graph, k, mode))
+        .map(|&k| index.component(filter, k))
+        .collect();
+    goal_components.sort_unstable();
+    goal_components.dedup();
+    let leads_to_goal = |v: u32| goal_components.binary_search(&index.component(filter, v)).is_ok();
     let h = |v: u32| -> f64 {
         if v >= g0 {
             0.0
@@ -555,7 +672,9 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
             start_h
         } else {
             let p = index.positions[v as usize];
-            if p[0].is_nan() {
+            if query.informed && !leads_to_goal(v) {
+                f64::INFINITY
+            } else if p[0].is_nan() {
                 (c.transfer / 2.0).min(cap)
             } else {
                 (index.rate * to_goal(&Vec3::new(p[0], p[1], p[2])))
@@ -592,7 +711,10 @@ fn search_query(query: &Query, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Res
                 }
                 dist[to as usize] = nc;
                 prev[to as usize] = Some((node, p));
-                heap.push(Item { f: nc + h(to), g: nc, node: to });
+                let f = nc + h(to);
+                if f.is_finite() {
+                    heap.push(Item { f, g: nc, node: to });
+                }
             }
         };
         if node < n {

@@ -1,6 +1,7 @@
-//! Criterion bench of the task level: the query of scenario `stick-one-transition`
-//! (connect start and goal, then the droop-only search) on the default stick graph,
-//! as the server plans it. The graph build itself is timed by `repose-server graph`.
+//! Criterion bench of the task level on the default stick graph, as the server
+//! plans it: the query of scenario `stick-one-transition` (connect start and goal,
+//! then the droop-only search) and of `stick-slide-regrasp-droop` (combined, goal
+//! up to roll). The graph build itself is timed by `repose-server graph`.
 
 use std::collections::HashSet;
 use std::hint::black_box;
@@ -33,6 +34,21 @@ fn query(c: &mut Criterion) {
     });
     g.bench_function("search_droop_only", |b| {
         b.iter(|| black_box(q.search(Mode::DroopOnly, &HashSet::new()).unwrap()))
+    });
+    // Set 2's task, as the server plans it: combined, no lifts, the goal accepted
+    // at any roll about the stick's axis (twelve goal poses to connect).
+    let scenario = Scenario::load("stick-slide-regrasp-droop").unwrap();
+    let (start, goal) = scenario.poses(&cell, &settings).unwrap();
+    let roll = settings.roll_step_deg.to_radians();
+    let connect = || {
+        Query::for_mode(&graph, &world, &start, &goal, Mode::Combined, scenario.lift)
+            .with_roll_symmetry(&world, roll)
+    };
+    let q = connect();
+    assert!(q.search(Mode::Combined, &HashSet::new()).is_ok());
+    g.bench_function("connect_start_goal_combined_roll", |b| b.iter(|| black_box(connect())));
+    g.bench_function("search_combined", |b| {
+        b.iter(|| black_box(q.search(Mode::Combined, &HashSet::new()).unwrap()))
     });
     g.finish();
 }

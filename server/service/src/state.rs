@@ -34,6 +34,9 @@ pub struct CellState {
 pub struct ObjectState {
     pub db: GraspDb,
     pub graph: Graph,
+    /// The object's collision geometry, made once (a mesh's hull is not
+    /// recomputed per query).
+    pub geometry: repose_planner::ObjectGeometry,
     /// Whether the database was uploaded (a put) rather than the server's own.
     pub uploaded: bool,
 }
@@ -150,10 +153,12 @@ impl CellState {
         let (db, uploaded) = self.grasp_db(object)?;
         let (graph, source) = self.graph(object, &db, fetch)?;
         graph.search_index();
+        let section = self.cell.object(object).context("object")?;
+        let geometry = repose_planner::ObjectGeometry::from_section(section)?;
         self.objects
             .write()
             .expect("lock")
-            .insert(object.into(), Arc::new(ObjectState { db, graph, uploaded }));
+            .insert(object.into(), Arc::new(ObjectState { db, graph, geometry, uploaded }));
         Ok((source, t.elapsed().as_secs_f64()))
     }
 
@@ -301,15 +306,14 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
     if let Some(e) = pose_error(&r.goal) {
         return Err(PlanError::InvalidRequest(format!("goal: {e}")));
     }
-    let world = World::new(
+    let world = World::with_geometry(
         &cell.cell,
         &cell.robot,
         &cell.collision,
-        &r.object,
+        state.geometry.clone(),
         &state.db.grasps,
         state.graph.settings.home,
-    )
-    .map_err(|e| PlanError::Internal(e.to_string()))?;
+    );
     let (start, goal) = (iso_from_wire(&r.start), iso_from_wire(&r.goal));
     // On the table: the object touches the table top (within 3 mm), over it.
     let top = cell.collision.table_top;

@@ -59,13 +59,27 @@ impl<'a> World<'a> {
         home: Joints,
     ) -> Result<World<'a>, GraphError> {
         let section = cell.object(object).ok_or_else(|| GraphError::UnknownObject(object.to_owned()))?;
+        Ok(Self::with_geometry(cell, robot, collision, ObjectGeometry::from_section(section)?, grasps, home))
+    }
+
+    /// As [`World::new`], with the object's geometry made once beforehand (a
+    /// mesh object's hull is computed from its file: a server keeps it per
+    /// object rather than reading the mesh per query).
+    pub fn with_geometry(
+        cell: &'a Cell,
+        robot: &'a RobotModel,
+        collision: &'a CollisionModel,
+        object: ObjectGeometry,
+        grasps: &'a [Grasp],
+        home: Joints,
+    ) -> World<'a> {
         let dh = &cell.spec.robot.ur_dh;
         let tcp = robot.flange_from_tcp.translation.vector.norm();
-        Ok(World {
+        World {
             cell,
             robot,
             collision,
-            object: ObjectGeometry::from_section(section)?,
+            object,
             grasps,
             hand_open: collision
                 .hand_geometry(robot, cell.spec.gripper.stroke[1])
@@ -75,7 +89,7 @@ impl<'a> World<'a> {
             reach: (dh.a2.abs() + dh.a3.abs()).hypot(dh.d4 + dh.d6) + dh.d5 + tcp,
             shoulder: robot.world_from_base * Pt3::new(0.0, 0.0, dh.d1),
             home,
-        })
+        }
     }
 
     /// Arm configurations holding the object at `object_pose` by grasp `g`:

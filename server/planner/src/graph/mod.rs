@@ -32,13 +32,15 @@
 pub mod build;
 pub mod index;
 pub mod poses;
+pub mod query;
 pub mod search;
 
 use serde::{Deserialize, Serialize};
 
 pub use build::{GraphError, build};
 pub use poses::{ObjectPose, PoseKind};
-pub use search::{Mode, Plan, PlanStep, Query, SearchError};
+pub use query::Query;
+pub use search::{Mode, Plan, PlanStep, SearchError};
 
 use crate::mechanics::MechanicsSettings;
 use crate::robot::Joints;

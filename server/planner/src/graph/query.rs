@@ -1,0 +1,370 @@
+//! Connection: attaching a query's start and goal, which need not be graph
+//! poses, to the graph. Which grasps are worth trying at each end (those held at
+//! a neighbouring graph pose, liftable, and with a way into a component the other
+//! end can enter), their IK branches and collision checks, and the graph poses
+//! each end slides to. The search over the result is [`super::search`].
+
+use std::collections::HashSet;
+
+use super::build::World;
+use super::index::EdgeFilter;
+use super::search::{Mode, Plan, SearchError, node_allowed};
+use super::{Graph, GraphSettings, Node};
+use crate::collision::Scratch;
+use crate::math::{Iso, Vec3};
+use crate::robot::Joints;
+
+/// A query state attached to the graph: (pose, grasp, joints).
+pub(super) struct Terminal {
+    pub(super) grasp: u32,
+    pub(super) joints: Joints,
+    /// Which goal variant (always 0 for starts).
+    pub(super) variant: u16,
+}
+
+/// Whether the object slides from `a` to `b` without leaving the table's plane:
+/// turned about the vertical only, by at most half a yaw step (and the same
+/// height), moved by at most 1.5 grid spacings.
+pub(super) fn slides_to(graph: &Graph, a: &Iso, b: &Iso) -> bool {
+    let s = &graph.settings;
+    let yaw_tol = std::f64::consts::PI / s.yaw_steps as f64 + 0.5f64.to_radians();
+    let rel = b.rotation * a.rotation.inverse();
+    let d = b.translation.vector - a.translation.vector;
+    d.norm() <= 1.5 * s.grid_spacing
+        && d.z.abs() < 1e-4
+        && (rel * Vec3::z() - Vec3::z()).norm() < 1e-6
+        && rel.angle() <= yaw_tol
+}
+
+/// Graph poses a query pose connects to by a slide ([`slides_to`]).
+fn near_poses(graph: &Graph, pose: &Iso) -> Vec<(u32, f64)> {
+    graph
+        .poses
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| {
+            let iso = p.iso();
+            slides_to(graph, pose, &iso)
+                .then(|| (i as u32, (iso.translation.vector - pose.translation.vector).norm()))
+        })
+        .collect()
+}
+
+/// The reachable grasps at `pose`, one terminal per free branch; with
+/// `backing_out` only those the hand can back out of along the approach axis (the
+/// first take of a start, the last release of a stable goal).
+/// Only grasps with `useful[id]` are tried.
+fn terminals(
+    world: &World,
+    s: &GraphSettings,
+    pose: &Iso,
+    variant: u16,
+    backing_out: bool,
+    useful: &[bool],
+) -> Vec<Terminal> {
+    use rayon::prelude::*;
+    world
+        .grasps
+        .par_iter()
+        .filter(|g| useful[g.id as usize])
+        .map_init(Scratch::default, |scratch, g| {
+            let mut sols = world.solve_branches(pose, g, s.max_branches, scratch);
+            if backing_out {
+                sols.retain(|q| world.backs_out(pose, g, q, s, scratch));
+            }
+            sols.into_iter().map(|joints| Terminal { grasp: g.id, joints, variant }).collect::<Vec<_>>()
+        })
+        .flatten()
+        .collect()
+}
+
+/// One reachable grasp at `pose` (the first found, all grasps tried), if any:
+/// the witness that an end without useful terminals is reachable nonetheless.
+fn any_terminal(
+    world: &World,
+    s: &GraphSettings,
+    pose: &Iso,
+    variant: u16,
+    backing_out: bool,
+) -> Vec<Terminal> {
+    use rayon::prelude::*;
+    world
+        .grasps
+        .par_iter()
+        .map_init(Scratch::default, |scratch, g| {
+            let sols = world.solve_branches(pose, g, s.max_branches, scratch);
+            sols.into_iter()
+                .find(|q| !backing_out || world.backs_out(pose, g, q, s, scratch))
+                .map(|joints| Terminal { grasp: g.id, joints, variant })
+        })
+        .find_any(|t| t.is_some())
+        .flatten()
+        .into_iter()
+        .collect()
+}
+
+/// A start and a goal attached to a graph: the reachable grasps at each (computed
+/// once, in parallel) and the graph poses each connects to. Search it in any mode,
+/// as often as a lazy re-search needs.
+pub struct Query<'g> {
+    pub(super) graph: &'g Graph,
+    pub(super) start: Iso,
+    goal: Iso,
+    pub(super) starts: Vec<Terminal>,
+    pub(super) goals: Vec<Terminal>,
+    pub(super) near_start: Vec<(u32, f64)>,
+    /// Goal poses accepted: the goal, and with roll symmetry its rolls.
+    pub(super) goal_variants: Vec<Iso>,
+    pub(super) near_goal: Vec<Vec<(u32, f64)>>,
+    pub(super) goal_stable: bool,
+    pub(super) allow_lift: bool,
+    /// A* with component rejection (default) or plain Dijkstra.
+    pub(super) informed: bool,
+    /// The one mode this query was connected for ([`Query::for_mode`]).
+    mode: Option<Mode>,
+}
+
+/// Which grasps can lead anywhere from (or into) a query pose whose graph
+/// neighbours are `near`: a grasp the graph holds at one of them (a slide), one
+/// with a lifted hub when lifts are allowed, or any when start and goal are a slide
+/// apart (a direct slide keeps the grasp). The others would be dead ends: their
+/// IK and collision checks, most of a query's cost, are skipped.
+fn useful_grasps(
+    graph: &Graph,
+    world: &World,
+    near: &[(u32, f64)],
+    lift: bool,
+    direct: bool,
+    mode: Option<Mode>,
+) -> Vec<bool> {
+    let n = world.grasps.len();
+    if direct {
+        return vec![true; n];
+    }
+    let mut useful = vec![false; n];
+    for (_, grasp) in entries(graph, near, mode) {
+        useful[grasp as usize] = true;
+    }
+    if lift {
+        for &g in graph.search_index().lifted_hub.keys() {
+            useful[g as usize] = true;
+        }
+    }
+    useful
+}
+
+/// The held nodes a query pose with graph neighbours `near` slides into (those
+/// `mode` may visit), with their grasps.
+fn entries(graph: &Graph, near: &[(u32, f64)], mode: Option<Mode>) -> impl Iterator<Item = (u32, u32)> {
+    near.iter().flat_map(move |&(p, _)| {
+        (graph.pose_offsets[p as usize]..graph.pose_offsets[p as usize + 1]).filter_map(move |k| match graph
+            .nodes[k as usize]
+        {
+            Node::Held { grasp, .. } if mode.is_none_or(|m| node_allowed(graph, k, m)) => Some((k, grasp)),
+            _ => None,
+        })
+    })
+}
+
+/// Narrows the useful grasps of both ends to those that can meet: a search under
+/// `filter` never leaves the weakly connected component it enters the graph in,
+/// so a grasp whose every way in (slides to the neighbours' nodes, a lift to its
+/// hub) lies in a component the other end cannot reach is a dead end, however
+/// reachable. On the stick graph without lifts (over 100,000 components) this
+/// leaves a few dozen of the thousands of grasps a pose has.
+fn meeting_grasps(
+    graph: &Graph,
+    filter: EdgeFilter,
+    near_start: &[(u32, f64)],
+    near_goals: &[Vec<(u32, f64)>],
+    useful_start: &mut [bool],
+    useful_goals: &mut [Vec<bool>],
+) {
+    let index = graph.search_index();
+    let mode = Some(filter.mode);
+    // (component, grasp) of every way in at one end.
+    let ways_in = |near: &[(u32, f64)], useful: &[bool]| -> Vec<(u32, u32)> {
+        let mut v: Vec<(u32, u32)> = entries(graph, near, mode)
+            .filter(|&(_, g)| useful[g as usize])
+            .map(|(k, g)| (index.component(filter, k), g))
+            .collect();
+        if filter.lift {
+            for (&g, &hub) in &index.lifted_hub {
+                if useful[g as usize] {
+                    v.push((index.component(filter, hub), g));
+                }
+            }
+        }
+        v
+    };
+    let at_start = ways_in(near_start, useful_start);
+    let at_goals: Vec<Vec<(u32, u32)>> =
+        near_goals.iter().zip(useful_goals.iter()).map(|(near, useful)| ways_in(near, useful)).collect();
+    let components =
+        |ways: &mut dyn Iterator<Item = &(u32, u32)>| -> HashSet<u32> { ways.map(|w| w.0).collect() };
+    let start_components = components(&mut at_start.iter());
+    let goal_components = components(&mut at_goals.iter().flatten());
+    let keep = |ways: &[(u32, u32)], useful: &mut [bool], other: &HashSet<u32>| {
+        useful.iter_mut().for_each(|u| *u = false);
+        for &(c, g) in ways {
+            if other.contains(&c) {
+                useful[g as usize] = true;
+            }
+        }
+    };
+    keep(&at_start, useful_start, &goal_components);
+    for (ways, useful) in at_goals.iter().zip(useful_goals.iter_mut()) {
+        keep(ways, useful, &start_components);
+    }
+}
+
+impl<'g> Query<'g> {
+    /// A query searchable in every mode, lifts allowed unless
+    /// [`Query::without_lifts`] forbids them.
+    pub fn new(graph: &'g Graph, world: &World, start: &Iso, goal: &Iso) -> Query<'g> {
+        Self::connect(graph, world, start, vec![*goal], true, None, true)
+    }
+
+    /// A query that forbids lifted transfers from the start (the object stays on
+    /// the table throughout: the paper's premise for objects the arm "cannot fully
+    /// lift"); cheaper to connect than [`Query::new`] followed by
+    /// [`Query::without_lifts`], since grasps useful only for a lift are not tried.
+    pub fn new_without_lifts(graph: &'g Graph, world: &World, start: &Iso, goal: &Iso) -> Query<'g> {
+        Self::connect(graph, world, start, vec![*goal], false, None, true)
+    }
+
+    /// A query for one search mode only (as a server plans a request): grasps
+    /// whose only ways on are nodes that mode excludes are not tried either. It
+    /// answers searches in `mode` alone (others panic).
+    pub fn for_mode(
+        graph: &'g Graph,
+        world: &World,
+        start: &Iso,
+        goal: &Iso,
+        mode: Mode,
+        lift: bool,
+    ) -> Query<'g> {
+        Self::connect(graph, world, start, vec![*goal], lift && mode != Mode::DroopOnly, Some(mode), true)
+    }
+
+    /// Connects `start` and every pose of `goals` (the goal and its variants).
+    /// `informed`: grasps are narrowed to those whose ways in can meet
+    /// ([`meeting_grasps`]). An end left with no terminal gets one reachable grasp
+    /// of any kind if there is one, so that "unreachable" means no grasp of the
+    /// database holds the object there, and a missing path is a missing path.
+    fn connect(
+        graph: &'g Graph,
+        world: &World,
+        start: &Iso,
+        goals: Vec<Iso>,
+        lift: bool,
+        mode: Option<Mode>,
+        informed: bool,
+    ) -> Query<'g> {
+        let goal = goals[0];
+        let goal_stable = is_stable_pose(graph, &goal, world.collision.table_top);
+        let s = &graph.settings;
+        let near_start = near_poses(graph, start);
+        let near_goal: Vec<Vec<(u32, f64)>> = goals.iter().map(|g| near_poses(graph, g)).collect();
+        let direct = goals.iter().any(|g| slides_to(graph, start, g));
+        let useful = |near: &[(u32, f64)]| useful_grasps(graph, world, near, lift, direct, mode);
+        let mut useful_start = useful(&near_start);
+        let mut useful_goals: Vec<Vec<bool>> = near_goal.iter().map(|near| useful(near)).collect();
+        if informed && !direct {
+            let filter = EdgeFilter { mode: mode.unwrap_or(Mode::Combined), lift };
+            meeting_grasps(graph, filter, &near_start, &near_goal, &mut useful_start, &mut useful_goals);
+        }
+        let mut starts = terminals(world, s, start, 0, true, &useful_start);
+        if starts.is_empty() {
+            starts = any_terminal(world, s, start, 0, true);
+        }
+        let mut goal_list: Vec<Terminal> = goals
+            .iter()
+            .zip(&useful_goals)
+            .enumerate()
+            .flat_map(|(k, (g, useful))| terminals(world, s, g, k as u16, goal_stable, useful))
+            .collect();
+        if goal_list.is_empty() {
+            goal_list = goals
+                .iter()
+                .enumerate()
+                .find_map(|(k, g)| {
+                    Some(any_terminal(world, s, g, k as u16, goal_stable)).filter(|t| !t.is_empty())
+                })
+                .unwrap_or_default();
+        }
+        Query {
+            graph,
+            start: *start,
+            goal,
+            starts,
+            goals: goal_list,
+            near_start,
+            goal_variants: goals,
+            near_goal,
+            goal_stable,
+            allow_lift: lift,
+            informed,
+            mode,
+        }
+    }
+
+    /// Accept the goal turned about the object's long axis (local x) by any whole
+    /// multiple of `step` (radians): for an axisymmetric object (a cylinder with its
+    /// COM on the axis) those poses are the same physical state. Opt-in: a plan
+    /// then ends at one of them, not necessarily at the goal's frame. Connects the
+    /// query again (start grasps that meet only a rolled goal are needed now).
+    pub fn with_roll_symmetry(self, world: &World, step: f64) -> Self {
+        let n = (std::f64::consts::TAU / step).round() as usize;
+        let goals = (0..n).map(|k| self.goal * Iso::rotation(Vec3::x() * (k as f64 * step))).collect();
+        Self::connect(self.graph, world, &self.start, goals, self.allow_lift, self.mode, self.informed)
+    }
+
+    /// Forbid lifted transfers: the object stays on the table throughout (the
+    /// paper's premise for objects the arm "cannot fully lift").
+    pub fn without_lifts(mut self) -> Self {
+        self.allow_lift = false;
+        self
+    }
+
+    /// Plain Dijkstra: no heuristic, no component rejection, every useful grasp
+    /// connected (so the query is connected again). Same answers, slower; the
+    /// reference the tests hold the informed search to.
+    pub fn uninformed(self, world: &World) -> Self {
+        let Query { graph, start, goal_variants, allow_lift, mode, .. } = self;
+        Self::connect(graph, world, &start, goal_variants, allow_lift, mode, false)
+    }
+
+    /// The grasps reachable at the start and at the goal (each once, however many
+    /// branches reach it).
+    pub fn terminal_grasps(&self) -> (Vec<u32>, Vec<u32>) {
+        let grasps = |ts: &[Terminal]| {
+            let mut v: Vec<u32> = ts.iter().map(|t| t.grasp).collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        (grasps(&self.starts), grasps(&self.goals))
+    }
+
+    /// Searches in `mode`, never using an edge in `blocked` (pairs of
+    /// [`super::PlanStep::vertex`] ids: graph nodes, or this query's start and goal states).
+    pub fn search(&self, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Result<Plan, SearchError> {
+        assert!(
+            self.mode.is_none_or(|m| m == mode),
+            "a query connected for {:?} searched in {mode:?}",
+            self.mode
+        );
+        super::search::search_query(self, mode, blocked)
+    }
+}
+
+/// Whether `pose` rests on one of the graph's stable placements (any yaw, any place).
+pub fn is_stable_pose(graph: &Graph, pose: &Iso, table_top: f64) -> bool {
+    graph.placements.iter().any(|p| {
+        let pl = crate::math::iso_from_wire(&p.pose);
+        let rel = pose.rotation * pl.rotation.inverse();
+        (rel * Vec3::z() - Vec3::z()).norm() < 1e-6
+            && (pose.translation.vector.z - table_top - pl.translation.vector.z).abs() < 1e-4
+    })
+}

@@ -200,10 +200,8 @@ fn meeting_grasps(
     let at_start = ways_in(near_start, useful_start);
     let at_goals: Vec<Vec<(u32, u32)>> =
         near_goals.iter().zip(useful_goals.iter()).map(|(near, useful)| ways_in(near, useful)).collect();
-    let components =
-        |ways: &mut dyn Iterator<Item = &(u32, u32)>| -> HashSet<u32> { ways.map(|w| w.0).collect() };
-    let start_components = components(&mut at_start.iter());
-    let goal_components = components(&mut at_goals.iter().flatten());
+    let start_components: HashSet<u32> = at_start.iter().map(|w| w.0).collect();
+    let goal_components: HashSet<u32> = at_goals.iter().flatten().map(|w| w.0).collect();
     let keep = |ways: &[(u32, u32)], useful: &mut [bool], other: &HashSet<u32>| {
         useful.iter_mut().for_each(|u| *u = false);
         for &(c, g) in ways {

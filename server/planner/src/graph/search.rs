@@ -250,20 +250,25 @@ pub(super) fn search_query(
         }
     }
 
-    // A hopeless query needs no search: no goal entry shares a weakly connected
-    // component with a start entry (and no direct slide joins them).
+    // A graph node reaches the goal only inside a (weakly connected) component of
+    // this search's edges that holds a goal entry: any other is never queued, and
+    // a query none of whose start entries is in one needs no search (unless a
+    // direct slide joins start and goal).
+    let mut goal_components: Vec<u32> = into_goal
+        .keys()
+        .filter(|&&k| node_allowed(graph, k, mode))
+        .map(|&k| index.component(filter, k))
+        .collect();
+    goal_components.sort_unstable();
+    goal_components.dedup();
+    let leads_to_goal = |v: u32| goal_components.binary_search(&index.component(filter, v)).is_ok();
     let direct = virtual_out.iter().any(|(&v, out)| v > source && out.iter().any(|&(to, ..)| to >= g0));
     if !direct && query.informed {
-        let starts_in: HashSet<u32> = virtual_out
+        let meets = virtual_out
             .iter()
             .filter(|&(&v, _)| v > source)
             .flat_map(|(_, out)| out.iter().map(|&(to, ..)| to))
-            .filter(|&to| to < n && node_allowed(graph, to, mode))
-            .map(|to| index.component(filter, to))
-            .collect();
-        let meets = into_goal
-            .keys()
-            .any(|&k| node_allowed(graph, k, mode) && starts_in.contains(&index.component(filter, k)));
+            .any(|to| to < n && node_allowed(graph, to, mode) && leads_to_goal(to));
         if !meets {
             return Err(SearchError::NoPath(mode));
         }
@@ -304,16 +309,6 @@ pub(super) fn search_query(
     let start_pitch = pitch_of_near(near_start);
     let start_h =
         (index.rate * to_goal(&start.translation.vector)).max(start_pitch.map_or(0.0, pitch_bound)).min(cap);
-    // A graph node reaches the goal only inside a (weakly connected) component of
-    // this search's edges that holds a goal entry: any other is never queued.
-    let mut goal_components: Vec<u32> = into_goal
-        .keys()
-        .filter(|&&k| node_allowed(graph, k, mode))
-        .map(|&k| index.component(filter, k))
-        .collect();
-    goal_components.sort_unstable();
-    goal_components.dedup();
-    let leads_to_goal = |v: u32| goal_components.binary_search(&index.component(filter, v)).is_ok();
     let h = |v: u32| -> f64 {
         if v >= g0 {
             0.0

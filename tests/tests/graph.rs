@@ -8,7 +8,7 @@ use std::sync::OnceLock;
 
 use repose_planner::graph::build::World;
 use repose_planner::graph::{
-    Graph, GraphSettings, Mode, Node, PoseKind, Primitive, Query, SearchError, build,
+    Graph, GraphSettings, Mode, Node, PoseKind, Primitive, Query, QueryOptions, SearchError, build,
 };
 use repose_planner::grasp::AnnotationSettings;
 use repose_planner::grasp::db::GraspDb;
@@ -275,6 +275,22 @@ fn roll_symmetry_accepts_the_goal_turned_about_the_stick_axis() {
     assert!(angle < 1e-9 || axis.cross(&Vec3::x()).norm() < 1e-9, "turned about {axis:?}");
     let k = angle / step;
     assert!((k - k.round()).abs() < 1e-6, "by {:.2} steps", k);
+    // Connected once with the rolls (as a server does), per mode: the same cost
+    // as the query rolled after the fact, searched by plain Dijkstra.
+    for mode in [Mode::DroopOnly, Mode::Combined] {
+        let options = QueryOptions { mode: Some(mode), lift: true, roll_step: Some(step) };
+        let once =
+            Query::with_options(&f.graph, &world, &start, &goal, options).search(mode, &HashSet::new());
+        let after = Query::new(&f.graph, &world, &start, &goal)
+            .with_roll_symmetry(&world, step)
+            .uninformed(&world)
+            .search(mode, &HashSet::new());
+        assert_eq!(once.as_ref().err(), after.as_ref().err(), "{mode:?}");
+        assert!(mode != Mode::Combined || once.is_ok(), "solved above");
+        if let (Ok(a), Ok(b)) = (&once, &after) {
+            assert!((a.cost - b.cost).abs() < 1e-6, "{mode:?}: {} vs {}", a.cost, b.cost);
+        }
+    }
 }
 
 #[test]

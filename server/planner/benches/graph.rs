@@ -8,7 +8,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use repose_planner::graph::build::World;
-use repose_planner::graph::{GraphSettings, Mode, Query, build};
+use repose_planner::graph::{GraphSettings, Mode, Query, QueryOptions, build};
 use repose_planner::grasp::AnnotationSettings;
 use repose_planner::grasp::db::GraspDb;
 use repose_planner::scenario::Scenario;
@@ -39,11 +39,12 @@ fn query(c: &mut Criterion) {
     // at any roll about the stick's axis (twelve goal poses to connect).
     let scenario = Scenario::load("stick-slide-regrasp-droop").unwrap();
     let (start, goal) = scenario.poses(&cell, &settings).unwrap();
-    let roll = settings.roll_step_deg.to_radians();
-    let connect = || {
-        Query::for_mode(&graph, &world, &start, &goal, Mode::Combined, scenario.lift)
-            .with_roll_symmetry(&world, roll)
+    let options = QueryOptions {
+        mode: Some(Mode::Combined),
+        lift: scenario.lift,
+        roll_step: Some(settings.roll_step_deg.to_radians()),
     };
+    let connect = || Query::with_options(&graph, &world, &start, &goal, options);
     let q = connect();
     assert!(q.search(Mode::Combined, &HashSet::new()).is_ok());
     g.bench_function("connect_start_goal_combined_roll", |b| b.iter(|| black_box(connect())));

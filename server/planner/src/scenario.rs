@@ -161,16 +161,12 @@ impl Scenario {
         start: &Iso,
         goal: &Iso,
     ) -> crate::graph::Query<'g> {
-        let q = if self.lift {
-            crate::graph::Query::new(graph, world, start, goal)
-        } else {
-            crate::graph::Query::new_without_lifts(graph, world, start, goal)
+        let options = crate::graph::QueryOptions {
+            mode: None,
+            lift: self.lift,
+            roll_step: self.goal_up_to_roll.then(|| graph.settings.roll_step_deg.to_radians()),
         };
-        if self.goal_up_to_roll {
-            q.with_roll_symmetry(world, graph.settings.roll_step_deg.to_radians())
-        } else {
-            q
-        }
+        crate::graph::Query::with_options(graph, world, start, goal, options)
     }
 
     /// The cell with the scenario's obstacles added.

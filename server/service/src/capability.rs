@@ -11,7 +11,7 @@ use anyhow::Result;
 use rand::{Rng, SeedableRng};
 use repose_planner::graph::build::World;
 use repose_planner::graph::poses::{bouquet_pose, placement_pose};
-use repose_planner::graph::{Graph, GraphSettings, Mode, Query};
+use repose_planner::graph::{Graph, GraphSettings, Mode, Query, QueryOptions};
 use repose_planner::math::Iso;
 use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
 
@@ -141,6 +141,11 @@ pub fn run(
             let q0 = Instant::now();
             let query = Query::new(&graph, &world, &t.start, &t.goal);
             connect.push(q0.elapsed().as_secs_f64() * 1e3);
+            let roll = QueryOptions {
+                roll_step: Some(graph.settings.roll_step_deg.to_radians()),
+                ..Default::default()
+            };
+            let sym = symmetric.then(|| Query::with_options(&graph, &world, &t.start, &t.goal, roll));
             for (name, mode) in [
                 ("regrasp-only", Mode::RegraspOnly),
                 ("droop-only", Mode::DroopOnly),
@@ -155,9 +160,7 @@ pub fn run(
                 if let Err(e) = &r {
                     *failures.entry(format!("{name}: {e}")).or_default() += 1;
                 }
-                if symmetric {
-                    let sym = Query::new(&graph, &world, &t.start, &t.goal)
-                        .with_roll_symmetry(&world, graph.settings.roll_step_deg.to_radians());
+                if let Some(sym) = &sym {
                     let ok = sym.search(mode, &HashSet::new()).is_ok();
                     solved_sym.entry(name).or_default()[t.tilted_goal as usize] += ok as usize;
                 }
@@ -204,13 +207,12 @@ pub fn run(
             // Tasks whose plan in `mode` matches: Droop count, Release count.
             let mut found = 0;
             for t in &list {
-                let query = Query::new(&graph, &world, &t.start, &t.goal);
-                let query = if find.no_lift { query.without_lifts() } else { query };
-                let query = if symmetric {
-                    query.with_roll_symmetry(&world, graph.settings.roll_step_deg.to_radians())
-                } else {
-                    query
+                let options = QueryOptions {
+                    mode: None,
+                    lift: !find.no_lift,
+                    roll_step: symmetric.then(|| graph.settings.roll_step_deg.to_radians()),
                 };
+                let query = Query::with_options(&graph, &world, &t.start, &t.goal, options);
                 let mode = match find.mode.as_str() {
                     "droop-only" => Mode::DroopOnly,
                     "regrasp-only" => Mode::RegraspOnly,

@@ -337,13 +337,12 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
     }
     let graph = &state.graph;
     // Connected for the request's mode only: grasps that mode cannot use are not tried.
-    let q =
-        repose_planner::graph::Query::for_mode(graph, &world, &start, &goal, mode_of(r.mode), r.options.lift);
-    let q = if r.options.goal_up_to_roll {
-        q.with_roll_symmetry(&world, graph.settings.roll_step_deg.to_radians())
-    } else {
-        q
+    let options = repose_planner::graph::QueryOptions {
+        mode: Some(mode_of(r.mode)),
+        lift: r.options.lift,
+        roll_step: r.options.goal_up_to_roll.then(|| graph.settings.roll_step_deg.to_radians()),
     };
+    let q = repose_planner::graph::Query::with_options(graph, &world, &start, &goal, options);
     let connect_ms = t.elapsed().as_secs_f64() * 1e3;
     let mode = mode_of(r.mode);
     let search_error = |e: SearchError| match e {

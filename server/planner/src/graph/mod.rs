@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 
 pub use build::{GraphError, build};
 pub use poses::{ObjectPose, PoseKind};
-pub use query::Query;
+pub use query::{Query, QueryOptions};
 pub use search::{Mode, Plan, PlanStep, SearchError};
 
 use crate::mechanics::MechanicsSettings;

@@ -216,11 +216,34 @@ fn meeting_grasps(
     }
 }
 
+/// How a query is connected ([`Query::with_options`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QueryOptions {
+    /// Connect for this search mode only (searches in others panic); `None`:
+    /// searchable in every mode.
+    pub mode: Option<Mode>,
+    /// Lifted transfers allowed (never in droop-only).
+    pub lift: bool,
+    /// Accept the goal turned about the object's long axis (local x) by any
+    /// whole multiple of this angle (radians): for an axisymmetric object (a
+    /// cylinder with its COM on the axis) those poses are the same physical
+    /// state. Opt-in: a plan then ends at one of them, not necessarily at the
+    /// goal's frame.
+    pub roll_step: Option<f64>,
+}
+
+impl Default for QueryOptions {
+    /// Every mode, lifts allowed, the goal exactly.
+    fn default() -> Self {
+        QueryOptions { mode: None, lift: true, roll_step: None }
+    }
+}
+
 impl<'g> Query<'g> {
     /// A query searchable in every mode, lifts allowed unless
     /// [`Query::without_lifts`] forbids them.
     pub fn new(graph: &'g Graph, world: &World, start: &Iso, goal: &Iso) -> Query<'g> {
-        Self::connect(graph, world, start, vec![*goal], true, None, true)
+        Self::with_options(graph, world, start, goal, QueryOptions::default())
     }
 
     /// A query that forbids lifted transfers from the start (the object stays on
@@ -228,7 +251,7 @@ impl<'g> Query<'g> {
     /// lift"); cheaper to connect than [`Query::new`] followed by
     /// [`Query::without_lifts`], since grasps useful only for a lift are not tried.
     pub fn new_without_lifts(graph: &'g Graph, world: &World, start: &Iso, goal: &Iso) -> Query<'g> {
-        Self::connect(graph, world, start, vec![*goal], false, None, true)
+        Self::with_options(graph, world, start, goal, QueryOptions { lift: false, ..Default::default() })
     }
 
     /// A query for one search mode only (as a server plans a request): grasps
@@ -242,7 +265,34 @@ impl<'g> Query<'g> {
         mode: Mode,
         lift: bool,
     ) -> Query<'g> {
-        Self::connect(graph, world, start, vec![*goal], lift && mode != Mode::DroopOnly, Some(mode), true)
+        Self::with_options(
+            graph,
+            world,
+            start,
+            goal,
+            QueryOptions { mode: Some(mode), lift, roll_step: None },
+        )
+    }
+
+    /// A query connected as `options` say: one connection, goal rolls included
+    /// (cheaper than [`Query::with_roll_symmetry`] after the fact, which connects
+    /// again).
+    pub fn with_options(
+        graph: &'g Graph,
+        world: &World,
+        start: &Iso,
+        goal: &Iso,
+        options: QueryOptions,
+    ) -> Query<'g> {
+        let goals = match options.roll_step {
+            Some(step) => {
+                let n = (std::f64::consts::TAU / step).round() as usize;
+                (0..n).map(|k| goal * Iso::rotation(Vec3::x() * (k as f64 * step))).collect()
+            }
+            None => vec![*goal],
+        };
+        let lift = options.lift && options.mode != Some(Mode::DroopOnly);
+        Self::connect(graph, world, start, goals, lift, options.mode, true)
     }
 
     /// Connects `start` and every pose of `goals` (the goal and its variants).
@@ -308,14 +358,12 @@ impl<'g> Query<'g> {
     }
 
     /// Accept the goal turned about the object's long axis (local x) by any whole
-    /// multiple of `step` (radians): for an axisymmetric object (a cylinder with its
-    /// COM on the axis) those poses are the same physical state. Opt-in: a plan
-    /// then ends at one of them, not necessarily at the goal's frame. Connects the
+    /// multiple of `step` (radians), as [`QueryOptions::roll_step`]. Connects the
     /// query again (start grasps that meet only a rolled goal are needed now).
     pub fn with_roll_symmetry(self, world: &World, step: f64) -> Self {
-        let n = (std::f64::consts::TAU / step).round() as usize;
-        let goals = (0..n).map(|k| self.goal * Iso::rotation(Vec3::x() * (k as f64 * step))).collect();
-        Self::connect(self.graph, world, &self.start, goals, self.allow_lift, self.mode, self.informed)
+        let options = QueryOptions { mode: self.mode, lift: self.allow_lift, roll_step: Some(step) };
+        let q = Self::with_options(self.graph, world, &self.start, &self.goal, options);
+        if self.informed { q } else { q.uninformed(world) }
     }
 
     /// Forbid lifted transfers: the object stays on the table throughout (the

@@ -295,6 +295,7 @@ fn roll_symmetry_accepts_the_goal_turned_about_the_stick_axis() {
 
 #[test]
 fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
+    use repose_planner::graph::index::RELEASED;
     let f = fixture();
     let world =
         World::new(&f.cell, &f.robot, &f.collision, "stick", &f.db.grasps, f.graph.settings.home).unwrap();
@@ -319,9 +320,29 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
                 let c = &f.graph.settings.costs;
                 assert!(e.cost as f64 >= k * c.droop.min(c.pivot) * (1.0 - 1e-6), "{e:?}");
             }
+            // The class bound: an edge between two nodes that hold the object
+            // keeps the grasp class; only releasing (into a resting node) and
+            // taking (out of one) cross, and they cost what the bound says.
+            match (index.class[n as usize], index.class[e.to as usize]) {
+                (RELEASED, RELEASED) => panic!("{e:?} joins two resting nodes"),
+                (RELEASED, _) => {
+                    assert_eq!(e.primitive, Primitive::Regrasp);
+                    assert!(e.cost as f64 >= index.take);
+                }
+                (_, RELEASED) => {
+                    assert_eq!(e.primitive, Primitive::Release);
+                    assert!(e.cost as f64 + index.take >= index.class_change);
+                }
+                (a, b) => assert_eq!(a, b, "{e:?} changes the grasp class"),
+            }
         }
     }
     assert!(index.rate > 1.0 && index.rate <= tight);
+    // Releasing and taking again is all a class change costs (12 by default).
+    let c = &f.graph.settings.costs;
+    assert!((index.class_change - c.regrasp).abs() < 1e-4, "{}", index.class_change);
+    let classes: HashSet<u32> = index.class.iter().copied().filter(|&c| c != RELEASED).collect();
+    assert!(classes.len() > 1, "one grasp class: the bound would say nothing");
     // The mode bits the search reads: a droop-only search visits held nodes on
     // bouquet poses only; a regrasp-only one no tilted pose; a combined one all.
     for (n, node) in f.graph.nodes.iter().enumerate() {

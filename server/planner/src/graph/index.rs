@@ -56,7 +56,23 @@ pub struct SearchIndex {
     /// droop-only, combined): the search reads these instead of the nodes
     /// themselves, 64 to a word rather than one per cache line.
     allowed: [Vec<u64>; 3],
+    /// The grasp class of each node holding the object (held nodes, lifted
+    /// hubs), [`RELEASED`] for the object resting unheld: grasps are in one
+    /// class when an edge between two holding nodes joins them (a slide, pivot,
+    /// droop, lift or place), so changing class takes a release and a regrasp.
+    pub class: Vec<u32>,
+    /// The class of each grasp id that some node holds.
+    pub grasp_class: Vec<u32>,
+    /// The least a path pays to change grasp class: the cheapest edge into a
+    /// released node plus the cheapest one out of it.
+    pub class_change: f64,
+    /// The least a path from a released node pays before anything holds the
+    /// object again: its cheapest edge out to a holding node.
+    pub take: f64,
 }
+
+/// [`SearchIndex::class`] of a node where nothing holds the object.
+pub const RELEASED: u32 = u32::MAX;
 
 impl SearchIndex {
     pub fn new(graph: &Graph) -> SearchIndex {
@@ -118,7 +134,19 @@ impl SearchIndex {
             }
             bits
         });
-        SearchIndex { components, positions, rate, lifted_hub, pitch, allowed }
+        let (grasp_class, class, class_change, take) = grasp_classes(graph);
+        SearchIndex {
+            components,
+            positions,
+            rate,
+            lifted_hub,
+            pitch,
+            allowed,
+            class,
+            grasp_class,
+            class_change,
+            take,
+        }
     }
 
     /// Whether a search in `mode` may visit graph node `node` (as
@@ -146,16 +174,59 @@ pub fn pitch_of(kind: super::PoseKind) -> u16 {
     }
 }
 
+/// Union–find root of `x` (path halving).
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        parent[x as usize] = parent[parent[x as usize] as usize];
+        x = parent[x as usize];
+    }
+    x
+}
+
+/// The grasp held at a node (`None` when the object rests unheld).
+fn held_grasp(node: &Node) -> Option<u32> {
+    match node {
+        Node::Held { grasp, .. } | Node::Lifted { grasp } => Some(*grasp),
+        Node::Released { .. } => None,
+    }
+}
+
+/// The class of each grasp and of each node ([`SearchIndex::class`]), with the
+/// cheapest class change and the cheapest take from a released node.
+fn grasp_classes(graph: &Graph) -> (Vec<u32>, Vec<u32>, f64, f64) {
+    let grasps = graph.nodes.iter().filter_map(held_grasp).max().map_or(0, |g| g as usize + 1);
+    let mut parent: Vec<u32> = (0..grasps as u32).collect();
+    let (mut into_released, mut out_of_released) = (f64::INFINITY, f64::INFINITY);
+    for n in 0..graph.nodes.len() as u32 {
+        let from = held_grasp(&graph.nodes[n as usize]);
+        for e in graph.out_edges(n) {
+            match (from, held_grasp(&graph.nodes[e.to as usize])) {
+                (Some(a), Some(b)) => {
+                    let (a, b) = (find(&mut parent, a), find(&mut parent, b));
+                    if a != b {
+                        parent[a.max(b) as usize] = a.min(b);
+                    }
+                }
+                (Some(_), None) => into_released = into_released.min(e.cost as f64),
+                (None, Some(_)) => out_of_released = out_of_released.min(e.cost as f64),
+                (None, None) => {}
+            }
+        }
+    }
+    let grasp_class: Vec<u32> = (0..grasps as u32).map(|g| find(&mut parent, g)).collect();
+    let class = graph
+        .nodes
+        .iter()
+        .map(|node| held_grasp(node).map_or(RELEASED, |g| grasp_class[g as usize]))
+        .collect();
+    // Float slack: the bounds must never overestimate.
+    let slack = 1.0 - 1e-6;
+    (grasp_class, class, (into_released + out_of_released) * slack, out_of_released * slack)
+}
+
 /// Weakly connected components under `filter` (union–find, path halving).
 fn components(graph: &Graph, filter: &EdgeFilter) -> Vec<u32> {
     let mut parent: Vec<u32> = (0..graph.nodes.len() as u32).collect();
-    fn find(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            parent[x as usize] = parent[parent[x as usize] as usize];
-            x = parent[x as usize];
-        }
-        x
-    }
     for n in 0..graph.nodes.len() as u32 {
         for e in graph.out_edges(n) {
             if filter.allows(graph, n, e) {

@@ -309,6 +309,17 @@ pub(super) fn search_query(
     let start_pitch = pitch_of_near(near_start);
     let start_h =
         (index.rate * to_goal(&start.translation.vector)).max(start_pitch.map_or(0.0, pitch_bound)).min(cap);
+    // A third bound: a node whose grasp class holds no goal grasp must change
+    // class (a release and a regrasp) first; a released node must take a grasp.
+    let mut goal_classes: Vec<u32> =
+        goals.iter().filter_map(|t| index.grasp_class.get(t.grasp as usize).copied()).collect();
+    goal_classes.sort_unstable();
+    goal_classes.dedup();
+    let class_bound = |v: u32| match index.class[v as usize] {
+        super::index::RELEASED => index.take,
+        c if goal_classes.binary_search(&c).is_ok() => 0.0,
+        _ => index.class_change,
+    };
     let h = |v: u32| -> f64 {
         if v >= g0 {
             0.0
@@ -316,14 +327,17 @@ pub(super) fn search_query(
             start_h
         } else {
             let p = index.positions[v as usize];
-            if query.informed && !leads_to_goal(v) {
+            if !query.informed {
+                0.0
+            } else if !leads_to_goal(v) {
                 f64::INFINITY
             } else if p[0].is_nan() {
-                (c.transfer / 2.0).min(cap)
+                (c.transfer / 2.0).min(cap).max(class_bound(v))
             } else {
                 (index.rate * to_goal(&Vec3::new(p[0], p[1], p[2])))
                     .max(pitch_bound(index.pitch[v as usize] as f64))
                     .min(cap)
+                    .max(class_bound(v))
             }
         }
     };

@@ -63,10 +63,11 @@ fn terminals(
     useful: &[bool],
 ) -> Vec<Terminal> {
     use rayon::prelude::*;
-    world
-        .grasps
+    // The few useful grasps first: splitting the whole database across the pool
+    // made a scratch and a nested collection per piece, mostly for nothing.
+    let tried: Vec<&crate::grasp::Grasp> = world.grasps.iter().filter(|g| useful[g.id as usize]).collect();
+    tried
         .par_iter()
-        .filter(|g| useful[g.id as usize])
         .map_init(Scratch::default, |scratch, g| {
             let mut sols = world.solve_branches(pose, g, s.max_branches, scratch);
             if backing_out {
@@ -74,6 +75,8 @@ fn terminals(
             }
             sols.into_iter().map(|joints| Terminal { grasp: g.id, joints, variant }).collect::<Vec<_>>()
         })
+        .collect::<Vec<_>>()
+        .into_iter()
         .flatten()
         .collect()
 }

@@ -303,17 +303,19 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
     let index = f.graph.search_index();
     let mut tight = f64::INFINITY;
     for n in 0..f.graph.nodes.len() as u32 {
-        let a = index.positions[n as usize];
+        let a = index.position(n).unwrap_or([f64::NAN; 3]);
         for e in f.graph.out_edges(n) {
-            let b = index.positions[e.to as usize];
+            let b = index.position(e.to).unwrap_or([f64::NAN; 3]);
             let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            // (Positions are stored as f32; the bound subtracts their slack.)
+            let slack = 2.0 * repose_planner::graph::index::POSITION_SLACK;
             if d > 1e-6 {
-                assert!(e.cost as f64 >= index.rate * d, "{e:?} moves {d} m");
+                assert!(e.cost as f64 >= index.rate * (d - slack), "{e:?} moves {d} m");
                 tight = tight.min(e.cost as f64 / d);
             }
             // The pitch bound: an edge changes the bouquet pitch by one step at most
             // (lifts aside), and such a step costs at least a droop or a pivot.
-            let (pa, pb) = (index.pitch[n as usize], index.pitch[e.to as usize]);
+            let (pa, pb) = (index.pitch(n), index.pitch(e.to));
             if pa != u16::MAX && pb != u16::MAX {
                 let k = pa.abs_diff(pb) as f64;
                 assert!(k <= 1.0, "{e:?} changes the pitch by {k} steps");
@@ -323,7 +325,7 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
             // The class bound: an edge between two nodes that hold the object
             // keeps the grasp class; only releasing (into a resting node) and
             // taking (out of one) cross, and they cost what the bound says.
-            match (index.class[n as usize], index.class[e.to as usize]) {
+            match (index.class(n), index.class(e.to)) {
                 (RELEASED, RELEASED) => panic!("{e:?} joins two resting nodes"),
                 (RELEASED, _) => {
                     assert_eq!(e.primitive, Primitive::Regrasp);
@@ -341,7 +343,8 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
     // Releasing and taking again is all a class change costs (12 by default).
     let c = &f.graph.settings.costs;
     assert!((index.class_change - c.regrasp).abs() < 1e-4, "{}", index.class_change);
-    let classes: HashSet<u32> = index.class.iter().copied().filter(|&c| c != RELEASED).collect();
+    let classes: HashSet<u32> =
+        (0..f.graph.nodes.len() as u32).map(|n| index.class(n)).filter(|&c| c != RELEASED).collect();
     assert!(classes.len() > 1, "one grasp class: the bound would say nothing");
     // The mode bits the search reads: a droop-only search visits held nodes on
     // bouquet poses only; a regrasp-only one no tilted pose; a combined one all.

@@ -43,25 +43,18 @@ const FILTERS: [EdgeFilter; 5] = [
 pub struct SearchIndex {
     /// Component label of every node, per [`EdgeFilter`] slot.
     components: Vec<Vec<u32>>,
-    /// World position of each node's object frame (hubs of lifted grasps: NaN).
-    pub positions: Vec<[f64; 3]>,
+    /// What the A* bounds read of each node, packed in one record: a search
+    /// spends its time waiting for memory, one miss per node instead of three.
+    keys: Vec<NodeKey>,
     /// No edge that moves the object frame by `d` costs less than `rate · d`.
     pub rate: f64,
     /// The lifted hub of each grasp that has one.
     pub lifted_hub: std::collections::HashMap<u32, u32>,
-    /// Bouquet pitch step of each node's pose (flat poses 0; lifted hubs
-    /// `u16::MAX`): changing it by one step takes a droop or a pivot.
-    pub pitch: Vec<u16>,
     /// Which nodes each mode may visit, one bit per node (regrasp-only,
     /// droop-only, combined): the search reads these instead of the nodes
     /// themselves, 64 to a word rather than one per cache line.
     allowed: [Vec<u64>; 3],
-    /// The grasp class of each node holding the object (held nodes, lifted
-    /// hubs), [`RELEASED`] for the object resting unheld: grasps are in one
-    /// class when an edge between two holding nodes joins them (a slide, pivot,
-    /// droop, lift or place), so changing class takes a release and a regrasp.
-    pub class: Vec<u32>,
-    /// The class of each grasp id that some node holds.
+    /// The class of each grasp id that some node holds ([`SearchIndex::class`]).
     pub grasp_class: Vec<u32>,
     /// The least a path pays to change grasp class: the cheapest edge into a
     /// released node plus the cheapest one out of it.
@@ -70,6 +63,20 @@ pub struct SearchIndex {
     /// object again: its cheapest edge out to a holding node.
     pub take: f64,
 }
+
+/// One node's search record ([`SearchIndex::keys`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct NodeKey {
+    /// The object frame's world position, f32 (within 0.2 µm of the pose: the
+    /// distance bound subtracts [`POSITION_SLACK`]); NaN for lifted hubs.
+    position: [f32; 3],
+    class: u32,
+    pitch: u16,
+}
+
+/// More than the f32 rounding of a [`NodeKey::position`] within the reach of an
+/// arm (metres).
+pub const POSITION_SLACK: f64 = 1e-6;
 
 /// [`SearchIndex::class`] of a node where nothing holds the object.
 pub const RELEASED: u32 = u32::MAX;
@@ -115,16 +122,10 @@ impl SearchIndex {
                 |(i, nd)| if let Node::Lifted { grasp } = nd { Some((*grasp, i as u32)) } else { None },
             )
             .collect();
-        let pitch = graph
-            .nodes
-            .iter()
-            .map(|n| match n {
-                Node::Held { pose, .. } | Node::Released { pose } => {
-                    pitch_of(graph.poses[*pose as usize].kind)
-                }
-                Node::Lifted { .. } => u16::MAX,
-            })
-            .collect();
+        let pitch = graph.nodes.iter().map(|n| match n {
+            Node::Held { pose, .. } | Node::Released { pose } => pitch_of(graph.poses[*pose as usize].kind),
+            Node::Lifted { .. } => u16::MAX,
+        });
         let allowed = [Mode::RegraspOnly, Mode::DroopOnly, Mode::Combined].map(|mode| {
             let mut bits = vec![0u64; graph.nodes.len().div_ceil(64)];
             for n in 0..graph.nodes.len() as u32 {
@@ -135,18 +136,37 @@ impl SearchIndex {
             bits
         });
         let (grasp_class, class, class_change, take) = grasp_classes(graph);
-        SearchIndex {
-            components,
-            positions,
-            rate,
-            lifted_hub,
-            pitch,
-            allowed,
-            class,
-            grasp_class,
-            class_change,
-            take,
-        }
+        let keys = positions
+            .iter()
+            .zip(pitch)
+            .zip(class)
+            .map(|((p, pitch), class)| NodeKey { position: p.map(|x| x as f32), class, pitch })
+            .collect();
+        SearchIndex { components, keys, rate, lifted_hub, allowed, grasp_class, class_change, take }
+    }
+
+    /// The world position of node `v`'s object frame (to f32 precision); `None`
+    /// for a lifted hub.
+    #[inline]
+    pub fn position(&self, v: u32) -> Option<[f64; 3]> {
+        let p = self.keys[v as usize].position;
+        (!p[0].is_nan()).then(|| p.map(|x| x as f64))
+    }
+
+    /// Bouquet pitch step of node `v`'s pose (flat poses 0; lifted hubs
+    /// `u16::MAX`): changing it by one step takes a droop or a pivot.
+    #[inline]
+    pub fn pitch(&self, v: u32) -> u16 {
+        self.keys[v as usize].pitch
+    }
+
+    /// The grasp class of node `v` when it holds the object (held nodes, lifted
+    /// hubs), [`RELEASED`] for the object resting unheld: grasps are in one
+    /// class when an edge between two holding nodes joins them (a slide, pivot,
+    /// droop, lift or place), so changing class takes a release and a regrasp.
+    #[inline]
+    pub fn class(&self, v: u32) -> u32 {
+        self.keys[v as usize].class
     }
 
     /// Whether a search in `mode` may visit graph node `node` (as

@@ -315,7 +315,7 @@ pub(super) fn search_query(
         goals.iter().filter_map(|t| index.grasp_class.get(t.grasp as usize).copied()).collect();
     goal_classes.sort_unstable();
     goal_classes.dedup();
-    let class_bound = |v: u32| match index.class[v as usize] {
+    let class_bound = |v: u32| match index.class(v) {
         super::index::RELEASED => index.take,
         c if goal_classes.binary_search(&c).is_ok() => 0.0,
         _ => index.class_change,
@@ -326,18 +326,15 @@ pub(super) fn search_query(
         } else if v >= n {
             start_h
         } else {
-            let p = index.positions[v as usize];
             if !query.informed {
                 0.0
             } else if !leads_to_goal(v) {
                 f64::INFINITY
-            } else if p[0].is_nan() {
-                (c.transfer / 2.0).min(cap).max(class_bound(v))
+            } else if let Some(p) = index.position(v) {
+                let d = (to_goal(&Vec3::from(p)) - super::index::POSITION_SLACK).max(0.0);
+                (index.rate * d).max(pitch_bound(index.pitch(v) as f64)).min(cap).max(class_bound(v))
             } else {
-                (index.rate * to_goal(&Vec3::new(p[0], p[1], p[2])))
-                    .max(pitch_bound(index.pitch[v as usize] as f64))
-                    .min(cap)
-                    .max(class_bound(v))
+                (c.transfer / 2.0).min(cap).max(class_bound(v))
             }
         }
     };
@@ -346,15 +343,15 @@ pub(super) fn search_query(
     // clearing two node-sized arrays per query cost more than the search.
     let mut buffers = SEARCH_BUFFERS.with(|b| b.take());
     buffers.reset(total as usize);
-    let SearchBuffers { dist, prev, touched } = &mut buffers;
+    let SearchBuffers { best, touched } = &mut buffers;
     let mut heap = BinaryHeap::new();
-    dist[source as usize] = 0.0;
+    best[source as usize].cost = 0.0;
     touched.push(source);
     let unblocked = blocked.is_empty();
     heap.push(Item { f: start_h, g: 0.0, node: source });
     let mut reached = None;
     while let Some(Item { g: cost, node, .. }) = heap.pop() {
-        if cost > dist[node as usize] {
+        if cost > best[node as usize].cost {
             continue;
         }
         if node >= g0 {
@@ -363,12 +360,12 @@ pub(super) fn search_query(
         }
         let mut relax = |to: u32, w: f64, p: Primitive, heap: &mut BinaryHeap<Item>| {
             let nc = cost + w;
-            if nc < dist[to as usize] {
-                if dist[to as usize] == f64::INFINITY {
+            let b = &mut best[to as usize];
+            if nc < b.cost {
+                if b.cost == f64::INFINITY {
                     touched.push(to);
                 }
-                dist[to as usize] = nc;
-                prev[to as usize] = Some((node, p));
+                *b = Best { cost: nc, from: Some((node, p)) };
                 let f = nc + h(to);
                 if f.is_finite() {
                     heap.push(Item { f, g: nc, node: to });
@@ -400,33 +397,41 @@ pub(super) fn search_query(
             }
         }
     }
-    let result = reached.map(|end| (end, unwind(query, end, prev), dist[end as usize]));
+    let result = reached.map(|end| (end, unwind(query, end, best), best[end as usize].cost));
     SEARCH_BUFFERS.with(|b| b.replace(buffers));
     let (_, steps, cost) = result.ok_or(SearchError::NoPath(mode))?;
     Ok(Plan { mode, cost, steps })
 }
 
-/// Per-thread search buffers, `reset` to infinity only where the last search
-/// wrote.
+/// Per-thread search buffers, `reset` only where the last search wrote.
 #[derive(Default)]
 struct SearchBuffers {
-    dist: Vec<f64>,
-    prev: Vec<Option<(u32, Primitive)>>,
+    best: Vec<Best>,
     touched: Vec<u32>,
+}
+
+/// A vertex's best cost so far and the step that reached it, side by side (one
+/// memory access per relaxation).
+#[derive(Clone, Copy)]
+struct Best {
+    cost: f64,
+    from: Option<(u32, Primitive)>,
+}
+
+impl Best {
+    const UNREACHED: Best = Best { cost: f64::INFINITY, from: None };
 }
 
 impl SearchBuffers {
     fn reset(&mut self, n: usize) {
         for &v in &self.touched {
-            if let (Some(d), Some(p)) = (self.dist.get_mut(v as usize), self.prev.get_mut(v as usize)) {
-                *d = f64::INFINITY;
-                *p = None;
+            if let Some(b) = self.best.get_mut(v as usize) {
+                *b = Best::UNREACHED;
             }
         }
         self.touched.clear();
-        if self.dist.len() < n {
-            self.dist.resize(n, f64::INFINITY);
-            self.prev.resize(n, None);
+        if self.best.len() < n {
+            self.best.resize(n, Best::UNREACHED);
         }
     }
 }
@@ -435,8 +440,8 @@ thread_local! {
     static SEARCH_BUFFERS: std::cell::RefCell<SearchBuffers> = Default::default();
 }
 
-/// The plan steps from the query's source to `end`, following `prev`.
-fn unwind(query: &Query, end: u32, prev: &[Option<(u32, Primitive)>]) -> Vec<PlanStep> {
+/// The plan steps from the query's source to `end`, following the back-pointers.
+fn unwind(query: &Query, end: u32, best: &[Best]) -> Vec<PlanStep> {
     let graph = query.graph;
     let n = graph.nodes.len() as u32;
     let (source, s0) = (n, n + 1);
@@ -444,7 +449,7 @@ fn unwind(query: &Query, end: u32, prev: &[Option<(u32, Primitive)>]) -> Vec<Pla
     let (start, starts, goals) = (&query.start, &query.starts, &query.goals);
     let mut chain = vec![(end, None)];
     let mut cur = end;
-    while let Some((p, prim)) = prev[cur as usize] {
+    while let Some((p, prim)) = best[cur as usize].from {
         chain.last_mut().expect("non-empty").1 = Some(prim);
         chain.push((p, None));
         cur = p;

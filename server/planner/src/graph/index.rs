@@ -1,7 +1,8 @@
 //! Derived search data of a graph, computed once per loaded graph (not stored on
 //! disk: it follows from the nodes and edges): the weakly connected components of
-//! each search mode, which reject a hopeless query without a search, and the lower
-//! bound on cost per metre of object motion, which makes the A* heuristic.
+//! each search mode, which narrow a query's grasps and prune its search, and what
+//! the A* bounds read: the least cost per metre of object motion, each node's
+//! pitch step and grasp class, and the least cost of changing class.
 
 use super::{Graph, Mode, Node, Primitive, search};
 
@@ -43,8 +44,8 @@ const FILTERS: [EdgeFilter; 5] = [
 pub struct SearchIndex {
     /// Component label of every node, per [`EdgeFilter`] slot.
     components: Vec<Vec<u32>>,
-    /// What the A* bounds read of each node, packed in one record: a search
-    /// spends its time waiting for memory, one miss per node instead of three.
+    /// What the A* bounds read of each node, packed in one record (one memory
+    /// access per node rather than one per array).
     keys: Vec<NodeKey>,
     /// No edge that moves the object frame by `d` costs less than `rate · d`.
     pub rate: f64,
@@ -203,6 +204,14 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
     x
 }
 
+/// Joins the sets of `a` and `b` (the smaller root stays the label).
+fn union(parent: &mut [u32], a: u32, b: u32) {
+    let (a, b) = (find(parent, a), find(parent, b));
+    if a != b {
+        parent[a.max(b) as usize] = a.min(b);
+    }
+}
+
 /// The grasp held at a node (`None` when the object rests unheld).
 fn held_grasp(node: &Node) -> Option<u32> {
     match node {
@@ -221,12 +230,7 @@ fn grasp_classes(graph: &Graph) -> (Vec<u32>, Vec<u32>, f64, f64) {
         let from = held_grasp(&graph.nodes[n as usize]);
         for e in graph.out_edges(n) {
             match (from, held_grasp(&graph.nodes[e.to as usize])) {
-                (Some(a), Some(b)) => {
-                    let (a, b) = (find(&mut parent, a), find(&mut parent, b));
-                    if a != b {
-                        parent[a.max(b) as usize] = a.min(b);
-                    }
-                }
+                (Some(a), Some(b)) => union(&mut parent, a, b),
                 (Some(_), None) => into_released = into_released.min(e.cost as f64),
                 (None, Some(_)) => out_of_released = out_of_released.min(e.cost as f64),
                 (None, None) => {}
@@ -250,10 +254,7 @@ fn components(graph: &Graph, filter: &EdgeFilter) -> Vec<u32> {
     for n in 0..graph.nodes.len() as u32 {
         for e in graph.out_edges(n) {
             if filter.allows(graph, n, e) {
-                let (a, b) = (find(&mut parent, n), find(&mut parent, e.to));
-                if a != b {
-                    parent[a.max(b) as usize] = a.min(b);
-                }
+                union(&mut parent, n, e.to);
             }
         }
     }

@@ -254,11 +254,8 @@ pub(super) fn search_query(
     // this search's edges that holds a goal entry: any other is never queued, and
     // a query none of whose start entries is in one needs no search (unless a
     // direct slide joins start and goal).
-    let mut goal_components: Vec<u32> = into_goal
-        .keys()
-        .filter(|&&k| node_allowed(graph, k, mode))
-        .map(|&k| index.component(filter, k))
-        .collect();
+    let mut goal_components: Vec<u32> =
+        into_goal.keys().filter(|&&k| index.allowed(mode, k)).map(|&k| index.component(filter, k)).collect();
     goal_components.sort_unstable();
     goal_components.dedup();
     let leads_to_goal = |v: u32| goal_components.binary_search(&index.component(filter, v)).is_ok();
@@ -268,7 +265,7 @@ pub(super) fn search_query(
             .iter()
             .filter(|&(&v, _)| v > source)
             .flat_map(|(_, out)| out.iter().map(|&(to, ..)| to))
-            .any(|to| to < n && node_allowed(graph, to, mode) && leads_to_goal(to));
+            .any(|to| to < n && index.allowed(mode, to) && leads_to_goal(to));
         if !meets {
             return Err(SearchError::NoPath(mode));
         }

@@ -1,6 +1,9 @@
 //! Shared helpers for repose's integration tests: where the official robot
 //! descriptions live, and the project's default cell loaded once.
 
+pub mod clearance;
+pub mod statics;
+
 use std::path::PathBuf;
 
 use repose_planner::{Cell, RobotModel};

@@ -13,7 +13,7 @@ use repose_planner::graph::{
 use repose_planner::grasp::AnnotationSettings;
 use repose_planner::grasp::db::GraspDb;
 use repose_planner::math::{Pt3, Vec3};
-use repose_planner::mechanics::{Mechanics, droop_height_change};
+use repose_planner::mechanics::droop_height_change;
 use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel, Scratch};
 
 struct Fixture {
@@ -77,8 +77,10 @@ fn nodes_are_reachable_collision_free_configurations() {
 fn droop_edges_satisfy_the_mechanics_and_eq2() {
     let f = fixture();
     let object = f.cell.object("stick").unwrap();
-    let m = Mechanics::new(&f.cell, object, f.graph.settings.mechanics);
+    let fig = repose_tests::statics::Figures::of(&f.cell, "stick");
     let com = Pt3::from(object.com);
+    let step = f.graph.settings.pitch_step_deg.to_radians();
+    let max_tilt = f.graph.settings.mechanics.max_jaw_tilt_deg.to_radians();
     let mut droops = 0;
     for (n, node) in f.graph.nodes.iter().enumerate() {
         let Node::Held { pose, grasp, .. } = *node else { continue };
@@ -101,26 +103,38 @@ fn droop_edges_satisfy_the_mechanics_and_eq2() {
             let (ta, tb) = (a.iso() * ga.object_from_tcp(), b.iso() * gb.object_from_tcp());
             assert!(ta.rotation.angle_to(&tb.rotation) < 0.5f64.to_radians(), "TCP orientation kept");
             let jaw = ta.rotation * Vec3::y();
-            assert!(m.jaw_level(&jaw), "jaw axis tilted {:.1}°", jaw.z.asin().to_degrees());
-            // Eq. 2 with θ of the line contact→grasp point and l its length gives
-            // the grasp point's height change exactly.
+            assert!(jaw.z.abs() <= max_tilt.sin(), "jaw axis tilted {:.1}°", jaw.z.asin().to_degrees());
+            // Eq. 2 / corrected Eq. 3, with θ of the line contact→grasp point, l its
+            // length and Δ the bouquet's pitch step (from the settings, not from the
+            // poses), predicts the grasp point's height change.
             let c = Pt3::from(a.contact);
             let (pa, pb) = (a.iso() * ga.grasp_point(), b.iso() * gb.grasp_point());
-            assert!((pa - pb).norm() > 0.0);
             let l = (pa - c).norm();
             assert!(((pb - c).norm() - l).abs() < 1e-9, "the grasp point keeps its distance to the contact");
-            let (t0, t1) = (((pa.z - c.z) / l).asin(), ((pb.z - c.z) / l).asin());
-            let up = t1 > t0;
-            let d = droop_height_change(l, if up { t0 } else { t0 }, (t1 - t0).abs(), up);
-            assert!((d.abs() - (pb.z - pa.z).abs()).abs() < 1e-9, "Eq. 2/3: {d} vs {}", pb.z - pa.z);
-            // The mechanics at both ends: droops (up) or does not jam (down).
-            for (p, th) in [(pa, t0), (pb, t1)] {
-                let h = Vec3::new(p.x - c.x, p.y - c.y, 0.0).normalize();
-                let cm = (if th == t0 { a.iso() } else { b.iso() }) * com;
-                assert!(m.droop_state((p - c).dot(&h), p.z - c.z, (cm - c).dot(&h), up).is_some());
-            }
-            if !up {
-                assert!(t0.tan() < 1.0 / m.table_friction, "down past the jamming angle");
+            let t0 = ((pa.z - c.z) / l).asin();
+            let up = pb.z > pa.z;
+            let d = droop_height_change(l, t0, step, up);
+            assert!((d - (pb.z - pa.z).abs()).abs() < 1e-9, "Eq. 2/3: {d} vs {}", pb.z - pa.z);
+            // Independent statics at 7 angles of the turn about the contact: with
+            // pads `safety` times stiffer than estimated at the softest grip, the
+            // table still carries part of the weight going up (it droops, the far
+            // end stays down); going down, no jam.
+            let rel = b.iso().rotation * a.iso().rotation.inverse();
+            let (axis, angle) = rel.axis_angle().expect("a droop turns the object");
+            let stiff = fig.safety * 2.0 * fig.gamma_max * fig.force_range[0];
+            for k in 0..=6 {
+                let turn = repose_planner::math::Iso::rotation(axis.into_inner() * angle * k as f64 / 6.0);
+                let about_c = repose_planner::math::Iso::translation(c.x, c.y, c.z)
+                    * turn
+                    * repose_planner::math::Iso::translation(-c.x, -c.y, -c.z);
+                let o = about_c * a.iso();
+                let (g, cm) = (o * ga.grasp_point(), o * com);
+                let n = fig.droop_table_load(&c, &g, &cm, &jaw, up, stiff);
+                assert!(n > 0.0, "droop edge {n}->{}: table load {n:.3} N with stiffer pads", e.to);
+                if !up {
+                    let theta = (g.z - c.z).atan2(Vec3::new(g.x - c.x, g.y - c.y, 0.0).norm());
+                    assert!(theta.tan() < 1.0 / fig.mu_table, "down past the jamming angle");
+                }
             }
             droops += 1;
         }
@@ -131,19 +145,17 @@ fn droop_edges_satisfy_the_mechanics_and_eq2() {
 #[test]
 fn lifted_transfers_only_with_grasps_that_hold() {
     let f = fixture();
-    let object = f.cell.object("stick").unwrap();
-    let m = Mechanics::new(&f.cell, object, f.graph.settings.mechanics);
-    let com = Pt3::from(object.com);
+    let fig = repose_tests::statics::Figures::of(&f.cell, "stick");
+    let com = Pt3::from(f.cell.object("stick").unwrap().com);
     let (mut hubs, mut refused) = (0, 0);
     for g in &f.db.grasps {
-        let lever = (com - g.grasp_point()).norm();
-        let holds = m.weight() * lever * m.settings.hold_safety <= m.firm.torsional_capacity();
+        let holds = fig.holds_lifted(&com, &g.grasp_point());
         let hub = f.graph.nodes.iter().any(|n| matches!(n, Node::Lifted { grasp } if *grasp == g.id));
+        assert_eq!(hub, holds, "grasp {} at {:.3} m from the COM", g.id, (com - g.grasp_point()).norm());
         if hub {
-            assert!(holds, "grasp {} lifts with a {lever:.3} m lever", g.id);
             hubs += 1;
         } else {
-            refused += holds as usize * 0 + 1;
+            refused += 1;
         }
     }
     assert!(hubs > 0 && refused > 0, "{hubs} grasps lift, {refused} do not");

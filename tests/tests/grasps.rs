@@ -206,6 +206,7 @@ fn mesh_objects_are_annotated_from_their_triangles() {
         mass: 0.1,
         com: [0.0; 3],
         friction: 0.5,
+        table_friction: None,
         graph_reach: None,
         graph_branches: None,
     };

@@ -36,6 +36,7 @@ fn check(name: &str) {
     let mut scratch = Scratch::default();
     let pts = &t.points;
     assert!(pts.len() > 20, "{name}: {} points", pts.len());
+    let mut open_frames = 0;
     for (k, p) in pts.iter().enumerate() {
         let fk = robot.tcp(&p.joints);
         assert!(
@@ -52,6 +53,13 @@ fn check(name: &str) {
             p.motion
         );
         assert!(p.width >= 0.0 && p.width <= b.cell.spec.gripper.stroke[1] + 1e-12);
+        // The open hand clears the resting object: independent finger boxes
+        // against the exact shape.
+        if p.grip == Grip::Open {
+            let depth = repose_tests::clearance::finger_penetration(&b.cell, &scenario.object, &p.tcp, p.width, &p.object);
+            assert!(depth <= 1e-4, "{name}: point {k} ({:?}): an open finger {:.1} mm inside the object", p.motion, 1e3 * depth);
+            open_frames += 1;
+        }
         if matches!(p.motion, Motion::Slide | Motion::Droop) {
             let low = world.object.geometry.placed(&p.object).lowest_point().z - top;
             assert!(low.abs() <= 3e-3, "{name}: point {k} object {low} m off the table");
@@ -69,6 +77,7 @@ fn check(name: &str) {
             assert_eq!(p.grip, if p.motion == Motion::Droop { Grip::Soft } else { Grip::Closed });
         }
     }
+    assert!(open_frames > 10, "{name}: {open_frames} open-hand frames");
     let max_turn = 2f64.to_radians();
     for (k, w) in pts.windows(2).enumerate() {
         let (a, c) = (&w[0], &w[1]);
@@ -106,7 +115,7 @@ fn check(name: &str) {
     let path = dir.join(format!("{name}.replay.json"));
     Replay::new(&b.cell, &scenario.object, &t).unwrap().write(&b.cell, &path).unwrap();
     check_replay(&std::fs::read_to_string(&path).unwrap(), robot, &b.cell);
-    let script = urscript::program(&b.cell, &t, name, 20.0);
+    let script = urscript::program(&b.cell, &t, name);
     check_urscript(&script);
     std::fs::remove_dir_all(&dir).ok();
 }

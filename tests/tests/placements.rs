@@ -14,6 +14,7 @@ fn object(shape: ShapeSpec, com: [f64; 3]) -> ObjectSection {
         mass: 1.0,
         com,
         friction: 0.4,
+        table_friction: None,
         graph_reach: None,
         graph_branches: None,
     }

@@ -4,10 +4,8 @@
 
 use std::collections::HashSet;
 
-use repose_planner::graph::build::droop_valid;
-use repose_planner::graph::{Node, Primitive};
-use repose_planner::math::Pt3;
-use repose_planner::mechanics::Mechanics;
+use repose_planner::graph::Primitive;
+use repose_planner::math::{Pt3, Vec3, iso_from_wire};
 use repose_planner::scenario::Scenario;
 
 fn solve(name: &str) {
@@ -34,35 +32,34 @@ fn solve(name: &str) {
             plan.primitives().into_iter().skip(1).find(|p| *p != Primitive::Lift && *p != Primitive::Place);
         assert_eq!(first, Some(Primitive::Slide), "{name}: {:?}", plan.primitives());
     }
-    // Physical validity of every step.
+    // Physical validity of every step, by independent statics: a droop droops
+    // with pads `safety` times stiffer than estimated at the softest grip (the
+    // table keeps part of the weight, so the far end stays down) and does not
+    // jam going down; a lifted transfer holds at any orientation.
     let object = cell.object(&scenario.object).unwrap();
-    let m = Mechanics::new(cell, object, settings.mechanics);
+    let fig = repose_tests::statics::Figures::of(cell, &scenario.object);
     let com = Pt3::from(object.com);
+    let stiff = fig.safety * 2.0 * fig.gamma_max * fig.force_range[0];
     for w in plan.steps.windows(2) {
         match w[1].primitive {
             Some(Primitive::Droop) => {
-                let (Some(a), Some(b)) = (w[0].node, w[1].node) else { panic!("droop outside the graph") };
-                let (Node::Held { pose: pa, grasp: ga, .. }, Node::Held { pose: pb, grasp: gb, .. }) =
-                    (graph.nodes[a as usize], graph.nodes[b as usize])
-                else {
-                    panic!()
-                };
-                assert!(droop_valid(
-                    &graph.poses[pa as usize],
-                    &graph.poses[pb as usize],
-                    &db.grasps[ga as usize],
-                    &db.grasps[gb as usize],
-                    &com,
-                    &m
-                ));
+                let (ga, gb) = (&db.grasps[w[0].grasp.unwrap() as usize], &db.grasps[w[1].grasp.unwrap() as usize]);
+                let (a, b) = (iso_from_wire(&w[0].object), iso_from_wire(&w[1].object));
+                let jaw = (a * ga.object_from_tcp()).rotation * Vec3::y();
+                assert!(((b * gb.object_from_tcp()).rotation * Vec3::y() - jaw).norm() < 1e-2);
+                let up = (b * gb.grasp_point()).z > (a * ga.grasp_point()).z;
+                for o in [a, b] {
+                    let g = o * ga.grasp_point();
+                    let c = repose_tests::statics::table_contact(&object.shape, &o, &g);
+                    let n = fig.droop_table_load(&c, &g, &(o * com), &jaw, up, stiff);
+                    assert!(n > 0.0, "{name}: a droop that would not droop ({n:.3} N on the table)");
+                    let theta = (g.z - c.z).atan2(Vec3::new(g.x - c.x, g.y - c.y, 0.0).norm());
+                    assert!(up || theta.tan() < 1.0 / fig.mu_table, "{name}: jams going down");
+                }
             }
             Some(Primitive::Lift) | Some(Primitive::Place) => {
                 let g = &db.grasps[w[0].grasp.or(w[1].grasp).unwrap() as usize];
-                let lever = (com - g.grasp_point()).norm();
-                assert!(
-                    m.weight() * lever * m.settings.hold_safety <= m.firm.torsional_capacity(),
-                    "{name}: lifted by a grasp that does not hold"
-                );
+                assert!(fig.holds_lifted(&com, &g.grasp_point()), "{name}: lifted by a grasp that does not hold");
             }
             _ => {}
         }

@@ -287,8 +287,9 @@ fn the_service_over_zenoh() {
     assert!(startup.iter().any(|l| l.contains("stick: graph built")), "{startup:?}");
     a.stop();
 
-    // SIGKILL while building: the next start finds no half-written graph and
-    // serves (atomic writes: temporary file, then rename).
+    // SIGKILL while the graph file is being written (its temporary file exists):
+    // no half-written file is left under a final name, and the next start removes
+    // the temporary, rebuilds and serves (atomic writes: temporary file, then rename).
     let cache_c = tmp("c");
     let mut cmd = Command::new(repose_tests::server_binary());
     let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
@@ -298,9 +299,24 @@ fn the_service_over_zenoh() {
         .stdout(Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(2500));
-    child.kill().unwrap(); // SIGKILL
+    let temporaries = |dir: &Path| -> Vec<PathBuf> {
+        std::fs::read_dir(dir)
+            .into_iter()
+            .flatten()
+            .filter_map(|e| Some(e.ok()?.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "tmp"))
+            .collect()
+    };
+    let graphs_c = cache_c.join("graphs");
+    let deadline = std::time::Instant::now() + Duration::from_secs(300);
+    while temporaries(&graphs_c).is_empty() {
+        assert!(std::time::Instant::now() < deadline, "the server never started writing its graph");
+        assert!(child.try_wait().unwrap().is_none(), "the server exited before writing its graph");
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    child.kill().unwrap(); // SIGKILL, mid-write
     child.wait().unwrap();
+    assert!(!temporaries(&graphs_c).is_empty(), "killed mid-write: the temporary is there");
     for dir in ["graphs", "grasps"] {
         for e in std::fs::read_dir(cache_c.join(dir)).into_iter().flatten() {
             let p = e.unwrap().path();
@@ -308,6 +324,9 @@ fn the_service_over_zenoh() {
             // Whatever is there under a final name is whole: it loads and verifies.
             if name.ends_with(".graph") {
                 repose_planner::graph::Graph::load(&p).unwrap();
+            }
+            if name.ends_with(".grasps") {
+                GraspDb::load(&p, None).unwrap();
             }
         }
     }
@@ -318,6 +337,7 @@ fn the_service_over_zenoh() {
         c.close().await.unwrap();
     });
     c_server.stop();
+    assert!(temporaries(&graphs_c).is_empty(), "the restart removed the dead writer's temporary");
     for d in [cache_a, cache_b, cache_c] {
         std::fs::remove_dir_all(d).ok();
     }

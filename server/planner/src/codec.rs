@@ -115,6 +115,28 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CodecError> {
     result.map_err(io)
 }
 
+/// Removes the temporary files [`write_atomic`] left in `dir` when its writer
+/// died mid-write (killed before the rename): `.NAME.PID.tmp` whose process is
+/// gone. Where `/proc` is missing nothing is removed. Returns how many went.
+pub fn remove_stale_temporaries(dir: &Path) -> usize {
+    if !Path::new("/proc/self").exists() {
+        return 0;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else { return 0 };
+    entries
+        .filter_map(Result::ok)
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let Some(stem) = name.strip_prefix('.').and_then(|n| n.strip_suffix(".tmp")) else {
+                return false;
+            };
+            let pid = stem.rsplit('.').next().and_then(|p| p.parse::<u32>().ok());
+            pid.is_some_and(|pid| pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists())
+        })
+        .filter(|e| std::fs::remove_file(e.path()).is_ok())
+        .count()
+}
+
 /// Reads a framed file.
 pub fn read_framed<T: DeserializeOwned>(format: &Format, path: &Path) -> Result<T, CodecError> {
     let bytes = std::fs::read(path).map_err(|error| CodecError::Io { path: path.to_owned(), error })?;

@@ -37,5 +37,7 @@ pub mod scenario;
 pub mod surface;
 
 pub use cell::Cell;
-pub use collision::{CollisionModel, CollisionReport, CollisionSettings, Held, ObjectGeometry, Scratch};
+pub use collision::{
+    CollisionModel, CollisionReport, CollisionSettings, Held, ObjectGeometry, Resting, Scratch,
+};
 pub use robot::{Joints, RobotModel};

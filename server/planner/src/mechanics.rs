@@ -1,43 +1,65 @@
-//! The mechanics of holding, sliding and drooping a long object in a soft
-//! two-finger grasp with its far end on the table. One module, so that the graph
-//! (which edges exist) and the motion level (how the object moves) agree.
+//! The mechanics of holding, sliding and drooping a long object in a two-finger
+//! grasp with its far end on the table: **the one authority** that the graph (which
+//! edges exist) and the motion level (what it executes, re-checked along the path)
+//! both ask, for every kind of edge.
 //!
-//! Symbols: `m` object mass, `g = 9.81 m/s²`, `F` grip force (per pad, the pads
-//! squeeze with `F` each), `μ_p` pad friction, `γ` pad torsional friction (m: the
-//! torque one pad resists about its normal per newton of normal force), `μ_t`
-//! table friction.
+//! Symbols: `m` object mass, `W = m g`, `F` grip force (each pad presses with
+//! `F`), `μ_p` pad friction, `γ` pad torsional friction (m: the torque one pad
+//! resists about its normal per newton of normal force), `μ_t` the object–table
+//! friction coefficient, `s` the cell's safety factor (`[mechanics] safety`,
+//! default 2: pad friction and torsion are estimates, so every check holds with
+//! the capacity divided or the resisting torque multiplied by `s`).
 //!
 //! * **Gravity torque about the jaw axis** `ŷ` at grasp point `G`, any pose:
-//!   `τ_g = ((p_com − p_G) × m·g) · ŷ` ([`gravity_torque`]). The paper's Eq. 1
+//!   `τ_g = ((p_com − p_G) × W) · ŷ` ([`gravity_torque`]). The paper's Eq. 1
 //!   ([`paper_eq1`]) is the same torque for its parametrisation, per pad.
-//! * **Soft-finger capacities** of the two pads: torsional `τ_max = 2 γ F`
-//!   ([`Grip::torsional_capacity`]), tangential `f_max = 2 μ_p F`.
-//! * **Will hold** (a lifted transfer): `|τ_g| · s ≤ 2 γ F_max` and
-//!   `m g · s ≤ 2 μ_p F_max`, with safety factor `s`, and the payload `m + m_gripper`
-//!   within the arm's rating ([`Mechanics::holds_lifted`]).
-//! * **Constrained drooping** in the vertical plane of the object: table contact
-//!   `C` at the origin, grasp point `G = (G_x, G_z)` with `G_x > 0` towards the
-//!   hand, COM at horizontal position `x_m`. Moments about `G` with the hand torque
-//!   at its slipping value `τ_f = 2 γ F_soft` opposing the in-hand rotation, and
-//!   the table's sliding friction `μ_t N` opposing the contact's motion:
-//!   - *up* (G rises, the object droops, C slides towards G):
-//!     `N = (m g (G_x − x_m) − τ_f) / (G_x + μ_t G_z)`; it droops only if `N > 0`,
-//!     i.e. the gravity lever beats the pads (stalls as `θ → 90°`, and never starts
-//!     with the grasp within `τ_f / m g` of the COM);
-//!   - *down* (G descends, the table pushes the object back, C slides away):
-//!     `N = (m g (G_x − x_m) + τ_f) / (G_x − μ_t G_z)`; it jams when
-//!     `G_x ≤ μ_t G_z`, i.e. `tan θ ≥ 1 / μ_t`.
-//!   The hand carries `H = (μ_t N ∓, m g − N)`, which the pads must transmit.
+//! * **Soft-finger capacities** of the two pads: torsional `τ_max = 2 γ F`,
+//!   tangential `f_max = 2 μ_p F` ([`Grip`]), combined on the elliptic limit
+//!   surface `(f_t / f_max)² + (τ_n / τ_max)² ≤ 1`; a moment about an axis in the
+//!   pad plane is carried by the pads' pressure shifting across them, up to
+//!   `F · a` with `a` the pad's width (flat pads, opposite shifts on the two).
+//! * **Holds** (a lifted transfer, [`Mechanics::holds_lifted_anywhere`]): at full
+//!   force, `W · |p_com − p_G| · s ≤ 2 γ F_max` (the whole lever: any orientation
+//!   on the way), `W s ≤ 2 μ_p F_max`, and object + gripper within the payload.
+//!   The stick holds by grasps within 0.26 m of its COM; no duck-board grasp holds.
+//! * **Droops** ([`Mechanics::droop_force`]), in the vertical plane through the
+//!   table contact `C` (origin) and the grasp point `G = (G_x, G_z)`, COM at
+//!   horizontal `x_m`, the pads slipping at `τ_f` against the in-hand rotation and
+//!   the contact sliding with `μ_t`:
+//!   - *up* (G rises, C slides towards G): `N = (W (G_x − x_m) − τ_f) / (G_x + μ_t G_z)`;
+//!     it droops only while `N > 0`;
+//!   - *down* (G descends, C slides away): `N = (W (G_x − x_m) + τ_f) / (G_x − μ_t G_z)`,
+//!     jamming once `tan θ ≥ 1/μ_t` (kept below `jam_margin` of it).
+//!
+//!   A droop is valid at soft force `F` when it still droops with pads `s` times
+//!   stiffer (`τ_f = s · 2γF`: `N` above `droop_margin · W`, so the far end keeps
+//!   touching the table) and the pads still carry the hand's share
+//!   `H = |(μ_t N, W − N)|` with `s` to spare at either torsion (`2γF / s` and
+//!   `s · 2γF`): `s H ≤ 2 μ_p F`. The softest such `F` in the cell's soft range is
+//!   the droop's commanded force (softer droops more surely). Also the jaw axis
+//!   must be within `max_jaw_tilt_deg` of horizontal.
+//! * **Slides, tilted slides and pivots** ([`Mechanics::slide_check`]): the table
+//!   carries `N` (all the weight when the object lies flat; with one end on the
+//!   table, the share that needs no torque from the hand about the jaw axis), and
+//!   drags `μ_t N` in the *worst* horizontal direction (36 directions tried). The
+//!   firm grip must carry the resulting wrench about `G` (gravity, table normal
+//!   and drag) within its capacities divided by `s`, and the hand's vertical share
+//!   must be within the payload.
 //! * **Transition criterion** (Eq. 2, and Eq. 3 with its bracket put right): with
 //!   `l = |C G|` and `θ` the angle of the line `C → G` above the table, changing the
 //!   in-hand angle by `Δ` moves `G` up by `l (sin(θ+Δ) − sin θ)` or down by
 //!   `l (sin θ − sin(θ−Δ))` ([`droop_height_change`]). These are exact only with
 //!   that `θ` and `l`, not the object axis' angle and length along it.
-//! * Drooping needs the jaw axis near horizontal: `|ŷ · ẑ| ≤ sin(max_jaw_tilt)`.
+//!
+//! `μ_t` is the object–table pair's coefficient (`objects[].table_friction`, by
+//! default the larger of the two surface figures): friction resists every motion
+//! the planner makes in contact (drag, droop-up load, jamming), so a larger
+//! coefficient is the conservative side; the smaller of the two is not.
 
 use serde::{Deserialize, Serialize};
 
-use crate::cell::{Cell, ObjectSection};
+use crate::cell::{Cell, ObjectSection, ShapeSpec};
+use crate::grasp::Grasp;
 use crate::math::{Pt3, Vec3};
 
 /// Standard gravity, m/s².
@@ -71,6 +93,44 @@ pub fn paper_eq3_as_printed(l: f64, theta: f64, delta: f64) -> f64 {
     l * (theta - (theta - delta).sin()).sin()
 }
 
+/// The torsional friction per newton of grip (m) of grasp `g`'s pads on
+/// `object`, the mean of its two pads. On a flat face of a box a flat pad
+/// presses with its whole patch, the pad rectangle clipped to the face: under
+/// uniform pressure the patch resists `μ_p r̄` per newton, `r̄` the mean distance
+/// of the patch from its centroid (11.6 mm for a whole 22 × 37.5 mm pad). On
+/// curved surfaces and meshes: the cell's `pad_torsional_friction`, an estimate
+/// for a small patch (see the cell file).
+pub fn pad_torsion(cell: &Cell, object: &ObjectSection, g: &Grasp) -> f64 {
+    let gr = &cell.spec.gripper;
+    let ShapeSpec::Box { size } = object.shape else { return gr.pad_torsional_friction };
+    let tcp = g.object_from_tcp();
+    let (along_x, along_z) = (tcp.rotation * Vec3::x(), tcp.rotation * Vec3::z());
+    let [a, b] = gr.pad_size;
+    let (nu, nv) = (12, 20);
+    let per_pad = |side: f64, normal: &Vec3| {
+        // The face this pad presses on: the box axis of the contact normal.
+        let axis = (0..3).max_by(|&i, &j| normal[i].abs().total_cmp(&normal[j].abs())).expect("three axes");
+        let centre = tcp * Pt3::new(0.0, side * g.width / 2.0, 0.0);
+        let patch: Vec<Pt3> = (0..nu)
+            .flat_map(|i| (0..nv).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                let cell = |k: usize, n: usize| (k as f64 + 0.5) / n as f64 - 0.5;
+                let (u, v) = (a * cell(i, nu), b * cell(j, nv));
+                centre + along_x * u + along_z * v
+            })
+            .filter(|q| (0..3).all(|k| k == axis || q[k].abs() <= size[k] / 2.0 + 1e-9))
+            .collect();
+        if patch.len() < 2 {
+            return gr.pad_torsional_friction;
+        }
+        let c = patch.iter().fold(Vec3::zeros(), |acc, q| acc + q.coords) / patch.len() as f64;
+        let mean = patch.iter().map(|q| (q.coords - c).norm()).sum::<f64>() / patch.len() as f64;
+        gr.pad_friction * mean
+    };
+    let normals = g.normals.map(Vec3::from);
+    0.5 * (per_pad(-1.0, &normals[0]) + per_pad(1.0, &normals[1]))
+}
+
 /// Grip capacities at one grip force.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grip {
@@ -90,32 +150,23 @@ impl Grip {
     }
 }
 
-/// Settings of the mechanical model.
+/// Settings of the mechanical model that are not properties of the cell.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MechanicsSettings {
-    /// Safety factor on holding (torque and weight) in lifted transfers: 2, since
-    /// pad friction and torsional friction are estimates good to some 30 %.
-    pub hold_safety: f64,
-    /// Grip force during drooping, N (the gripper's minimum: the softest grip).
-    pub droop_force: f64,
     /// Largest tilt of the jaw axis from horizontal for drooping, degrees.
     pub max_jaw_tilt_deg: f64,
     /// Drooping down must keep `tan θ` below `jam_margin / μ_t`.
     pub jam_margin: f64,
     /// Drooping up must keep the table load `N` above this share of the weight.
     pub droop_margin: f64,
+    /// Soft forces a droop may be commanded at are tried in steps of this, N.
+    pub force_step: f64,
 }
 
 impl Default for MechanicsSettings {
     fn default() -> Self {
-        MechanicsSettings {
-            hold_safety: 2.0,
-            droop_force: 20.0,
-            max_jaw_tilt_deg: 10.0,
-            jam_margin: 0.9,
-            droop_margin: 0.02,
-        }
+        MechanicsSettings { max_jaw_tilt_deg: 10.0, jam_margin: 0.9, droop_margin: 0.02, force_step: 1.0 }
     }
 }
 
@@ -130,37 +181,95 @@ pub struct DroopState {
     pub hand_force: f64,
 }
 
+/// One instant of a droop in its vertical plane: the grasp point at `(gx, gz)`
+/// from the table contact, the COM at horizontal `xm`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DroopSample {
+    pub gx: f64,
+    pub gz: f64,
+    pub xm: f64,
+}
+
+impl DroopSample {
+    /// The sample of world points: table contact, grasp point, COM. `None` when
+    /// the grasp point is straight above the contact (no vertical plane).
+    pub fn at(contact: &Pt3, grasp: &Pt3, com: &Pt3) -> Option<DroopSample> {
+        let h = Vec3::new(grasp.x - contact.x, grasp.y - contact.y, 0.0).try_normalize(1e-9)?;
+        Some(DroopSample { gx: (grasp - contact).dot(&h), gz: grasp.z - contact.z, xm: (com - contact).dot(&h) })
+    }
+
+    /// Angle of the line contact → grasp above the table, radians.
+    pub fn theta(&self) -> f64 {
+        self.gz.atan2(self.gx)
+    }
+}
+
+/// Why the mechanics refuse a motion: what a failure explanation quotes.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MechanicsFailure {
+    #[error(
+        "the pads would not let it droop at {theta_deg:.0}°: the gravity lever leaves {load:.2} N on the table with \
+         pads {safety}× stiffer than estimated at {force:.0} N"
+    )]
+    WouldNotDroop { theta_deg: f64, load: f64, force: f64, safety: f64 },
+    #[error("drooping down jams at {theta_deg:.0}° (limit {limit_deg:.0}°)")]
+    Jams { theta_deg: f64, limit_deg: f64 },
+    #[error("the soft grip slips out at {theta_deg:.0}°: {need:.1} N to carry, {capacity:.1} N at {force:.0} N")]
+    SlipsOut { theta_deg: f64, need: f64, capacity: f64, force: f64 },
+    #[error("the jaw axis is tilted {tilt_deg:.1}° from horizontal (at most {limit_deg:.0}° to droop)")]
+    JawTilted { tilt_deg: f64, limit_deg: f64 },
+    #[error("the firm grip slips while sliding: {utilisation:.2}× its capacity with the safety factor")]
+    SlideSlips { utilisation: f64 },
+    #[error("the arm would carry {load:.2} kg, beyond its {payload:.2} kg payload")]
+    Payload { load: f64, payload: f64 },
+    #[error("the grip cannot hold it lifted: {torque:.2} N·m about the jaws × {safety}, {capacity:.2} N·m capacity")]
+    WouldNotHold { torque: f64, capacity: f64, safety: f64 },
+}
+
 /// The mechanics of one object in one cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Mechanics {
     pub mass: f64,
     pub gripper_mass: f64,
     pub payload: f64,
+    /// The object–table pair's friction coefficient.
     pub table_friction: f64,
-    pub soft: Grip,
+    /// Loads × `safety` ≤ capacities.
+    pub safety: f64,
+    /// The pad's width (its smaller side), m: the lever of the pads' pressure.
+    pub pad_width: f64,
+    /// The firm grip (full force).
     pub firm: Grip,
+    /// The soft forces a droop may be commanded at, N.
+    pub soft_range: [f64; 2],
     pub settings: MechanicsSettings,
 }
 
 impl Mechanics {
     pub fn new(cell: &Cell, object: &ObjectSection, settings: MechanicsSettings) -> Mechanics {
         let g = &cell.spec.gripper;
-        let grip = |force| Grip {
-            force,
-            pad_friction: g.pad_friction,
-            torsional_friction: g.pad_torsional_friction,
-        };
+        let m = &cell.spec.mechanics;
         Mechanics {
             mass: object.mass,
             gripper_mass: g.mass,
             payload: cell.spec.robot.payload,
-            // Sliding friction between the object and the table: the smaller surface
-            // coefficient of the two (a common, conservative choice).
-            table_friction: cell.spec.table.friction.min(object.friction),
-            soft: grip(settings.droop_force.max(g.grip_force[0])),
-            firm: grip(g.grip_force[1]),
+            table_friction: cell.table_friction(object),
+            safety: m.safety,
+            pad_width: g.pad_size[0].min(g.pad_size[1]),
+            firm: Grip {
+                force: g.grip_force[1],
+                pad_friction: g.pad_friction,
+                torsional_friction: g.pad_torsional_friction,
+            },
+            soft_range: m.soft_force.unwrap_or(g.grip_force),
             settings,
         }
+    }
+
+    /// The grip at force `force` with pads of torsional friction `gamma` (m per
+    /// newton: [`pad_torsion`] of the grasp).
+    pub fn grip(&self, force: f64, gamma: f64) -> Grip {
+        Grip { force, torsional_friction: gamma, ..self.firm }
     }
 
     /// Weight, N.
@@ -174,66 +283,185 @@ impl Mechanics {
     }
 
     /// Whether a firm grasp at `grasp` with jaw axis `jaw` holds the object lifted
-    /// (no drooping, no slipping), with the safety factor.
-    pub fn holds_lifted(&self, com: &Pt3, grasp: &Pt3, jaw: &Vec3) -> bool {
-        let s = self.settings.hold_safety;
-        self.within_payload()
-            && gravity_torque(com, grasp, jaw, self.mass).abs() * s <= self.firm.torsional_capacity()
-            && self.weight() * s <= self.firm.tangential_capacity()
+    /// at this orientation (no drooping, no slipping), with the safety factor.
+    pub fn holds_lifted(&self, com: &Pt3, grasp: &Pt3, jaw: &Vec3, gamma: f64) -> Result<(), MechanicsFailure> {
+        self.holds_with_torque(gravity_torque(com, grasp, jaw, self.mass).abs(), gamma)
     }
 
-    /// Whether a soft grasp droops when lifted free (gravity beats the pads).
-    pub fn droops_free(&self, com: &Pt3, grasp: &Pt3, jaw: &Vec3) -> bool {
-        gravity_torque(com, grasp, jaw, self.mass).abs() > self.soft.torsional_capacity()
+    /// Whether a firm grasp holds the object lifted at *any* orientation (the
+    /// whole lever): the test of a graph's lift and place edges.
+    pub fn holds_lifted_anywhere(&self, com: &Pt3, grasp: &Pt3, gamma: f64) -> Result<(), MechanicsFailure> {
+        self.holds_with_torque(self.weight() * (com - grasp).norm(), gamma)
+    }
+
+    fn holds_with_torque(&self, torque: f64, gamma: f64) -> Result<(), MechanicsFailure> {
+        let firm = self.grip(self.firm.force, gamma);
+        if !self.within_payload() {
+            return Err(MechanicsFailure::Payload { load: self.mass + self.gripper_mass, payload: self.payload });
+        }
+        let s = self.safety;
+        if torque * s > firm.torsional_capacity() || self.weight() * s > firm.tangential_capacity() {
+            return Err(MechanicsFailure::WouldNotHold { torque, capacity: firm.torsional_capacity(), safety: s });
+        }
+        Ok(())
+    }
+
+    /// Whether a soft grasp at force `force` droops when lifted free (gravity
+    /// beats the pads).
+    pub fn droops_free(&self, com: &Pt3, grasp: &Pt3, jaw: &Vec3, force: f64, gamma: f64) -> bool {
+        gravity_torque(com, grasp, jaw, self.mass).abs() > self.grip(force, gamma).torsional_capacity()
     }
 
     /// Whether the jaw axis is level enough for drooping.
-    pub fn jaw_level(&self, jaw: &Vec3) -> bool {
-        jaw.z.abs() <= self.settings.max_jaw_tilt_deg.to_radians().sin()
+    pub fn jaw_level(&self, jaw: &Vec3) -> Result<(), MechanicsFailure> {
+        let limit = self.settings.max_jaw_tilt_deg;
+        if jaw.z.abs() <= limit.to_radians().sin() {
+            Ok(())
+        } else {
+            Err(MechanicsFailure::JawTilted { tilt_deg: jaw.z.abs().asin().to_degrees(), limit_deg: limit })
+        }
     }
 
-    /// The forces of drooping `up` or down at one instant, in the object's vertical
-    /// plane: grasp at `(gx, gz)` from the table contact, COM at horizontal `xm`.
-    /// `None` when the motion is impossible there: up without enough gravity lever
-    /// (the far end would lift off), down past the jamming angle.
-    pub fn droop_state(&self, gx: f64, gz: f64, xm: f64, up: bool) -> Option<DroopState> {
-        let (w, mu, tf) = (self.weight(), self.table_friction, self.soft.torsional_capacity());
+    /// The forces of drooping `up` or down at one instant with the pads resisting
+    /// the in-hand turn with torque `resisting`. `None` when the motion is
+    /// impossible there: down past the jamming angle, or a table load `N ≤ 0`.
+    pub fn droop_state(&self, p: &DroopSample, up: bool, resisting: f64) -> Option<DroopState> {
+        let (w, mu) = (self.weight(), self.table_friction);
         let n = if up {
-            (w * (gx - xm) - tf) / (gx + mu * gz)
+            (w * (p.gx - p.xm) - resisting) / (p.gx + mu * p.gz)
         } else {
-            if gx <= mu * gz / self.settings.jam_margin {
+            if p.gx <= mu * p.gz {
                 return None;
             }
-            (w * (gx - xm) + tf) / (gx - mu * gz)
+            (w * (p.gx - p.xm) + resisting) / (p.gx - mu * p.gz)
         };
-        if !(n > self.settings.droop_margin * w) {
-            return None;
+        (n > 0.0).then(|| {
+            let hand_load = w - n;
+            DroopState { table_load: n, hand_load, hand_force: hand_load.hypot(mu * n) }
+        })
+    }
+
+    /// Whether drooping through `samples` works at soft force `force`, with the
+    /// safety factor (see the module documentation).
+    pub fn droop_at(
+        &self,
+        samples: &[DroopSample],
+        up: bool,
+        force: f64,
+        gamma: f64,
+    ) -> Result<(), MechanicsFailure> {
+        let (s, w) = (self.safety, self.weight());
+        let grip = self.grip(force, gamma);
+        let tau = grip.torsional_capacity();
+        let jam = (self.settings.jam_margin / self.table_friction).atan();
+        for p in samples {
+            let theta_deg = p.theta().to_degrees();
+            if !up && p.theta() >= jam {
+                return Err(MechanicsFailure::Jams { theta_deg, limit_deg: jam.to_degrees() });
+            }
+            let stiff = self.droop_state(p, up, s * tau);
+            let load = stiff.map_or(0.0, |d| d.table_load);
+            if up && load <= self.settings.droop_margin * w {
+                return Err(MechanicsFailure::WouldNotDroop { theta_deg, load, force, safety: s });
+            }
+            for state in [stiff, self.droop_state(p, up, tau / s)] {
+                let Some(state) = state else {
+                    return Err(MechanicsFailure::WouldNotDroop { theta_deg, load: 0.0, force, safety: s });
+                };
+                if s * state.hand_force > grip.tangential_capacity() {
+                    return Err(MechanicsFailure::SlipsOut {
+                        theta_deg,
+                        need: s * state.hand_force,
+                        capacity: grip.tangential_capacity(),
+                        force,
+                    });
+                }
+            }
         }
-        let hand_load = w - n;
-        let hand_force = hand_load.hypot(mu * n);
-        (hand_force <= self.soft.tangential_capacity()).then_some(DroopState {
-            table_load: n,
-            hand_load,
-            hand_force,
-        })
+        Ok(())
     }
 
-    /// Whether a whole droop from line angle `theta0` to `theta1` (contact→grasp
-    /// distance `l`, COM at distance `d` along the same line from the contact — for
-    /// a straight object the COM's horizontal position is `d cos θ`) is possible,
-    /// checked at `steps + 1` angles.
+    /// The softest force in the soft range at which drooping through `samples`
+    /// works ([`Mechanics::droop_at`]); else why the softest fails.
+    pub fn droop_force(&self, samples: &[DroopSample], up: bool, gamma: f64) -> Result<f64, MechanicsFailure> {
+        let [lo, hi] = self.soft_range;
+        let step = self.settings.force_step.max(1e-3);
+        let mut first = None;
+        let mut f = lo;
+        while f <= hi + 1e-9 {
+            match self.droop_at(samples, up, f, gamma) {
+                Ok(()) => return Ok(f),
+                // Stiffer pads only make "would not droop" worse.
+                Err(e @ MechanicsFailure::WouldNotDroop { .. }) | Err(e @ MechanicsFailure::Jams { .. }) => {
+                    return Err(first.unwrap_or(e));
+                }
+                Err(e) => {
+                    first.get_or_insert(e);
+                }
+            }
+            f += step;
+        }
+        Err(first.expect("the soft range is not empty"))
+    }
+
+    /// Whether a whole droop of a straight object from line angle `theta0` to
+    /// `theta1` (contact→grasp distance `l`, COM at distance `d` along the same
+    /// line), checked at `steps + 1` angles, works at some soft force.
     pub fn droop_possible(&self, l: f64, d: f64, theta0: f64, theta1: f64, steps: usize) -> bool {
-        let up = theta1 > theta0;
-        (0..=steps).all(|k| {
-            let t = theta0 + (theta1 - theta0) * k as f64 / steps.max(1) as f64;
-            self.droop_state(l * t.cos(), l * t.sin(), d * t.cos(), up).is_some()
-        })
+        let samples: Vec<DroopSample> = (0..=steps)
+            .map(|k| {
+                let t = theta0 + (theta1 - theta0) * k as f64 / steps.max(1) as f64;
+                DroopSample { gx: l * t.cos(), gz: l * t.sin(), xm: d * t.cos() }
+            })
+            .collect();
+        self.droop_force(&samples, theta1 > theta0, self.firm.torsional_friction).is_ok()
     }
 
-    /// Whether sliding the object on the table with a firm grasp is within the
-    /// pads' tangential capacity (the table carries the weight; the hand drags).
-    pub fn slide_possible(&self) -> bool {
-        self.table_friction * self.weight() * self.settings.hold_safety <= self.firm.tangential_capacity()
+    /// Whether the firm grip at `grasp` (jaw axis `jaw`) slides the object with
+    /// its COM at `com` over the table with the safety factor. `contact`: the
+    /// object's lowest point; `flat`: it lies on a face (the table then carries
+    /// all of it, the pressure centred under the COM), else it rests on one end.
+    pub fn slide_check(
+        &self,
+        grasp: &Pt3,
+        jaw: &Vec3,
+        com: &Pt3,
+        contact: &Pt3,
+        flat: bool,
+        gamma: f64,
+    ) -> Result<(), MechanicsFailure> {
+        let w = self.weight();
+        let (c, n) = if flat {
+            (Pt3::new(com.x, com.y, contact.z), w)
+        } else {
+            // The share that needs no hand torque about the jaw axis: the
+            // moments about it of gravity and of N ẑ at the contact cancel.
+            let arm_n = (contact - grasp).cross(&Vec3::z()).dot(jaw);
+            let arm_w = (com - grasp).cross(&Vec3::z()).dot(jaw);
+            let n = if arm_n.abs() > 1e-9 { (w * arm_w / arm_n).clamp(0.0, w) } else { w };
+            (*contact, n)
+        };
+        let carried = (w - n) / G + self.gripper_mass;
+        if carried > self.payload {
+            return Err(MechanicsFailure::Payload { load: carried, payload: self.payload });
+        }
+        let s = self.safety;
+        let firm = self.grip(self.firm.force, gamma);
+        let (f_max, t_max) = (firm.tangential_capacity(), firm.torsional_capacity());
+        let tilt_max = self.firm.force * self.pad_width;
+        let mut worst: f64 = 0.0;
+        for k in 0..36 {
+            let phi = k as f64 * std::f64::consts::TAU / 36.0;
+            let drag = Vec3::new(phi.cos(), phi.sin(), 0.0) * (self.table_friction * n);
+            let force = Vec3::new(0.0, 0.0, n - w) + drag;
+            let moment = (com - grasp).cross(&Vec3::new(0.0, 0.0, -w)) + (c - grasp).cross(&(Vec3::z() * n + drag));
+            let f_t = (force - jaw * force.dot(jaw)).norm();
+            let m_n = moment.dot(jaw);
+            let m_p = (moment - jaw * m_n).norm();
+            let u = s * (f_t / f_max).hypot(m_n / t_max);
+            worst = worst.max(u).max(s * m_p / tilt_max);
+        }
+        if worst > 1.0 { Err(MechanicsFailure::SlideSlips { utilisation: worst }) } else { Ok(()) }
     }
 }
 
@@ -247,13 +475,15 @@ mod tests {
         Mechanics::new(&cell, &o, MechanicsSettings::default())
     }
 
+    fn sample(l: f64, d: f64, t: f64) -> DroopSample {
+        DroopSample { gx: l * t.cos(), gz: l * t.sin(), xm: d * t.cos() }
+    }
+
     #[test]
     fn vector_torque_is_weight_times_horizontal_lever() {
-        // COM 0.3 m from the grasp along x, jaw along y: τ = m g 0.3 about +y... sign:
         // (0.3,0,0) × (0,0,−mg) = (0, 0.3 mg, 0).
         let t = gravity_torque(&Pt3::new(0.3, 0.0, 0.1), &Pt3::origin(), &Vec3::y(), 0.28);
         assert!((t - 0.3 * 0.28 * G).abs() < 1e-12);
-        // About an axis along the lever: no torque.
         assert!(gravity_torque(&Pt3::new(0.3, 0.0, 0.0), &Pt3::origin(), &Vec3::x(), 0.28).abs() < 1e-12);
     }
 
@@ -268,8 +498,6 @@ mod tests {
 
     #[test]
     fn eq2_and_eq3_are_the_geometry_and_the_printed_eq3_is_not() {
-        // Line contact→grasp of length l at θ: raising it to θ + Δ lifts the grasp
-        // by exactly l(sin(θ+Δ) − sin θ).
         let (l, th, d) = (0.5f64, 20f64.to_radians(), 30f64.to_radians());
         let up = droop_height_change(l, th, d, true);
         assert!((up - (l * (th + d).sin() - l * th.sin())).abs() < 1e-15);
@@ -280,12 +508,8 @@ mod tests {
 
     #[test]
     fn axis_angle_and_length_are_off_by_millimetres_on_the_stick() {
-        // The stick (r 16 mm) rests on the rim of its end; grasp on the axis 0.6 m
-        // along it. From 20° to 50° of axis pitch, Eq. 2 with the axis angle and
-        // the along-axis length misses the true rise of the grasp point.
         let (r, s) = (0.016f64, 0.6f64);
         let (a0, a1) = (20f64.to_radians(), 50f64.to_radians());
-        // Grasp point height above the table for axis pitch a (contact at the rim).
         let height = |a: f64| s * a.sin() + r * a.cos();
         let truth = height(a1) - height(a0);
         let naive = droop_height_change(s, a0, a1 - a0, true);
@@ -295,62 +519,149 @@ mod tests {
         assert!((naive - truth).abs() > 0.004, "naive error {:.4} m", naive - truth);
     }
 
+    /// The moment balance about the grasp point, written out independently:
+    /// gravity at the COM, the table's normal force and sliding friction at the
+    /// contact, the pads' torque.
+    fn residual(m: &Mechanics, p: &DroopSample, up: bool, tau: f64, n: f64) -> f64 {
+        let w = m.weight();
+        // Contact at (−gx, −gz) from G; friction opposes the contact's sliding
+        // (towards G when up: force away from G, i.e. −x).
+        let f = if up { -m.table_friction * n } else { m.table_friction * n };
+        let (cx, cz) = (-p.gx, -p.gz);
+        let table = cx * n - cz * f; // r × F, y-up sign convention in the plane
+        let gravity = (p.xm - p.gx) * -w;
+        // The pads resist the turn: up, the object turns so that the table
+        // end falls relative to the hand (positive table moment sense).
+        table + gravity + if up { -tau } else { tau }
+    }
+
     #[test]
-    fn drooping_up_needs_lever_and_stalls_high_down_jams() {
+    fn droop_state_balances_moments_about_the_grasp() {
+        let m = stick();
+        for up in [true, false] {
+            let p = sample(0.63, 0.328, 30f64.to_radians());
+            let s = m.droop_state(&p, up, 0.12).unwrap();
+            let r = residual(&m, &p, up, 0.12, s.table_load);
+            assert!(r.abs() < 1e-9, "up {up}: residual {r}");
+        }
+    }
+
+    #[test]
+    fn drooping_needs_margin_on_the_lever_stalls_high_and_jams_down() {
         let m = stick();
         // Grasp near the COM: no droop.
         assert!(!m.droop_possible(0.35, 0.328, 0.3, 0.5, 8));
-        // Grasp at the far end: droops up from 20° to 50°.
-        assert!(m.droop_possible(0.63, 0.328, 20f64.to_radians(), 50f64.to_radians(), 8));
+        // 5.3 cm beyond the COM: gravity torque 0.146 N·m beats the nominal pads
+        // (0.12 N·m at 20 N) but not pads twice as stiff: refused.
+        let l = 0.328 + 0.053;
+        let gamma = m.firm.torsional_friction;
+        let nominal = m.droop_state(&sample(l, 0.328, 0.1), true, m.grip(20.0, gamma).torsional_capacity());
+        assert!(nominal.is_some(), "droops at the nominal figure");
+        assert!(!m.droop_possible(l, 0.328, 0.1, 0.3, 8), "but not with the margin");
+        // Grasp at the far end: droops up from 20° to 50° at the softest force.
+        let samples: Vec<_> = (0..=8).map(|k| sample(0.63, 0.328, (20.0 + 30.0 * k as f64 / 8.0f64).to_radians())).collect();
+        assert_eq!(m.droop_force(&samples, true, gamma), Ok(m.soft_range[0]));
         // ...but stalls before 90°.
         let stall = (0..900)
             .map(|k| k as f64 * 0.1f64.to_radians())
-            .find(|&t| m.droop_state(0.63 * t.cos(), 0.63 * t.sin(), 0.328 * t.cos(), true).is_none())
+            .find(|&t| m.droop_at(&[sample(0.63, 0.328, t)], true, 20.0, gamma).is_err())
             .unwrap();
-        assert!(
-            stall.to_degrees() > 60.0 && stall.to_degrees() < 89.0,
-            "stalls at {:.1}°",
-            stall.to_degrees()
-        );
-        // Down jams once tan θ exceeds 1/μ_t (μ_t 0.4: 68.2°).
-        let jam = (1f64 / m.table_friction).atan();
-        assert!(
-            m.droop_state(
-                0.63 * (jam - 0.1).cos(),
-                0.63 * (jam - 0.1).sin(),
-                0.328 * (jam - 0.1).cos(),
-                false
-            )
-            .is_some()
-        );
-        assert!(
-            m.droop_state(
-                0.63 * (jam + 0.01).cos(),
-                0.63 * (jam + 0.01).sin(),
-                0.328 * (jam + 0.01).cos(),
-                false
-            )
-            .is_none()
-        );
+        assert!(stall.to_degrees() > 55.0 && stall.to_degrees() < 89.0, "stalls at {:.1}°", stall.to_degrees());
+        // Down jams once tan θ exceeds jam_margin / μ_t.
+        let jam = (m.settings.jam_margin / m.table_friction).atan();
+        assert!(m.droop_at(&[sample(0.63, 0.328, jam - 0.05)], false, 20.0, gamma).is_ok());
+        assert!(matches!(
+            m.droop_at(&[sample(0.63, 0.328, jam + 0.01)], false, 20.0, gamma),
+            Err(MechanicsFailure::Jams { .. })
+        ));
     }
 
     #[test]
     fn holding_depends_on_the_lever() {
         let m = stick();
         let jaw = Vec3::y();
-        // Near the COM: holds firmly, and a soft grasp does not droop.
-        assert!(m.holds_lifted(&Pt3::new(0.02, 0.0, 0.0), &Pt3::origin(), &jaw));
-        assert!(!m.droops_free(&Pt3::new(0.02, 0.0, 0.0), &Pt3::origin(), &jaw));
-        // At the end, horizontal: 0.82 N·m × 2 (safety) against 1.41 N·m firm
-        // capacity does not hold; 0.1 m from the COM (0.27 N·m) does; a soft grip
-        // (0.12 N·m) droops at the end.
-        assert!(!m.holds_lifted(&Pt3::new(0.30, 0.0, 0.0), &Pt3::origin(), &jaw));
-        assert!(m.holds_lifted(&Pt3::new(0.10, 0.0, 0.0), &Pt3::origin(), &jaw));
-        assert!(m.droops_free(&Pt3::new(0.30, 0.0, 0.0), &Pt3::origin(), &jaw));
-        // The duck-board held at an end does not hold.
+        let gamma = m.firm.torsional_friction;
+        assert!(m.holds_lifted(&Pt3::new(0.02, 0.0, 0.0), &Pt3::origin(), &jaw, gamma).is_ok());
+        assert!(!m.droops_free(&Pt3::new(0.02, 0.0, 0.0), &Pt3::origin(), &jaw, 20.0, gamma));
+        // At the end, horizontal: 0.82 N·m × 2 against 1.41 N·m does not hold;
+        // 0.1 m from the COM (0.27 N·m) does; a soft grip (0.12 N·m) droops.
+        assert!(m.holds_lifted(&Pt3::new(0.30, 0.0, 0.0), &Pt3::origin(), &jaw, gamma).is_err());
+        assert!(m.holds_lifted(&Pt3::new(0.10, 0.0, 0.0), &Pt3::origin(), &jaw, gamma).is_ok());
+        assert!(m.droops_free(&Pt3::new(0.30, 0.0, 0.0), &Pt3::origin(), &jaw, 20.0, gamma));
+        // Anywhere: the whole lever, not today's horizontal part.
+        assert!(m.holds_lifted(&Pt3::new(0.0, 0.0, 0.30), &Pt3::origin(), &jaw, gamma).is_ok());
+        assert!(m.holds_lifted_anywhere(&Pt3::new(0.0, 0.0, 0.30), &Pt3::origin(), gamma).is_err());
         let cell = Cell::builtin();
         let board = Mechanics::new(&cell, cell.object("duckboard").unwrap(), MechanicsSettings::default());
-        assert!(!board.holds_lifted(&Pt3::new(0.35, 0.0, 0.0), &Pt3::origin(), &jaw));
-        assert!(board.slide_possible() && m.slide_possible());
+        assert!(board.holds_lifted(&Pt3::new(0.35, 0.0, 0.0), &Pt3::origin(), &jaw, 0.0105).is_err());
+    }
+
+    #[test]
+    fn a_whole_pad_on_a_face_resists_by_its_mean_radius() {
+        // The duck-board held across its thickness well inside its face: each pad
+        // presses with its whole 22 × 37.5 mm; the mean distance of a rectangle's
+        // points from its centre, integrated in closed form, is 11.62 mm.
+        let cell = Cell::builtin();
+        let board = cell.object("duckboard").unwrap();
+        // Mean |r| over the rectangle [-a,a]×[-b,b], d its half diagonal.
+        let mean_radius = |a: f64, b: f64| {
+            let d = a.hypot(b);
+            (2.0 * a * b * d + a.powi(3) * ((b + d) / a).ln() + b.powi(3) * ((a + d) / b).ln()) / (6.0 * a * b)
+        };
+        let mean = mean_radius(0.011, 0.01875);
+        assert!((mean - 0.011617).abs() < 2e-5, "{mean}");
+        let tcp = crate::math::iso_to_wire(&crate::math::Iso::from_parts(
+            nalgebra::Translation3::new(0.0, 0.0, 0.0),
+            nalgebra::UnitQuaternion::identity(),
+        ));
+        let g = Grasp {
+            id: 0,
+            family: 0,
+            rotation: 0,
+            tcp,
+            width: 0.035,
+            contacts: [[0.0, -0.0175, 0.0], [0.0, 0.0175, 0.0]],
+            normals: [[0.0, -1.0, 0.0], [0.0, 1.0, 0.0]],
+            lever: [0.0; 3],
+            quality: 1.0,
+        };
+        // (The board's y is 0.33 m: the faces at y = ±0.0175 are not its faces;
+        // turn the grasp so the jaw is along the board's z, its thickness.)
+        let g = Grasp {
+            tcp: crate::math::iso_to_wire(&crate::math::Iso::rotation(Vec3::x() * std::f64::consts::FRAC_PI_2)),
+            contacts: [[0.0, 0.0, 0.0175], [0.0, 0.0, -0.0175]],
+            normals: [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]],
+            ..g
+        };
+        let gamma = pad_torsion(&cell, board, &g);
+        assert!((gamma - 0.9 * mean).abs() < 0.03 * 0.9 * mean, "γ {gamma} vs {}", 0.9 * mean);
+        // Half the pad over the board's end: a smaller patch, less torsion.
+        let over = Grasp { tcp: crate::math::iso_to_wire(&(crate::math::Iso::translation(0.375, 0.0, 0.0) * crate::math::iso_from_wire(&g.tcp))), ..g.clone() };
+        let half = pad_torsion(&cell, board, &over);
+        let expect = 0.9 * mean_radius(0.0055, 0.01875);
+        assert!((half - expect).abs() < 0.03 * expect, "γ {half} vs {expect}");
+        // A cylinder: the cell's estimate.
+        assert_eq!(pad_torsion(&cell, cell.object("stick").unwrap(), &g), cell.spec.gripper.pad_torsional_friction);
+    }
+
+    #[test]
+    fn slide_drag_is_checked_in_its_worst_direction() {
+        let m = stick();
+        let gamma = m.firm.torsional_friction;
+        // Flat stick along x, held from above 0.3 m from the COM, jaw along y:
+        // the drag's moment about the vertical (0.33 N·m) is in the pad plane.
+        let (g, com, floor) = (Pt3::new(0.3, 0.0, 0.016), Pt3::new(0.0, 0.0, 0.016), Pt3::origin());
+        assert!(m.slide_check(&g, &Vec3::y(), &com, &floor, true, gamma).is_ok());
+        // Held from the side (jaw vertical): the same moment is pad torsion,
+        // 0.33 N·m × 2 against 1.41 N·m: still holds; with pads a quarter as
+        // torsionally stiff it would not.
+        assert!(m.slide_check(&g, &Vec3::z(), &com, &floor, true, gamma).is_ok());
+        assert!(m.slide_check(&g, &Vec3::z(), &com, &floor, true, gamma / 4.0).is_err());
+        // A payload too small for the hand's share.
+        let mut small = m;
+        small.payload = 0.5;
+        let c = Pt3::new(-0.3, 0.0, 0.0);
+        let tilted = small.slide_check(&Pt3::new(0.3, 0.0, 0.3), &Vec3::y(), &Pt3::new(0.0, 0.0, 0.15), &c, false, gamma);
+        assert!(matches!(tilted, Err(MechanicsFailure::Payload { .. })), "{tilted:?}");
     }
 }

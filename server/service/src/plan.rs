@@ -206,7 +206,6 @@ pub fn solve_and_write(
         cell,
         &trajectory,
         &format!("{} ({}): {:?}", scenario.name, scenario.why, plan.primitives()),
-        graph.settings.mechanics.droop_force,
     );
     repose_planner::codec::write_atomic(script_path, script.as_bytes())?;
     println!("  wrote {} and {}", replay_path.display(), script_path.display());

@@ -53,6 +53,12 @@ impl CellState {
     pub fn new(cell: Cell, cache: &Path) -> Result<CellState> {
         let robot = RobotModel::from_cell(&cell).context("robot model")?;
         let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default())?;
+        for dir in ["graphs", "grasps"] {
+            let removed = repose_planner::codec::remove_stale_temporaries(&cache.join(dir));
+            if removed > 0 {
+                tracing::info!("{}: removed {removed} file(s) a killed writer left half-written", dir);
+            }
+        }
         Ok(CellState {
             cell,
             robot,
@@ -373,7 +379,6 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
                 &cell.cell,
                 tr,
                 &format!("{name}: {} {:?}", r.object, plan.primitives()),
-                graph.settings.mechanics.droop_force,
             );
             (json, script, tr.points.len() as u32, tr.duration())
         }

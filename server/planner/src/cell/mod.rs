@@ -103,6 +103,12 @@ impl Cell {
     pub fn object(&self, name: &str) -> Option<&ObjectSection> {
         self.spec.objects.iter().find(|o| o.name == name)
     }
+
+    /// The friction coefficient of `object` on the table: the pair's own figure,
+    /// else the larger of the two surfaces' (see [`ObjectSection::table_friction`]).
+    pub fn table_friction(&self, object: &ObjectSection) -> f64 {
+        object.table_friction.unwrap_or(object.friction.max(self.spec.table.friction))
+    }
 }
 
 /// Deserialises TOML, reporting the path of the offending field.

@@ -17,6 +17,9 @@ pub struct CellFile {
     pub robot: RobotSection,
     pub table: TableSection,
     pub gripper: GripperSection,
+    /// The mechanical model's cell-level figures (optional section).
+    #[serde(default)]
+    pub mechanics: MechanicsSection,
     #[serde(default)]
     pub obstacles: Vec<ObstacleSection>,
     pub objects: Vec<ObjectSection>,
@@ -100,6 +103,30 @@ pub struct GripperSection {
     pub finger: FingerBox,
 }
 
+/// `[mechanics]`: how much the planner trusts its own friction estimates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MechanicsSection {
+    /// Safety factor: every hold, slide and droop must work with the pads'
+    /// capacities divided (or their resisting torque multiplied) by it.
+    #[serde(default = "default_safety")]
+    pub safety: f64,
+    /// Grip forces a droop may be commanded at, `[min, max]` N (default: the
+    /// gripper's whole range); the planner picks the softest that works.
+    #[serde(default)]
+    pub soft_force: Option<[f64; 2]>,
+}
+
+impl Default for MechanicsSection {
+    fn default() -> Self {
+        MechanicsSection { safety: default_safety(), soft_force: None }
+    }
+}
+
+fn default_safety() -> f64 {
+    2.0
+}
+
 /// See [`GripperSection::finger`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -129,8 +156,13 @@ pub struct ObjectSection {
     pub mass: f64,
     /// Centre of mass in the object frame, metres.
     pub com: [f64; 3],
-    /// Coulomb friction of the object's surface (against the table).
+    /// Coulomb friction of the object's surface.
     pub friction: f64,
+    /// The object–table pair's friction coefficient (default: the larger of
+    /// `friction` and `table.friction`, the conservative side: friction resists
+    /// every contact motion the planner makes).
+    #[serde(default)]
+    pub table_friction: Option<f64>,
     /// Outer radius of the band of table points the graph samples for this
     /// object, metres (default: the graph settings'). A long board is held near
     /// its edges, so its poses extend beyond the arm's reach.

@@ -137,6 +137,12 @@ pub(super) fn resolve_and_check(cell: &mut Cell, dir: &Path) -> Result<(), CellE
         );
     }
 
+    let m = &s.mechanics;
+    c.range("mechanics.safety", m.safety, 1.0, 10.0)?;
+    if let Some(f) = m.soft_force {
+        c.interval("mechanics.soft_force", f, g.grip_force[0], g.grip_force[1])?;
+    }
+
     for (i, o) in s.obstacles.iter_mut().enumerate() {
         let field = format!("obstacles[{i}]");
         c.pose(&format!("{field}.pose"), &o.pose)?;
@@ -154,6 +160,9 @@ pub(super) fn resolve_and_check(cell: &mut Cell, dir: &Path) -> Result<(), CellE
         c.positive(&format!("{field}.mass"), &[o.mass])?;
         c.finite(&format!("{field}.com"), &o.com)?;
         c.range(&format!("{field}.friction"), o.friction, 1e-3, 3.0)?;
+        if let Some(mu) = o.table_friction {
+            c.range(&format!("{field}.table_friction"), mu, 1e-3, 3.0)?;
+        }
     }
     for (i, o) in s.objects.iter().enumerate() {
         if s.objects[..i].iter().any(|p| p.name == o.name) {

@@ -134,6 +134,15 @@ pub struct Held<'a> {
     pub tcp_from_object: Iso,
 }
 
+/// An object resting on the table where the hand does not hold it: an obstacle
+/// to the whole robot, fingers included.
+#[derive(Debug, Clone, Copy)]
+pub struct Resting<'a> {
+    pub object: &'a ObjectGeometry,
+    /// World pose of the object.
+    pub pose: Iso,
+}
+
 /// An object's collision geometry (convex: meshes are replaced by their hull).
 #[derive(Debug, Clone)]
 pub struct ObjectGeometry {
@@ -465,17 +474,8 @@ impl CollisionModel {
             }
         }
         for (k, o) in self.obstacles.iter().enumerate() {
-            for i in 0..self.bodies.len() {
-                if (s.centers[i] - o.center).norm_squared() > (radius(i) + o.radius + clearance).powi(2)
-                    || bounds_apart(&s.bounds[i], &o.bound, clearance)
-                {
-                    continue;
-                }
-                if let Some(d) = narrow(&s.placed[i], &o.placed, clearance, first_only)
-                    && hit(&mut report, Part::Robot(i), Part::Obstacle(k), d - clearance)
-                {
-                    return report;
-                }
+            if self.bodies_against(o, Part::Obstacle(k), s, first_only, &mut report) {
+                return report;
             }
         }
         if let Some(h) = held {
@@ -523,6 +523,80 @@ impl CollisionModel {
             }
         }
         report
+    }
+
+    /// Every robot body (fingers included) against the fixed body `o`, reported as
+    /// `part`; whether to stop (`first_only` and a hit).
+    fn bodies_against(
+        &self,
+        o: &Fixed,
+        part: Part,
+        s: &Scratch,
+        first_only: bool,
+        report: &mut CollisionReport,
+    ) -> bool {
+        let clearance = self.settings.clearance;
+        for (i, b) in self.bodies.iter().enumerate() {
+            if (s.centers[i] - o.center).norm_squared() > (b.sphere_radius + o.radius + clearance).powi(2)
+                || bounds_apart(&s.bounds[i], &o.bound, clearance)
+            {
+                continue;
+            }
+            if let Some(d) = narrow(&s.placed[i], &o.placed, clearance, first_only) {
+                report.overlaps.push(Overlap { a: Part::Robot(i), b: part, depth: clearance - d });
+                if first_only {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// A full check at `q` with the object *resting* (not held) where `resting`
+    /// says: it is an obstacle to every robot body, the palm and the fingers at
+    /// jaw `width` included (a held object may touch the pads; a resting one
+    /// touches nothing of the hand). Its own contact with the table is not checked.
+    fn run_beside(
+        &self,
+        robot: &RobotModel,
+        q: &Joints,
+        width: f64,
+        resting: &Resting,
+        s: &mut Scratch,
+        first_only: bool,
+    ) -> CollisionReport {
+        let mut report = self.run(robot, q, width, None, s, first_only);
+        if first_only && !report.is_free() {
+            return report;
+        }
+        let o = Fixed::new(String::new(), &resting.object.geometry, &resting.pose);
+        self.bodies_against(&o, Part::Object, s, first_only, &mut report);
+        report
+    }
+
+    /// Whether `q` is free beside the resting object (see [`CollisionModel::check_beside`]).
+    pub fn is_free_beside(
+        &self,
+        robot: &RobotModel,
+        q: &Joints,
+        width: f64,
+        resting: &Resting,
+        s: &mut Scratch,
+    ) -> bool {
+        self.run_beside(robot, q, width, resting, s, true).is_free()
+    }
+
+    /// Every overlap at `q` beside the resting object: the arm, the palm and
+    /// both fingers at `width` must clear it.
+    pub fn check_beside(
+        &self,
+        robot: &RobotModel,
+        q: &Joints,
+        width: f64,
+        resting: &Resting,
+        s: &mut Scratch,
+    ) -> CollisionReport {
+        self.run_beside(robot, q, width, resting, s, false)
     }
 
     fn over_table(&self, p: &Pt3) -> bool {

@@ -61,6 +61,13 @@ pub enum Shape {
 pub struct Gripper {
     pub name: String,
     pub max_width: f64,
+    pub pad: Pad,
+}
+
+/// One flat pad: `size` = width along TCP x, length along TCP z, metres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Pad {
+    pub size: [f64; 2],
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -79,6 +86,8 @@ pub struct Frame {
     pub tcp: Pose,
     pub width: f64,
     pub grip: Grip,
+    /// The grip normal force each pad presses with, N (0 when open).
+    pub force: f64,
     pub object: Pose,
 }
 
@@ -125,9 +134,15 @@ impl Replay {
                 shape,
                 mass: section.mass,
                 com: section.com,
-                friction: section.friction,
+                // The object–table pair's coefficient: what a simulator of the
+                // plan needs, and what the planner's mechanics used.
+                friction: cell.table_friction(section),
             },
-            gripper: Gripper { name: spec.gripper.name.clone(), max_width: spec.gripper.stroke[1] },
+            gripper: Gripper {
+                name: spec.gripper.name.clone(),
+                max_width: spec.gripper.stroke[1],
+                pad: Pad { size: spec.gripper.pad_size },
+            },
             robot: Robot {
                 name: spec.robot.name.clone(),
                 base: pose(&robot),
@@ -144,6 +159,7 @@ impl Replay {
                     tcp: pose(&w.tcp),
                     width: w.width,
                     grip: w.grip,
+                    force: w.force,
                     object: pose(&w.object),
                 })
                 .collect(),

@@ -10,7 +10,7 @@ use crate::motion::{Grip, Trajectory};
 
 /// Every command the generated program uses (first word of each statement), for
 /// checkers: a generated line is a comment, one of these calls, or `def`/`end`.
-pub const COMMANDS: [&str; 8] = [
+pub const COMMANDS: [&str; 9] = [
     "movej",
     "servoj",
     "stopj",
@@ -19,6 +19,7 @@ pub const COMMANDS: [&str; 8] = [
     "rq_activate_and_wait",
     "rq_set_force",
     "rq_move_and_wait_mm",
+    "rq_close_and_wait",
 ];
 
 /// Grip force as the URCap's 0–255 setting, linear over the gripper's force range.
@@ -28,7 +29,14 @@ fn force_setting(cell: &Cell, newtons: f64) -> u8 {
 }
 
 /// The program: `description` goes into the header comment.
-pub fn program(cell: &Cell, trajectory: &Trajectory, description: &str, droop_force: f64) -> String {
+///
+/// The jaws: a grasp sets the frame's force and closes onto the object
+/// (`rq_close_and_wait`: the fingers stop at the object and squeeze at the set
+/// force); a release opens to the frame's width. The URCap applies a new force
+/// only with its next motion command, so a change of force with the jaws closed
+/// (firm → soft before a droop, soft → firm after) is `rq_set_force` followed by
+/// `rq_close_and_wait`, before the arm moves on.
+pub fn program(cell: &Cell, trajectory: &Trajectory, description: &str) -> String {
     let mut s = String::new();
     let pts = &trajectory.points;
     let _ = writeln!(s, "# repose plan: {description}");
@@ -43,33 +51,39 @@ pub fn program(cell: &Cell, trajectory: &Trajectory, description: &str, droop_fo
     let _ = writeln!(s, "def repose_plan():");
     let _ = writeln!(s, "  textmsg(\"repose: start\")");
     let _ = writeln!(s, "  rq_activate_and_wait()");
-    let firm = force_setting(cell, cell.spec.gripper.grip_force[1]);
-    let _ = writeln!(s, "  rq_set_force({firm})");
     let Some(first) = pts.first() else {
         let _ = writeln!(s, "end");
         return s;
     };
     let mm = |w: f64| w * 1e3;
+    let squeeze = |s: &mut String, force: f64| {
+        let _ = writeln!(s, "  rq_set_force({})", force_setting(cell, force));
+        let _ = writeln!(s, "  rq_close_and_wait()");
+    };
     let _ = writeln!(s, "  rq_move_and_wait_mm({:.1})", mm(first.width));
     let q = |j: &[f64; 6]| j.iter().map(|a| format!("{a:.6}")).collect::<Vec<_>>().join(", ");
     let _ = writeln!(s, "  movej([{}], a=1.0, v=0.5)", q(&first.joints));
-    let mut grip = first.grip;
+    let (mut grip, mut force) = (first.grip, first.force);
     for w in pts.windows(2) {
         let (a, b) = (&w[0], &w[1]);
+        // The frame `a` starts a motion with its own grip: command it first.
+        if a.grip != grip || (a.grip != Grip::Open && (a.force - force).abs() > 1e-9) {
+            if a.grip == Grip::Open {
+                let _ = writeln!(s, "  rq_move_and_wait_mm({:.1})", mm(a.width));
+            } else {
+                squeeze(&mut s, a.force);
+            }
+            (grip, force) = (a.grip, a.force);
+        }
         if (b.width - a.width).abs() > 1e-6 {
             // A grasp or a release: the jaws move, the arm stands.
-            if b.grip == Grip::Soft && grip != Grip::Soft {
-                let _ = writeln!(s, "  rq_set_force({})", force_setting(cell, droop_force));
+            if b.grip == Grip::Open {
+                let _ = writeln!(s, "  rq_move_and_wait_mm({:.1})", mm(b.width));
+            } else {
+                squeeze(&mut s, b.force);
             }
-            let _ = writeln!(s, "  rq_move_and_wait_mm({:.1})", mm(b.width));
-            grip = b.grip;
+            (grip, force) = (b.grip, b.force);
             continue;
-        }
-        if b.grip != grip {
-            // Soft for drooping, firm otherwise: the grip force changes, not the width.
-            let f = if b.grip == Grip::Soft { droop_force } else { cell.spec.gripper.grip_force[1] };
-            let _ = writeln!(s, "  rq_set_force({})", force_setting(cell, f));
-            grip = b.grip;
         }
         let _ = writeln!(
             s,

@@ -9,10 +9,10 @@ use rayon::prelude::*;
 use super::poses::{ObjectPose, PoseKind, object_poses};
 use super::{Edge, Graph, GraphSettings, Node, Primitive};
 use crate::cell::Cell;
-use crate::collision::{CollisionModel, Geometry, Held, ObjectGeometry, Scratch};
+use crate::collision::{CollisionModel, Geometry, Held, ObjectGeometry, Resting, Scratch};
 use crate::grasp::{Grasp, GraspDb};
 use crate::math::{Iso, Pt3, Rot, Vec3};
-use crate::mechanics::Mechanics;
+use crate::mechanics::{DroopSample, Mechanics};
 use crate::placement::{PlacementSettings, stable_placements};
 use crate::robot::{Joints, RobotModel};
 
@@ -33,6 +33,10 @@ pub enum GraphError {
     Codec(#[from] crate::codec::CodecError),
 }
 
+/// How far beyond the contacts the open pads must clear a resting object, metres
+/// (the grasp annotation's own finger clearance).
+pub const PAD_CLEARANCE: f64 = 0.002;
+
 /// Everything node checks need, shared by the build and by queries.
 pub struct World<'a> {
     pub cell: &'a Cell,
@@ -47,6 +51,10 @@ pub struct World<'a> {
     reach: f64,
     shoulder: Pt3,
     pub home: Joints,
+    /// The object's mechanics (default settings; a graph build uses its own).
+    pub mechanics: Mechanics,
+    /// Each grasp's pad torsional friction per newton, m ([`crate::mechanics::pad_torsion`]).
+    pub torsion: Vec<f64>,
 }
 
 impl<'a> World<'a> {
@@ -75,7 +83,10 @@ impl<'a> World<'a> {
     ) -> World<'a> {
         let dh = &cell.spec.robot.ur_dh;
         let tcp = robot.flange_from_tcp.translation.vector.norm();
+        let section = cell.object(&object.name).expect("the object's geometry comes from its cell");
         World {
+            mechanics: Mechanics::new(cell, section, Default::default()),
+            torsion: grasps.iter().map(|g| crate::mechanics::pad_torsion(cell, section, g)).collect(),
             cell,
             robot,
             collision,
@@ -125,8 +136,10 @@ impl<'a> World<'a> {
     }
 
     /// Whether the hand at grasp `g` on the object resting at `object_pose` (arm at
-    /// `q`) backs out `s.approach_distance` along its approach axis, jaws fully open, reachable
-    /// without a branch flip and clear of the object at the half and full distance.
+    /// `q`) opens fully clear of it ([`World::jaws_clear`]) and backs out
+    /// `s.approach_distance` along its approach axis, reachable without a branch
+    /// flip and clear of the object (arm, palm and open fingers) at the half and
+    /// full distance.
     pub fn backs_out(
         &self,
         object_pose: &Iso,
@@ -135,18 +148,35 @@ impl<'a> World<'a> {
         s: &GraphSettings,
         scratch: &mut Scratch,
     ) -> bool {
+        if !self.jaws_clear(object_pose, g, q, scratch) {
+            return false;
+        }
         let distance = s.approach_distance;
         let open = self.cell.spec.gripper.stroke[1];
         let tcp = object_pose * g.object_from_tcp();
+        let resting = Resting { object: &self.object, pose: *object_pose };
         let mut prev = *q;
         [0.5, 1.0].iter().all(|f| {
             let back = tcp * Iso::translation(0.0, 0.0, -distance * f);
             let Some(next) = self.nearest_ik(&back, &prev, s.max_half_edge_joint_change) else {
                 return false;
             };
-            let held = Held { object: &self.object, tcp_from_object: back.inverse() * object_pose };
             prev = next;
-            self.collision.is_free(self.robot, &next, open, Some(&held), scratch)
+            self.collision.is_free_beside(self.robot, &next, open, &resting, scratch)
+        })
+    }
+
+    /// Whether the fingers at grasp `g` (arm at `q`) open from the contacts to
+    /// fully open, or close the other way, touching the object resting at
+    /// `object_pose` nowhere: the arm, palm and fingers checked at widths from
+    /// [`PAD_CLEARANCE`] beyond the contacts to fully open.
+    pub fn jaws_clear(&self, object_pose: &Iso, g: &Grasp, q: &Joints, scratch: &mut Scratch) -> bool {
+        let open = self.cell.spec.gripper.stroke[1];
+        let near = (g.width + PAD_CLEARANCE).min(open);
+        let resting = Resting { object: &self.object, pose: *object_pose };
+        (0..=4).all(|k| {
+            let width = near + (open - near) * k as f64 / 4.0;
+            self.collision.is_free_beside(self.robot, q, width, &resting, scratch)
         })
     }
 
@@ -171,6 +201,27 @@ impl<'a> World<'a> {
         }
         let held = Held { object: &self.object, tcp_from_object: tcp.inverse() * object };
         self.collision.is_free(self.robot, &q, width, Some(&held), scratch)
+    }
+
+    /// The mechanics of sliding (or pivoting) the object at `object_pose` in a firm
+    /// grasp `g`; `flat`: it lies on a face, else on one end.
+    pub fn slide_mechanics(
+        &self,
+        object_pose: &Iso,
+        g: &Grasp,
+        flat: bool,
+    ) -> Result<(), crate::mechanics::MechanicsFailure> {
+        let section = self.cell.object(&self.object.name).expect("the world's object is in its cell");
+        let jaw = object_pose.rotation * (g.object_from_tcp().rotation * Vec3::y());
+        let contact = self.object.geometry.placed(object_pose).lowest_point();
+        self.mechanics.slide_check(
+            &(object_pose * g.grasp_point()),
+            &jaw,
+            &(object_pose * Pt3::from(section.com)),
+            &contact,
+            flat,
+            self.torsion[g.id as usize],
+        )
     }
 
     /// The IK solution at `tcp` nearest `from`, if no joint changes more than `bound`.
@@ -233,7 +284,8 @@ pub fn build(
         bases.truncate(1);
     }
     let (points, poses) = object_poses(cell, object, &placements, &bases, s);
-    let world = World::new(cell, robot, collision, &db.object, &db.grasps, s.home)?;
+    let mut world = World::new(cell, robot, collision, &db.object, &db.grasps, s.home)?;
+    world.mechanics = mechanics;
 
     // Nodes, one pose per task.
     let per_pose: Vec<Vec<(u32, Joints)>> = poses
@@ -263,6 +315,18 @@ pub fn build(
         }
     }
     pose_offsets.push(nodes.len() as u32);
+    // Which held nodes a firm grip can slide from and to (the mechanics with the
+    // safety factor, drag in its worst direction).
+    let slides: Vec<bool> = nodes
+        .par_iter()
+        .map(|node| match node {
+            Node::Held { pose, grasp, .. } => {
+                let p = &poses[*pose as usize];
+                world.slide_mechanics(&p.iso(), &db.grasps[*grasp as usize], p.is_flat()).is_ok()
+            }
+            _ => false,
+        })
+        .collect();
     // Which held nodes on flat poses the hand can back out of (release / regrasp).
     let backs_out: Vec<bool> = nodes
         .par_iter()
@@ -286,14 +350,7 @@ pub fn build(
     let holds: Vec<bool> = db
         .grasps
         .iter()
-        .map(|g| {
-            let c = g.grasp_point();
-            // At any orientation: the whole lever, not just today's horizontal part.
-            let lever = (com - c).norm();
-            mechanics.within_payload()
-                && mechanics.weight() * lever * s.mechanics.hold_safety <= mechanics.firm.torsional_capacity()
-                && mechanics.weight() * s.mechanics.hold_safety <= mechanics.firm.tangential_capacity()
-        })
+        .map(|g| mechanics.holds_lifted_anywhere(&com, &g.grasp_point(), world.torsion[g.id as usize]).is_ok())
         .collect();
     let mut lifted = HashMap::new();
     for (g, h) in holds.iter().enumerate() {
@@ -387,9 +444,10 @@ pub fn build(
                     // Connecting poses: a bouquet's flat member and the grid poses of
                     // its placement are one family, joined by slides.
                     neighbours.extend(bridges.get(&pose).into_iter().flatten().copied());
+                    let slides_here = slides[n];
                     for q in neighbours {
                         for to in index.get(&(q, grasp)).cloned().into_iter().flatten() {
-                            if !midway(to, None) {
+                            if !slides_here || !slides[to as usize] || !midway(to, None) {
                                 continue;
                             }
                             let d = (p.iso().translation.vector - poses[q as usize].iso().translation.vector)
@@ -414,7 +472,7 @@ pub fn build(
                                 continue;
                             };
                             for to in index.get(&(q, grasp)).cloned().into_iter().flatten() {
-                                if midway(to, None) {
+                                if slides_here && slides[to as usize] && midway(to, None) {
                                     out.push(Edge { to, cost: c.pivot as f32, primitive: Primitive::Slide });
                                 }
                             }
@@ -433,7 +491,8 @@ pub fn build(
                                 let Some(&g2) = family_members.get(&(g.family, r)) else { continue };
                                 let Some(targets) = index.get(&(q, g2)).cloned() else { continue };
                                 let gb = &db.grasps[g2 as usize];
-                                if !droop_valid(p, &poses[q as usize], g, gb, &com, &mechanics) {
+                                let gamma = world.torsion[grasp as usize];
+                                if !droop_valid((p, &poses[q as usize]), (g, gb), &com, &mechanics, gamma) {
                                     continue;
                                 }
                                 for to in targets {
@@ -531,15 +590,21 @@ pub fn graph_digest(
 
 /// The droop from bouquet pose `a` (grasp `ga`) to `b` (grasp `gb`): the TCP keeps
 /// its world orientation, the jaw axis is level, and the mechanics allow the
-/// in-hand rotation at every intermediate angle.
-pub fn droop_valid(a: &ObjectPose, b: &ObjectPose, ga: &Grasp, gb: &Grasp, com: &Pt3, m: &Mechanics) -> bool {
+/// in-hand rotation at every intermediate angle at some soft force
+/// ([`Mechanics::droop_force`]).
+pub fn droop_valid(
+    (a, b): (&ObjectPose, &ObjectPose),
+    (ga, gb): (&Grasp, &Grasp),
+    com: &Pt3,
+    m: &Mechanics,
+    gamma: f64,
+) -> bool {
     let (ia, ib) = (a.iso(), b.iso());
     let (ta, tb) = (ia * ga.object_from_tcp(), ib * gb.object_from_tcp());
     if ta.rotation.angle_to(&tb.rotation) > 0.5f64.to_radians() {
         return false;
     }
-    let jaw = ta.rotation * Vec3::y();
-    if !m.jaw_level(&jaw) {
+    if m.jaw_level(&(ta.rotation * Vec3::y())).is_err() {
         return false;
     }
     let contact = Pt3::from(a.contact);
@@ -549,17 +614,16 @@ pub fn droop_valid(a: &ObjectPose, b: &ObjectPose, ga: &Grasp, gb: &Grasp, com: 
     // Signed pitch from a to b about the bouquet axis.
     let lb = ib.rotation * Vec3::x();
     let delta = long.cross(&lb).dot(&axis).atan2(long.dot(&lb));
-    let up = delta > 0.0;
     let center = ga.grasp_point();
-    (0..=6).all(|k| {
-        let t = delta * k as f64 / 6.0;
-        let turn =
-            Iso::from_parts(nalgebra::Translation3::from(contact.coords), Rot::from_axis_angle(&axis, t))
-                * Iso::translation(-contact.x, -contact.y, -contact.z);
-        let pose = turn * ia;
-        let (gp, cp) = (pose * center, pose * com);
-        let horizontal = Vec3::new(gp.x - contact.x, gp.y - contact.y, 0.0);
-        let Some(h) = horizontal.try_normalize(1e-9) else { return false };
-        m.droop_state((gp - contact).dot(&h), gp.z - contact.z, (cp - contact).dot(&h), up).is_some()
-    })
+    let samples: Option<Vec<DroopSample>> = (0..=6)
+        .map(|k| {
+            let t = delta * k as f64 / 6.0;
+            let turn =
+                Iso::from_parts(nalgebra::Translation3::from(contact.coords), Rot::from_axis_angle(&axis, t))
+                    * Iso::translation(-contact.x, -contact.y, -contact.z);
+            let pose = turn * ia;
+            DroopSample::at(&contact, &(pose * center), &(pose * com))
+        })
+        .collect();
+    samples.is_some_and(|samples| m.droop_force(&samples, delta > 0.0, gamma).is_ok())
 }

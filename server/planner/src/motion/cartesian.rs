@@ -1,11 +1,12 @@
 //! Cartesian segments: a TCP path (and the object pose it implies) sampled within
 //! the step limits, IK continuous with the previous step, every point checked.
 
-use super::{Builder, Grip, Motion, SegmentFailure, Waypoint};
-use crate::collision::Held;
+use super::{Builder, Grip, Jaws, Motion, SegmentFailure, Waypoint};
+use crate::collision::{Held, Resting};
 use crate::droop::{DroopPath, pivot_centre, pivot_path};
 use crate::grasp::Grasp;
 use crate::math::Iso;
+use crate::mechanics::DroopSample;
 use crate::robot::Joints;
 
 pub use crate::math::interpolate;
@@ -16,16 +17,16 @@ fn turn(a: &Iso, b: &Iso) -> f64 {
 
 /// Samples `path` (TCP and object pose at `s ∈ [0, 1]`) finely enough for the step
 /// limits, follows it by IK from `q0`, checks every point. `contact`: the object
-/// must stay on the table (within 3 mm).
-#[allow(clippy::too_many_arguments)]
+/// must stay on the table (within 3 mm). With the jaws open the object rests
+/// (an obstacle to the whole hand), else it is held.
 fn follow(
     b: &mut Builder,
     q0: &Joints,
     path: &dyn Fn(f64) -> Result<(Iso, Iso), SegmentFailure>,
-    width: f64,
-    grip: Grip,
+    jaws: Jaws,
     contact: bool,
 ) -> Result<Vec<Waypoint>, SegmentFailure> {
+    let (width, grip) = (jaws.width, jaws.grip);
     let st = b.settings;
     let max_turn = st.max_turn_deg.to_radians();
     let (t0, o0) = path(0.0)?;
@@ -72,16 +73,20 @@ fn follow(
                 return Err(SegmentFailure::JointJump { at, jump });
             }
             let fk = robot.tcp(&best);
-            let held = Held { object: &b.world.object, tcp_from_object: fk.inverse() * object };
+            let c = b.world.collision;
             // The yes/no check counts touching as overlapping; the full check,
             // which measures depth, decides (the object resting on the table
             // touches by design).
-            let report = if b.world.collision.is_free(robot, &best, width, Some(&held), &mut b.scratch) {
-                None
+            let report = if grip == Grip::Open {
+                let resting = Resting { object: &b.world.object, pose: object };
+                (!c.is_free_beside(robot, &best, width, &resting, &mut b.scratch))
+                    .then(|| c.check_beside(robot, &best, width, &resting, &mut b.scratch))
             } else {
-                Some(b.world.collision.check(robot, &best, width, Some(&held), &mut b.scratch))
-                    .filter(|r| !r.is_free())
-            };
+                let held = Held { object: &b.world.object, tcp_from_object: fk.inverse() * object };
+                (!c.is_free(robot, &best, width, Some(&held), &mut b.scratch))
+                    .then(|| c.check(robot, &best, width, Some(&held), &mut b.scratch))
+            }
+            .filter(|r| !r.is_free());
             if let Some(report) = report {
                 let c = &b.world.collision;
                 let what =
@@ -118,6 +123,7 @@ fn follow(
             tcp: robot.tcp(&q),
             width,
             grip,
+            force: jaws.force,
             object,
             motion: Motion::Transit,
             grasp: None,
@@ -128,25 +134,22 @@ fn follow(
 }
 
 /// A straight TCP line from `from` to `to` starting at `q0`; the object moves
-/// rigidly with the TCP if `held`, else stays at `object`.
-#[allow(clippy::too_many_arguments)]
+/// rigidly with the TCP if the jaws hold it, else rests at `object`.
 pub(super) fn straight(
     b: &mut Builder,
     q0: &Joints,
-    from: &Iso,
-    to: &Iso,
+    (from, to): (&Iso, &Iso),
     object: &Iso,
-    width: f64,
-    grip: Grip,
-    held: bool,
+    jaws: Jaws,
 ) -> Result<Vec<Waypoint>, SegmentFailure> {
     let tcp_from_object = from.inverse() * object;
     let (from, to, object) = (*from, *to, *object);
+    let held = jaws.grip != Grip::Open;
     let path = move |s: f64| {
         let tcp = interpolate(&from, &to, s);
         Ok((tcp, if held { tcp * tcp_from_object } else { object }))
     };
-    follow(b, q0, &path, width, grip, false)
+    follow(b, q0, &path, jaws, false)
 }
 
 /// A slide with grasp `g` from object pose `a` to `c`, the object kept on the
@@ -178,7 +181,16 @@ pub(super) fn slide(b: &mut Builder, a: &Iso, c: &Iso, g: &Grasp) -> Result<Vec<
         Ok((o * object_from_tcp, o))
     };
     let q0 = b.last().joints;
-    follow(b, &q0, &path, g.width, Grip::Closed, true)
+    let points = follow(b, &q0, &path, b.firm(g.width), true)?;
+    // The mechanics along the path actually executed: flat slides and tilted ones.
+    let flat = super::rests_stably(b.world, &a);
+    for (k, w) in points.iter().enumerate() {
+        b.world.slide_mechanics(&w.object, g, flat).map_err(|e| SegmentFailure::Mechanics {
+            at: 100.0 * k as f64 / (points.len() - 1).max(1) as f64,
+            why: e,
+        })?;
+    }
+    Ok(points)
 }
 
 /// A droop from `a` (grasp `ga`) to `c` (grasp `gb`, the next in `ga`'s rotation
@@ -210,6 +222,24 @@ pub(super) fn droop(
         }
         v
     };
+    // The mechanics along the path actually executed (the TCP's chord moves the
+    // table contact): the softest force that droops at every sample.
+    let section = b.world.cell.object(&b.world.object.name).expect("the world's object is in its cell");
+    let com = crate::math::Pt3::from(section.com);
+    let drooping: Option<Vec<DroopSample>> = samples
+        .iter()
+        .map(|(_, _, o)| {
+            let contact = b.world.object.geometry.placed(o).lowest_point();
+            DroopSample::at(&contact, &(o * ga.grasp_point()), &(o * com))
+        })
+        .collect();
+    let drooping = drooping.ok_or(SegmentFailure::Inconsistent("the grasp is above the table contact".into()))?;
+    let up = samples.last().expect("sampled").1.translation.z > samples[0].1.translation.z;
+    let force = b
+        .world
+        .mechanics
+        .droop_force(&drooping, up, b.world.torsion[ga.id as usize])
+        .map_err(|why| SegmentFailure::Mechanics { at: 0.0, why })?;
     let lookup = move |s: f64| -> Result<(Iso, Iso), SegmentFailure> {
         // Piecewise interpolation of the finely solved path.
         let x = s * (samples.len() - 1) as f64;
@@ -220,5 +250,6 @@ pub(super) fn droop(
             interpolate(&samples[k].2, &samples[k + 1].2, u),
         ))
     };
-    follow(b, &q0, &lookup, gb.width.max(ga.width), Grip::Soft, true)
+    let jaws = Jaws { width: gb.width.max(ga.width), grip: Grip::Soft, force };
+    follow(b, &q0, &lookup, jaws, true)
 }

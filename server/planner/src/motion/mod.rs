@@ -73,12 +73,30 @@ pub struct Waypoint {
     pub tcp: Iso,
     pub width: f64,
     pub grip: Grip,
+    /// The grip normal force each pad presses with, N (0 when open).
+    pub force: f64,
     /// The object pose the planner predicts here.
     pub object: Iso,
     /// What happens from this point to the next.
     pub motion: Motion,
     /// The grasp holding the object (`None` while it rests released).
     pub grasp: Option<u32>,
+}
+
+/// The jaws' command over a stretch of motion: opening, grip and force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jaws {
+    pub width: f64,
+    pub grip: Grip,
+    /// Newtons per pad (0 when open).
+    pub force: f64,
+}
+
+impl Jaws {
+    /// Open at `width`.
+    pub fn open(width: f64) -> Jaws {
+        Jaws { width, grip: Grip::Open, force: 0.0 }
+    }
 }
 
 /// Step, IK, collision, transit and timing settings.
@@ -95,8 +113,6 @@ pub struct MotionSettings {
     pub approach_distance: f64,
     /// Height of a lifted transfer above the table pose, metres.
     pub lift_height: f64,
-    /// The jaws open this much wider than the grasp to release, metres.
-    pub release_clearance: f64,
     /// Joint acceleration limit, rad/s² (UR3: well inside its 3–5 rad/s² joint
     /// limits of the data sheet's motion envelope).
     pub max_acceleration: Joints,
@@ -120,7 +136,6 @@ impl Default for MotionSettings {
             max_joint_step: 0.3,
             approach_distance: 0.05,
             lift_height: 0.05,
-            release_clearance: 0.02,
             max_acceleration: [2.0; 6],
             velocity_scale: 0.5,
             contact_velocity_scale: 0.1,
@@ -148,6 +163,8 @@ pub enum SegmentFailure {
     NoTransit,
     #[error("the steps' poses do not form this primitive ({0})")]
     Inconsistent(String),
+    #[error("the mechanics refuse it at {at:.0} % of the segment: {why}")]
+    Mechanics { at: f64, why: crate::mechanics::MechanicsFailure },
 }
 
 /// Why a plan's motion failed.
@@ -207,22 +224,34 @@ impl Builder<'_> {
         let times = timing::time_path(&joints, &robot.max_velocity, &self.settings.max_acceleration, scale);
         let t0 = self.last().t;
         let last = self.points.last_mut().expect("started");
-        // The joint frame starts the new motion: its primitive and its grip (soft
-        // from the first frame of a droop).
+        // The joint frame starts the new motion: its primitive, grip and force
+        // (soft from the first frame of a droop).
         last.motion = motion;
         last.grip = path[0].grip;
+        last.force = path[0].force;
         for (w, t) in path.into_iter().zip(times).skip(1) {
             self.points.push(Waypoint { t: t0 + t, motion, grasp: self.holding, ..w });
         }
     }
 
-    /// Opens or closes the jaws to `width` in place.
-    fn jaws(&mut self, motion: Motion, width: f64, grip: Grip, holding: Option<u32>) {
+    /// Opens or closes the jaws to `jaws` in place.
+    fn jaws(&mut self, motion: Motion, jaws: Jaws, holding: Option<u32>) {
         let last = *self.last();
         self.points.last_mut().expect("started").motion = motion;
         self.holding = holding;
         let t = last.t + self.settings.gripper_seconds;
-        self.points.push(Waypoint { t, width, grip, motion, grasp: holding, ..last });
+        let Jaws { width, grip, force } = jaws;
+        self.points.push(Waypoint { t, width, grip, force, motion, grasp: holding, ..last });
+    }
+
+    /// A firm grip at `width`, full force.
+    fn firm(&self, width: f64) -> Jaws {
+        Jaws { width, grip: Grip::Closed, force: self.world.mechanics.firm.force }
+    }
+
+    /// The jaws fully open.
+    fn open(&self) -> Jaws {
+        Jaws::open(self.world.cell.spec.gripper.stroke[1])
     }
 }
 
@@ -264,6 +293,7 @@ pub fn plan_motion(world: &World, plan: &Plan, settings: &MotionSettings) -> Res
             tcp: world.robot.tcp(&home),
             width: open,
             grip: Grip::Open,
+            force: 0.0,
             object: start,
             motion: Motion::Transit,
             grasp: None,
@@ -350,11 +380,16 @@ pub fn plan_motion(world: &World, plan: &Plan, settings: &MotionSettings) -> Res
 }
 
 /// The collision check of configuration `q` with the object resting at `object`
-/// (not held: the jaws at `width`).
+/// (not held): the arm, palm and fingers at jaw `width` all clear of it.
 fn free_with_resting(b: &mut Builder, q: &Joints, object: &Iso, width: f64) -> bool {
-    let tcp = b.world.robot.tcp(q);
-    let held = Held { object: &b.world.object, tcp_from_object: tcp.inverse() * object };
-    b.world.collision.is_free(b.world.robot, q, width, Some(&held), &mut b.scratch)
+    let resting = crate::collision::Resting { object: &b.world.object, pose: *object };
+    b.world.collision.is_free_beside(b.world.robot, q, width, &resting, &mut b.scratch)
+}
+
+/// Whether the fingers open from grasp `g` (or close onto it) clear of the
+/// resting object ([`World::jaws_clear`]).
+fn jaws_clear(b: &mut Builder, q: &Joints, object: &Iso, g: &Grasp) -> bool {
+    b.world.jaws_clear(object, g, q, &mut b.scratch)
 }
 
 /// The IK branches at `tcp`, nearest `from` first, with the graph node's own
@@ -424,29 +459,33 @@ fn take(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(), S
         &from,
         &tcp,
         node,
-        |b, q| free_with_resting(b, q, object, g.width),
-        |b, q| cartesian::straight(b, q, &tcp, &back, object, open, Grip::Open, false),
+        |b, q| jaws_clear(b, q, object, g),
+        |b, q| cartesian::straight(b, q, (&tcp, &back), object, Jaws::open(open)),
         |b, q| free_with_resting(b, q, object, open),
     )?;
-    let dense = transit::densify(b, &path, |_| *object, open, Grip::Open);
+    let dense = transit::densify(b, &path, |_| *object, b.open());
     let scale = b.settings.velocity_scale;
     b.append(Motion::Transit, dense, scale);
     let approach: Vec<Waypoint> = retreat.into_iter().rev().collect();
     b.append(Motion::Approach, approach, scale);
-    b.jaws(Motion::Grasp, g.width, Grip::Closed, Some(g.id));
+    let firm = b.firm(g.width);
+    b.jaws(Motion::Grasp, firm, Some(g.id));
     Ok(())
 }
 
-/// Open to clear the object, depart along the approach axis.
+/// Open fully (the fingers clear of the object at every width on the way),
+/// depart along the approach axis.
 fn release(b: &mut Builder, g: &Grasp) -> Result<(), SegmentFailure> {
-    let stroke = b.world.cell.spec.gripper.stroke;
-    let width = (g.width + b.settings.release_clearance).min(stroke[1]);
-    b.jaws(Motion::Release, width, Grip::Open, None);
+    let at = *b.last();
+    if !jaws_clear(b, &at.joints, &at.object, g) {
+        return Err(SegmentFailure::Collision { at: 0.0, what: "the opening fingers touch the object".into() });
+    }
+    let open = b.open();
+    b.jaws(Motion::Release, open, None);
     let last = *b.last();
     let back = last.tcp * Iso::translation(0.0, 0.0, -b.settings.approach_distance);
     let t = std::time::Instant::now();
-    let path =
-        cartesian::straight(b, &last.joints, &last.tcp, &back, &last.object, width, Grip::Open, false)?;
+    let path = cartesian::straight(b, &last.joints, (&last.tcp, &back), &last.object, open)?;
     b.cartesian_seconds.push(t.elapsed().as_secs_f64());
     let scale = b.settings.velocity_scale;
     b.append(Motion::Depart, path, scale);
@@ -459,16 +498,8 @@ fn transfer(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(
     let up = Iso::translation(0.0, 0.0, b.settings.lift_height);
     let last = *b.last();
     let t = std::time::Instant::now();
-    let lift = cartesian::straight(
-        b,
-        &last.joints,
-        &last.tcp,
-        &(up * last.tcp),
-        &last.object,
-        g.width,
-        Grip::Closed,
-        true,
-    )?;
+    let firm = b.firm(g.width);
+    let lift = cartesian::straight(b, &last.joints, (&last.tcp, &(up * last.tcp)), &last.object, firm)?;
     b.cartesian_seconds.push(t.elapsed().as_secs_f64());
     let from = lift.last().expect("non-empty").joints;
     let tcp_from_object = g.object_from_tcp().inverse();
@@ -484,12 +515,23 @@ fn transfer(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(
         &tcp,
         node,
         held,
-        |b, q| cartesian::straight(b, q, &tcp, &(up * tcp), object, g.width, Grip::Closed, true),
+        |b, q| cartesian::straight(b, q, (&tcp, &(up * tcp)), object, firm),
         held,
     )?;
+    let dense = transit::densify(b, &path, |tcp| tcp * tcp_from_object, firm);
+    // The grip holds the lifted object at every orientation it passes through.
+    let section = b.world.cell.object(&b.world.object.name).expect("the world's object is in its cell");
+    let com = crate::math::Pt3::from(section.com);
+    let n = (lift.len() + dense.len() + lower_rev.len()) as f64;
+    for (k, w) in lift.iter().chain(&dense).chain(&lower_rev).enumerate() {
+        let jaw = w.tcp.rotation * Vec3::y();
+        b.world
+            .mechanics
+            .holds_lifted(&(w.object * com), &(w.object * g.grasp_point()), &jaw, b.world.torsion[g.id as usize])
+            .map_err(|why| SegmentFailure::Mechanics { at: 100.0 * k as f64 / n, why })?;
+    }
     let scale = b.settings.velocity_scale;
     b.append(Motion::Transfer, lift, scale);
-    let dense = transit::densify(b, &path, |tcp| tcp * tcp_from_object, g.width, Grip::Closed);
     b.append(Motion::Transfer, dense, scale);
     b.append(Motion::Transfer, lower_rev.into_iter().rev().collect(), scale);
     Ok(())
@@ -527,7 +569,7 @@ pub fn solve(
 /// Whether the object at `pose` rests on one of its stable placements: the facet
 /// normal of a placement points straight down (within 1°) and the object touches
 /// the table.
-fn rests_stably(world: &World, pose: &Iso) -> bool {
+pub(crate) fn rests_stably(world: &World, pose: &Iso) -> bool {
     let Some(section) = world.cell.object(&world.object.name) else { return false };
     let Ok(placements) = crate::placement::stable_placements(section, &Default::default()) else {
         return false;

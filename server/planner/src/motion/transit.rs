@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{Builder, Grip, Motion, SegmentFailure, Waypoint};
+use super::{Builder, Jaws, Motion, SegmentFailure, Waypoint};
 use crate::math::Iso;
 use crate::robot::Joints;
 
@@ -171,8 +171,7 @@ pub(super) fn densify(
     b: &Builder,
     path: &[Joints],
     object_at: impl Fn(&Iso) -> Iso,
-    width: f64,
-    grip: Grip,
+    jaws: Jaws,
 ) -> Vec<Waypoint> {
     let robot = b.world.robot;
     let st = b.settings;
@@ -183,8 +182,9 @@ pub(super) fn densify(
             t: 0.0,
             joints: q,
             tcp,
-            width,
-            grip,
+            width: jaws.width,
+            grip: jaws.grip,
+            force: jaws.force,
             object: object_at(&tcp),
             motion: Motion::Transit,
             grasp: None,

@@ -7,7 +7,7 @@ use crate::Pose;
 
 /// The protocol version; a request of another version gets
 /// [`PlanError::VersionMismatch`].
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// Which adjustments the planner may use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -21,8 +21,11 @@ pub enum Mode {
 pub struct PlanOptions {
     /// Lifted transfers allowed.
     pub lift: bool,
-    /// Accept the goal turned about the object's long axis (axisymmetric objects).
-    pub goal_up_to_roll: bool,
+    /// Keep the roll of an axisymmetric object (a cylinder with its COM on its
+    /// axis) about its axis as given. By default any roll is accepted, since
+    /// turning such an object about its axis changes nothing physical: the plan's
+    /// poses are then at the roll the server's graph uses.
+    pub strict_roll: bool,
     /// Plan the motion too (else the task level only).
     pub motion: bool,
     /// Re-searches allowed when a motion segment fails.
@@ -33,7 +36,7 @@ pub struct PlanOptions {
 
 impl Default for PlanOptions {
     fn default() -> Self {
-        PlanOptions { lift: true, goal_up_to_roll: false, motion: true, max_researches: 200, pictures: false }
+        PlanOptions { lift: true, strict_roll: false, motion: true, max_researches: 200, pictures: false }
     }
 }
 

@@ -259,11 +259,12 @@ fn searches_return_connected_plans_and_reroute_around_blocked_edges() {
 }
 
 #[test]
-fn roll_symmetry_accepts_the_goal_turned_about_the_stick_axis() {
+fn any_roll_of_the_axisymmetric_stick_is_served() {
     let f = fixture();
     let world =
         World::new(&f.cell, &f.robot, &f.collision, "stick", &f.db.grasps, f.graph.settings.home).unwrap();
-    let step = f.graph.settings.roll_step_deg.to_radians();
+    // One flat placement serves every roll of a cylinder with its COM on the axis.
+    assert_eq!(f.graph.placements.len(), 1);
     // Any tilted graph pose with nodes as the goal, and a flat one as the start.
     let with_nodes = |flat: bool| {
         f.graph
@@ -275,33 +276,23 @@ fn roll_symmetry_accepts_the_goal_turned_about_the_stick_axis() {
             .1
     };
     let (start, goal) = (with_nodes(true).iso(), with_nodes(false).iso());
-    let plan = Query::new(&f.graph, &world, &start, &goal)
-        .with_roll_symmetry(&world, step)
-        .search(Mode::Combined, &HashSet::new())
-        .expect("solvable up to the roll");
-    let end = repose_planner::math::iso_from_wire(&plan.steps.last().unwrap().object);
-    // The end is the goal turned about its own x axis by a whole number of steps.
-    let rel = goal.inverse() * end;
-    assert!(rel.translation.vector.norm() < 1e-9);
-    let (axis, angle) = rel.rotation.axis_angle().map_or((Vec3::x(), 0.0), |(a, t)| (a.into_inner(), t));
-    assert!(angle < 1e-9 || axis.cross(&Vec3::x()).norm() < 1e-9, "turned about {axis:?}");
-    let k = angle / step;
-    assert!((k - k.round()).abs() < 1e-6, "by {:.2} steps", k);
-    // Connected once with the rolls (as a server does), per mode: the same cost
-    // as the query rolled after the fact, searched by plain Dijkstra.
-    for mode in [Mode::DroopOnly, Mode::Combined] {
-        let options = QueryOptions { mode: Some(mode), lift: true, roll_step: Some(step) };
-        let once =
-            Query::with_options(&f.graph, &world, &start, &goal, options).search(mode, &HashSet::new());
-        let after = Query::new(&f.graph, &world, &start, &goal)
-            .with_roll_symmetry(&world, step)
-            .uninformed(&world)
-            .search(mode, &HashSet::new());
-        assert_eq!(once.as_ref().err(), after.as_ref().err(), "{mode:?}");
-        assert!(mode != Mode::Combined || once.is_ok(), "solved above");
-        if let (Ok(a), Ok(b)) = (&once, &after) {
-            assert!((a.cost - b.cost).abs() < 1e-6, "{mode:?}: {} vs {}", a.cost, b.cost);
+    let exact = Query::new(&f.graph, &world, &start, &goal).search(Mode::Combined, &HashSet::new()).unwrap();
+    let roll = |p: &repose_planner::math::Iso, deg: f64| p * repose_planner::math::Iso::rotation(Vec3::x() * deg.to_radians());
+    let stick = repose_planner::ObjectGeometry::from_section(f.cell.object("stick").unwrap()).unwrap();
+    for (rs, rg) in [(17.0, 131.0), (-64.0, 7.5), (180.0, -90.0)] {
+        let (s, g) = (roll(&start, rs), roll(&goal, rg));
+        // The same physical state: same position, axis and lowest point.
+        assert!((stick.geometry.placed(&s).lowest_point().z - stick.geometry.placed(&start).lowest_point().z).abs() < 1e-9);
+        let plan = Query::new(&f.graph, &world, &s, &g).search(Mode::Combined, &HashSet::new()).unwrap();
+        assert!((plan.cost - exact.cost).abs() < 1e-6, "rolled {rs}°/{rg}°: cost {} vs {}", plan.cost, exact.cost);
+        for (step, want) in [(plan.steps.first().unwrap(), s), (plan.steps.last().unwrap(), g)] {
+            let got = repose_planner::math::iso_from_wire(&step.object);
+            assert!((got.translation.vector - want.translation.vector).norm() < 1e-9);
+            assert!((got.rotation * Vec3::x() - want.rotation * Vec3::x()).norm() < 1e-9, "the axis is kept");
         }
+        // Kept strictly, a roll the graph was not built at is not served.
+        let strict = QueryOptions { strict_roll: true, ..Default::default() };
+        assert!(Query::with_options(&f.graph, &world, &s, &g, strict).search(Mode::Combined, &HashSet::new()).is_err());
     }
 }
 

@@ -105,7 +105,7 @@ fn check(name: &str) {
     // Ends at the goal: within 5 mm / 2° (up to the roll where the scenario says so).
     let end = pts.last().unwrap().object;
     assert!((end.translation.vector - goal.translation.vector).norm() < 5e-3, "{name}: ends off the goal");
-    if scenario.goal_up_to_roll {
+    if !scenario.strict_roll && b.cell.object(&scenario.object).unwrap().axisymmetric() {
         assert!(motion_axis_angle(&end, &goal) < max_turn);
     } else {
         assert!(end.rotation.angle_to(&goal.rotation) < max_turn, "{name}: ends turned from the goal");
@@ -117,6 +117,7 @@ fn check(name: &str) {
     check_replay(&std::fs::read_to_string(&path).unwrap(), robot, &b.cell);
     let script = urscript::program(&b.cell, &t, name);
     check_urscript(&script);
+    check_urscript_forces(&script, &t, &b.cell);
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -153,6 +154,9 @@ fn check_replay(text: &str, robot: &repose_planner::RobotModel, cell: &repose_pl
     }
     assert!(v["gripper"]["name"].is_string());
     let max_width = v["gripper"]["max_width"].as_f64().unwrap();
+    let pad: Vec<f64> = v["gripper"]["pad"]["size"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert_eq!(pad, cell.spec.gripper.pad_size.to_vec());
+    let [f_lo, f_hi] = cell.spec.gripper.grip_force;
     let base = pose(&v["robot"]["base"]);
     assert!(v["robot"]["name"].is_string());
     assert_eq!(v["robot"]["joints"].as_array().unwrap().len(), 6);
@@ -167,6 +171,13 @@ fn check_replay(text: &str, robot: &repose_planner::RobotModel, cell: &repose_pl
         assert!(["open", "closed", "soft"].contains(&f["grip"].as_str().unwrap()));
         let w = f["width"].as_f64().unwrap();
         assert!((0.0..=max_width).contains(&w));
+        // The grip force: none when open, within the gripper's range when gripping.
+        let force = f["force"].as_f64().unwrap();
+        match f["grip"].as_str().unwrap() {
+            "open" => assert_eq!(force, 0.0),
+            "closed" => assert_eq!(force, f_hi, "a firm grip at full force"),
+            _ => assert!((f_lo..=f_hi).contains(&force), "soft at {force} N"),
+        }
         let q: Vec<f64> = f["joints"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
         let q: [f64; 6] = q.try_into().unwrap();
         // tcp = robot.base · FK(joints) · flange-to-TCP, with FK from the base frame.
@@ -205,6 +216,41 @@ fn check_urscript(script: &str) {
         assert_eq!(depth, 1, "`{l}` outside the program");
     }
     assert_eq!(depth, 0);
+}
+
+/// The Robotiq URCap applies a force set with `rq_set_force` only with its next
+/// motion command (`rq_close_and_wait`, `rq_move_and_wait_mm`). Replaying the
+/// script with that rule, every `servoj` of the arm runs at the force the
+/// trajectory's frame commands (soft during droops, firm otherwise).
+fn check_urscript_forces(script: &str, t: &Trajectory, cell: &repose_planner::Cell) {
+    let [lo, hi] = cell.spec.gripper.grip_force;
+    let setting = |n: f64| (((n - lo) / (hi - lo)).clamp(0.0, 1.0) * 255.0).round() as i64;
+    let (mut pending, mut effective) = (None::<i64>, None::<i64>);
+    let mut servo = 0;
+    let moves: Vec<&repose_planner::motion::Waypoint> = t
+        .points
+        .windows(2)
+        .filter(|w| (w[1].width - w[0].width).abs() <= 1e-6)
+        .map(|w| &w[0])
+        .collect();
+    let mut soft_moves = 0;
+    for line in script.lines().map(str::trim) {
+        if let Some(v) = line.strip_prefix("rq_set_force(").and_then(|r| r.strip_suffix(')')) {
+            pending = Some(v.parse().unwrap());
+        } else if line.starts_with("rq_close_and_wait") || line.starts_with("rq_move_and_wait_mm") {
+            effective = pending.or(effective);
+        } else if line.starts_with("servoj(") {
+            let from = moves[servo];
+            if from.grip != Grip::Open {
+                assert_eq!(effective, Some(setting(from.force)), "servoj {servo} ({:?}) at the wrong force", from.motion);
+                soft_moves += (from.grip == Grip::Soft) as usize;
+            }
+            servo += 1;
+        }
+    }
+    assert_eq!(servo, moves.len(), "one servoj per arm motion");
+    let droops = t.points.iter().filter(|p| p.motion == Motion::Droop).count();
+    assert!(droops == 0 || soft_moves > 0, "droops run soft");
 }
 
 #[test]

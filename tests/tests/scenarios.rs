@@ -68,7 +68,7 @@ fn solve(name: &str) {
     let end = repose_planner::math::iso_from_wire(&plan.steps.last().unwrap().object);
     assert!((end.translation.vector - goal.translation.vector).norm() < 1e-9);
     let axis = repose_planner::math::Vec3::x();
-    if scenario.goal_up_to_roll {
+    if !scenario.strict_roll && object.axisymmetric() {
         // Rolled about the long axis at most: the axis itself is the goal's.
         assert!((end.rotation * axis - goal.rotation * axis).norm() < 1e-9);
     } else {

@@ -51,6 +51,10 @@ enum Command {
         mode: String,
         #[arg(long)]
         no_lift: bool,
+        /// Keep an axisymmetric object's roll about its axis as given (by default
+        /// any roll is accepted: the same physical state).
+        #[arg(long)]
+        strict_roll: bool,
         /// Task level only (no motion, no files).
         #[arg(long)]
         task_only: bool,
@@ -168,6 +172,7 @@ async fn run(cli: Cli) -> Result<()> {
             goal,
             mode: m,
             no_lift,
+            strict_roll,
             task_only,
             deadline_ms,
             replay,
@@ -180,6 +185,7 @@ async fn run(cli: Cli) -> Result<()> {
                 _ => bail!("give --scenario NAME, or --start and --goal"),
             };
             request.options.lift = !no_lift;
+            request.options.strict_roll = strict_roll;
             request.options.motion = !task_only;
             request.deadline_ms = deadline_ms;
             request.options.pictures = pictures.is_some();

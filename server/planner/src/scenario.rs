@@ -43,10 +43,11 @@ pub struct Scenario {
     /// paper's premise that the arm cannot fully lift the object.
     #[serde(default = "yes")]
     pub lift: bool,
-    /// Accept the goal at any roll about the object's long axis (default no): for
-    /// an axisymmetric object those poses are one physical state.
+    /// Keep the start's and goal's roll about an axisymmetric object's axis as
+    /// given (default no: any roll is the same physical state, see
+    /// [`crate::graph::QueryOptions::strict_roll`]).
     #[serde(default)]
-    pub goal_up_to_roll: bool,
+    pub strict_roll: bool,
     /// The structure the paper reports, which the tests hold the plan to.
     pub expect: Expect,
 }
@@ -164,7 +165,8 @@ impl Scenario {
         let options = crate::graph::QueryOptions {
             mode: None,
             lift: self.lift,
-            roll_step: self.goal_up_to_roll.then(|| graph.settings.roll_step_deg.to_radians()),
+            roll_step: None,
+            strict_roll: self.strict_roll,
         };
         crate::graph::Query::with_options(graph, world, start, goal, options)
     }

@@ -126,10 +126,8 @@ pub fn run(
         let world = World::new(&cell, &robot, &collision, object, &db.grasps, settings.home)?;
         let mut solved: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
         // An axisymmetric object (a cylinder with its COM on the axis) is in the same
-        // state at any roll: report also with goals accepted up to the roll.
-        let symmetric = matches!(section.shape, repose_planner::cell::ShapeSpec::Cylinder { .. })
-            && section.com[1] == 0.0
-            && section.com[2] == 0.0;
+        // state at any roll (the default): report also with the roll kept strictly.
+        let symmetric = section.axisymmetric();
         let mut solved_sym: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
         let mut times = Vec::new();
         let mut connect = Vec::new();
@@ -141,10 +139,7 @@ pub fn run(
             let q0 = Instant::now();
             let query = Query::new(&graph, &world, &t.start, &t.goal);
             connect.push(q0.elapsed().as_secs_f64() * 1e3);
-            let roll = QueryOptions {
-                roll_step: Some(graph.settings.roll_step_deg.to_radians()),
-                ..Default::default()
-            };
+            let roll = QueryOptions { strict_roll: true, ..Default::default() };
             let sym = symmetric.then(|| Query::with_options(&graph, &world, &t.start, &t.goal, roll));
             for (name, mode) in [
                 ("regrasp-only", Mode::RegraspOnly),
@@ -197,7 +192,7 @@ pub fn run(
         );
         if symmetric {
             println!(
-                "| {object}, goal up to its roll | {n} | {} | {} | {} | |",
+                "| {object}, strict roll | {n} | {} | {} | {} | |",
                 cellf_of(&solved_sym, "regrasp-only"),
                 cellf_of(&solved_sym, "droop-only"),
                 cellf_of(&solved_sym, "combined"),
@@ -210,7 +205,7 @@ pub fn run(
                 let options = QueryOptions {
                     mode: None,
                     lift: !find.no_lift,
-                    roll_step: symmetric.then(|| graph.settings.roll_step_deg.to_radians()),
+                    ..Default::default()
                 };
                 let query = Query::with_options(&graph, &world, &t.start, &t.goal, options);
                 let mode = match find.mode.as_str() {

@@ -35,6 +35,10 @@ pub struct PlanArgs {
     /// Forbid lifted transfers (with `--start`/`--goal`).
     #[arg(long)]
     no_lift: bool,
+    /// Keep an axisymmetric object's roll about its axis as given (with
+    /// `--start`/`--goal`; by default any roll is the same state).
+    #[arg(long)]
+    strict_roll: bool,
     /// Write the replay (`repose-replay/1` JSON) here (default: OUT/plans/NAME.replay.json).
     #[arg(long)]
     replay: Option<PathBuf>,
@@ -126,7 +130,7 @@ pub fn run(args: &PlanArgs) -> Result<()> {
             goal: table_pose(goal, true)?,
             obstacles: Vec::new(),
             lift: !args.no_lift,
-            goal_up_to_roll: false,
+            strict_roll: args.strict_roll,
             expect: Expect { droop_runs: 0, releases: 0, slide_first: false, only_combined: false },
         },
         _ => bail!("give --scenario NAME, or --start and --goal"),

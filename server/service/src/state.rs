@@ -272,7 +272,7 @@ fn resolve(cell: &CellState, r: &PlanRequest) -> Result<PlanRequest, PlanError> 
         start: repose_planner::math::iso_to_wire(&start),
         goal: repose_planner::math::iso_to_wire(&goal),
         mode: mode_to(s.mode.into()),
-        options: proto::PlanOptions { lift: s.lift, goal_up_to_roll: s.goal_up_to_roll, ..r.options },
+        options: proto::PlanOptions { lift: s.lift, strict_roll: s.strict_roll, ..r.options },
         ..r.clone()
     })
 }
@@ -346,7 +346,8 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
     let options = repose_planner::graph::QueryOptions {
         mode: Some(mode_of(r.mode)),
         lift: r.options.lift,
-        roll_step: r.options.goal_up_to_roll.then(|| graph.settings.roll_step_deg.to_radians()),
+        roll_step: None,
+        strict_roll: r.options.strict_roll,
     };
     let q = repose_planner::graph::Query::with_options(graph, &world, &start, &goal, options);
     let connect_ms = t.elapsed().as_secs_f64() * 1e3;

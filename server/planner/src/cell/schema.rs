@@ -195,6 +195,14 @@ pub enum ShapeSpec {
     },
 }
 
+impl ObjectSection {
+    /// Whether turning the object about its long axis (local x) changes nothing
+    /// physical: a cylinder whose centre of mass lies on its axis (within 1 µm).
+    pub fn axisymmetric(&self) -> bool {
+        matches!(self.shape, ShapeSpec::Cylinder { .. }) && self.com[1].hypot(self.com[2]) < 1e-6
+    }
+}
+
 fn unit_scale() -> f64 {
     1.0
 }

@@ -280,7 +280,14 @@ pub fn build(
             .count()
     };
     let mut bases: Vec<usize> = (0..placements.len()).filter(|&i| droopers(i) > 0).collect();
-    if matches!(object.shape, crate::cell::ShapeSpec::Cylinder { .. }) {
+    let mut placements = placements;
+    if object.axisymmetric() && !bases.is_empty() {
+        // Every roll of an axisymmetric object is the same state: one placement,
+        // the bouquets' base, serves them all (queries turn their poses to its
+        // roll, `query::canonical_roll`), and its grasps cover every approach.
+        placements = vec![placements[bases[0]].clone()];
+        bases = vec![0];
+    } else if matches!(object.shape, crate::cell::ShapeSpec::Cylinder { .. }) {
         bases.truncate(1);
     }
     let (points, poses) = object_poses(cell, object, &placements, &bases, s);

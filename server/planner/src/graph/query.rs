@@ -233,13 +233,33 @@ pub struct QueryOptions {
     /// state. Opt-in: a plan then ends at one of them, not necessarily at the
     /// goal's frame.
     pub roll_step: Option<f64>,
+    /// Keep the start's and goal's roll about the long axis as given, even for an
+    /// axisymmetric object. By default such an object's start and goal are
+    /// turned about their own axis to the roll the graph was built at
+    /// ([`canonical_roll`]): the same physical state, and any roll is served.
+    pub strict_roll: bool,
 }
 
 impl Default for QueryOptions {
-    /// Every mode, lifts allowed, the goal exactly.
+    /// Every mode, lifts allowed, the goal exactly (up to an axisymmetric
+    /// object's invisible roll).
     fn default() -> Self {
-        QueryOptions { mode: None, lift: true, roll_step: None }
+        QueryOptions { mode: None, lift: true, roll_step: None, strict_roll: false }
     }
+}
+
+/// `pose` turned about its own long axis (local x) to the roll of `reference`,
+/// a pose of the graph's (its flat placement): the roll measured as the turn that
+/// brings local y horizontal with local z upwards, which yaw, position and a
+/// pitch about the horizontal across the axis leave unchanged. For an
+/// axisymmetric object (a cylinder with its COM on the axis) the two are the
+/// same physical state.
+pub fn canonical_roll(reference: &Iso, pose: &Iso) -> Iso {
+    let roll = |r: &crate::math::Rot| {
+        let (y, z) = (r * Vec3::y(), r * Vec3::z());
+        (-y.z).atan2(z.z)
+    };
+    pose * Iso::rotation(Vec3::x() * (roll(&pose.rotation) - roll(&reference.rotation)))
 }
 
 impl<'g> Query<'g> {
@@ -273,7 +293,7 @@ impl<'g> Query<'g> {
             world,
             start,
             goal,
-            QueryOptions { mode: Some(mode), lift, roll_step: None },
+            QueryOptions { mode: Some(mode), lift, ..Default::default() },
         )
     }
 
@@ -287,6 +307,14 @@ impl<'g> Query<'g> {
         goal: &Iso,
         options: QueryOptions,
     ) -> Query<'g> {
+        let symmetric = world.cell.object(&world.object.name).is_some_and(|o| o.axisymmetric());
+        let (start, goal) = match graph.placements.first() {
+            Some(p) if symmetric && !options.strict_roll => {
+                let reference = crate::math::iso_from_wire(&p.pose);
+                (&canonical_roll(&reference, start), &canonical_roll(&reference, goal))
+            }
+            _ => (start, goal),
+        };
         let goals = match options.roll_step {
             Some(step) => {
                 let n = (std::f64::consts::TAU / step).round() as usize;
@@ -364,7 +392,7 @@ impl<'g> Query<'g> {
     /// multiple of `step` (radians), as [`QueryOptions::roll_step`]. Connects the
     /// query again (start grasps that meet only a rolled goal are needed now).
     pub fn with_roll_symmetry(self, world: &World, step: f64) -> Self {
-        let options = QueryOptions { mode: self.mode, lift: self.allow_lift, roll_step: Some(step) };
+        let options = QueryOptions { mode: self.mode, lift: self.allow_lift, roll_step: Some(step), strict_roll: true };
         let q = Self::with_options(self.graph, world, &self.start, &self.goal, options);
         if self.informed { q } else { q.uninformed(world) }
     }

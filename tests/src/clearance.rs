@@ -11,9 +11,7 @@ use repose_planner::math::{Iso, Pt3};
 /// Depth of the object-frame point `p` inside `shape` (negative: outside).
 pub fn depth_inside(shape: &ShapeSpec, p: &Pt3) -> f64 {
     match shape {
-        ShapeSpec::Cylinder { radius, length } => {
-            (radius - p.y.hypot(p.z)).min(length / 2.0 - p.x.abs())
-        }
+        ShapeSpec::Cylinder { radius, length } => (radius - p.y.hypot(p.z)).min(length / 2.0 - p.x.abs()),
         ShapeSpec::Box { size } => (0..3).map(|i| size[i] / 2.0 - p[i].abs()).fold(f64::INFINITY, f64::min),
         ShapeSpec::Sphere { radius } => radius - p.coords.norm(),
         ShapeSpec::Mesh { .. } => panic!("the clearance test knows primitives only"),
@@ -54,7 +52,8 @@ pub fn finger_penetration(cell: &Cell, object: &str, tcp: &Iso, width: f64, obje
         .into_iter()
         .flat_map(|side| {
             // The finger's inner face is at y = ±w/2, its box reaching outward.
-            let centre = Iso::translation(0.0, side * (width / 2.0 + f.thickness / 2.0), (f.z_min + f.z_max) / 2.0);
+            let centre =
+                Iso::translation(0.0, side * (width / 2.0 + f.thickness / 2.0), (f.z_min + f.z_max) / 2.0);
             let frame = to_object * centre;
             samples.iter().map(move |p| depth_inside(shape, &(frame * p))).collect::<Vec<_>>()
         })

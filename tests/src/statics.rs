@@ -37,8 +37,8 @@ impl Figures {
         let s = &cell.spec;
         let [a, b] = s.gripper.pad_size.map(|x| x / 2.0);
         let d = a.hypot(b);
-        let mean_radius =
-            (2.0 * a * b * d + a.powi(3) * ((b + d) / a).ln() + b.powi(3) * ((a + d) / b).ln()) / (6.0 * a * b);
+        let mean_radius = (2.0 * a * b * d + a.powi(3) * ((b + d) / a).ln() + b.powi(3) * ((a + d) / b).ln())
+            / (6.0 * a * b);
         let gamma_max = match o.shape {
             repose_planner::cell::ShapeSpec::Box { .. } => s.gripper.pad_friction * mean_radius,
             _ => s.gripper.pad_torsional_friction,
@@ -99,7 +99,11 @@ impl Figures {
 /// farthest from the grasp point `grasp` (the pivot a droop turns about).
 /// Candidates are the shape's extreme points (a box's corners, a cylinder's end
 /// rims at their lowest), from the cell's numbers.
-pub fn table_contact(shape: &repose_planner::cell::ShapeSpec, pose: &repose_planner::math::Iso, grasp: &Pt3) -> Pt3 {
+pub fn table_contact(
+    shape: &repose_planner::cell::ShapeSpec,
+    pose: &repose_planner::math::Iso,
+    grasp: &Pt3,
+) -> Pt3 {
     use repose_planner::cell::ShapeSpec;
     let candidates: Vec<Pt3> = match shape {
         ShapeSpec::Box { size } => (0..8)

@@ -277,14 +277,25 @@ fn any_roll_of_the_axisymmetric_stick_is_served() {
     };
     let (start, goal) = (with_nodes(true).iso(), with_nodes(false).iso());
     let exact = Query::new(&f.graph, &world, &start, &goal).search(Mode::Combined, &HashSet::new()).unwrap();
-    let roll = |p: &repose_planner::math::Iso, deg: f64| p * repose_planner::math::Iso::rotation(Vec3::x() * deg.to_radians());
+    let roll = |p: &repose_planner::math::Iso, deg: f64| {
+        p * repose_planner::math::Iso::rotation(Vec3::x() * deg.to_radians())
+    };
     let stick = repose_planner::ObjectGeometry::from_section(f.cell.object("stick").unwrap()).unwrap();
     for (rs, rg) in [(17.0, 131.0), (-64.0, 7.5), (180.0, -90.0)] {
         let (s, g) = (roll(&start, rs), roll(&goal, rg));
         // The same physical state: same position, axis and lowest point.
-        assert!((stick.geometry.placed(&s).lowest_point().z - stick.geometry.placed(&start).lowest_point().z).abs() < 1e-9);
+        assert!(
+            (stick.geometry.placed(&s).lowest_point().z - stick.geometry.placed(&start).lowest_point().z)
+                .abs()
+                < 1e-9
+        );
         let plan = Query::new(&f.graph, &world, &s, &g).search(Mode::Combined, &HashSet::new()).unwrap();
-        assert!((plan.cost - exact.cost).abs() < 1e-6, "rolled {rs}°/{rg}°: cost {} vs {}", plan.cost, exact.cost);
+        assert!(
+            (plan.cost - exact.cost).abs() < 1e-6,
+            "rolled {rs}°/{rg}°: cost {} vs {}",
+            plan.cost,
+            exact.cost
+        );
         for (step, want) in [(plan.steps.first().unwrap(), s), (plan.steps.last().unwrap(), g)] {
             let got = repose_planner::math::iso_from_wire(&step.object);
             assert!((got.translation.vector - want.translation.vector).norm() < 1e-9);
@@ -292,7 +303,11 @@ fn any_roll_of_the_axisymmetric_stick_is_served() {
         }
         // Kept strictly, a roll the graph was not built at is not served.
         let strict = QueryOptions { strict_roll: true, ..Default::default() };
-        assert!(Query::with_options(&f.graph, &world, &s, &g, strict).search(Mode::Combined, &HashSet::new()).is_err());
+        assert!(
+            Query::with_options(&f.graph, &world, &s, &g, strict)
+                .search(Mode::Combined, &HashSet::new())
+                .is_err()
+        );
     }
 }
 

@@ -11,7 +11,7 @@ use repose_planner::export::urscript;
 use repose_planner::math::{Iso, Vec3, iso_from_wire};
 use repose_planner::motion::{self, Grip, Motion, MotionSettings, Trajectory};
 use repose_planner::scenario::Scenario;
-use repose_planner::{Held, Scratch};
+use repose_planner::{Held, Resting, Scratch};
 use serde_json::Value;
 
 fn plan(name: &str) -> (Scenario, Trajectory, Iso) {
@@ -28,7 +28,15 @@ fn plan(name: &str) -> (Scenario, Trajectory, Iso) {
 
 fn check(name: &str) {
     let (scenario, t, goal) = plan(name);
-    let b = repose_tests::built(&scenario.object);
+    let roll_free = !scenario.strict_roll
+        && repose_tests::built(&scenario.object).cell.object(&scenario.object).unwrap().axisymmetric();
+    check_plan(name, &scenario.object, &t, &goal, roll_free);
+}
+
+/// Every property of the module documentation on one planned trajectory of
+/// `object` that should end at `goal` (up to the roll about the axis if `roll_free`).
+fn check_plan(name: &str, object: &str, t: &Trajectory, goal: &Iso, roll_free: bool) {
+    let b = repose_tests::built(object);
     let world = b.world();
     let robot = &b.robot;
     let top = b.collision.table_top;
@@ -45,20 +53,33 @@ fn check(name: &str) {
         );
         assert!(fk.rotation.angle_to(&p.tcp.rotation) < 1e-6);
         assert!(robot.limits.contains(&p.joints), "{name}: point {k} out of limits");
-        // Collision-free with the object attached (held) or where it rests.
-        let held = Held { object: &world.object, tcp_from_object: p.tcp.inverse() * p.object };
-        assert!(
-            b.collision.is_free(robot, &p.joints, p.width, Some(&held), &mut scratch),
-            "{name}: point {k} ({:?}) collides",
-            p.motion
-        );
         assert!(p.width >= 0.0 && p.width <= b.cell.spec.gripper.stroke[1] + 1e-12);
-        // The open hand clears the resting object: independent finger boxes
-        // against the exact shape.
         if p.grip == Grip::Open {
-            let depth = repose_tests::clearance::finger_penetration(&b.cell, &scenario.object, &p.tcp, p.width, &p.object);
-            assert!(depth <= 1e-4, "{name}: point {k} ({:?}): an open finger {:.1} mm inside the object", p.motion, 1e3 * depth);
+            // The open hand clears the resting object: independent finger boxes
+            // against the exact shape first, then the whole arm in the model.
+            let depth =
+                repose_tests::clearance::finger_penetration(&b.cell, object, &p.tcp, p.width, &p.object);
+            assert!(
+                depth <= 1e-4,
+                "{name}: point {k} ({:?}): an open finger {:.1} mm inside the object",
+                p.motion,
+                1e3 * depth
+            );
+            let resting = Resting { object: &world.object, pose: p.object };
+            assert!(
+                b.collision.is_free_beside(robot, &p.joints, p.width, &resting, &mut scratch),
+                "{name}: point {k} ({:?}) collides beside the resting object",
+                p.motion
+            );
             open_frames += 1;
+        } else {
+            // Collision-free with the object attached.
+            let held = Held { object: &world.object, tcp_from_object: p.tcp.inverse() * p.object };
+            assert!(
+                b.collision.is_free(robot, &p.joints, p.width, Some(&held), &mut scratch),
+                "{name}: point {k} ({:?}) collides",
+                p.motion
+            );
         }
         if matches!(p.motion, Motion::Slide | Motion::Droop) {
             let low = world.object.geometry.placed(&p.object).lowest_point().z - top;
@@ -105,19 +126,19 @@ fn check(name: &str) {
     // Ends at the goal: within 5 mm / 2° (up to the roll where the scenario says so).
     let end = pts.last().unwrap().object;
     assert!((end.translation.vector - goal.translation.vector).norm() < 5e-3, "{name}: ends off the goal");
-    if !scenario.strict_roll && b.cell.object(&scenario.object).unwrap().axisymmetric() {
-        assert!(motion_axis_angle(&end, &goal) < max_turn);
+    if roll_free {
+        assert!(motion_axis_angle(&end, goal) < max_turn);
     } else {
         assert!(end.rotation.angle_to(&goal.rotation) < max_turn, "{name}: ends turned from the goal");
     }
     // The replay and the URScript.
     let dir = std::env::temp_dir().join(format!("repose-motion-test-{}-{name}", std::process::id()));
     let path = dir.join(format!("{name}.replay.json"));
-    Replay::new(&b.cell, &scenario.object, &t).unwrap().write(&b.cell, &path).unwrap();
+    Replay::new(&b.cell, object, t).unwrap().write(&b.cell, &path).unwrap();
     check_replay(&std::fs::read_to_string(&path).unwrap(), robot, &b.cell);
-    let script = urscript::program(&b.cell, &t, name);
+    let script = urscript::program(&b.cell, t, name);
     check_urscript(&script);
-    check_urscript_forces(&script, &t, &b.cell);
+    check_urscript_forces(&script, t, &b.cell);
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -154,7 +175,8 @@ fn check_replay(text: &str, robot: &repose_planner::RobotModel, cell: &repose_pl
     }
     assert!(v["gripper"]["name"].is_string());
     let max_width = v["gripper"]["max_width"].as_f64().unwrap();
-    let pad: Vec<f64> = v["gripper"]["pad"]["size"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let pad: Vec<f64> =
+        v["gripper"]["pad"]["size"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
     assert_eq!(pad, cell.spec.gripper.pad_size.to_vec());
     let [f_lo, f_hi] = cell.spec.gripper.grip_force;
     let base = pose(&v["robot"]["base"]);
@@ -227,12 +249,8 @@ fn check_urscript_forces(script: &str, t: &Trajectory, cell: &repose_planner::Ce
     let setting = |n: f64| (((n - lo) / (hi - lo)).clamp(0.0, 1.0) * 255.0).round() as i64;
     let (mut pending, mut effective) = (None::<i64>, None::<i64>);
     let mut servo = 0;
-    let moves: Vec<&repose_planner::motion::Waypoint> = t
-        .points
-        .windows(2)
-        .filter(|w| (w[1].width - w[0].width).abs() <= 1e-6)
-        .map(|w| &w[0])
-        .collect();
+    let moves: Vec<&repose_planner::motion::Waypoint> =
+        t.points.windows(2).filter(|w| (w[1].width - w[0].width).abs() <= 1e-6).map(|w| &w[0]).collect();
     let mut soft_moves = 0;
     for line in script.lines().map(str::trim) {
         if let Some(v) = line.strip_prefix("rq_set_force(").and_then(|r| r.strip_suffix(')')) {
@@ -242,7 +260,12 @@ fn check_urscript_forces(script: &str, t: &Trajectory, cell: &repose_planner::Ce
         } else if line.starts_with("servoj(") {
             let from = moves[servo];
             if from.grip != Grip::Open {
-                assert_eq!(effective, Some(setting(from.force)), "servoj {servo} ({:?}) at the wrong force", from.motion);
+                assert_eq!(
+                    effective,
+                    Some(setting(from.force)),
+                    "servoj {servo} ({:?}) at the wrong force",
+                    from.motion
+                );
                 soft_moves += (from.grip == Grip::Soft) as usize;
             }
             servo += 1;
@@ -273,7 +296,47 @@ fn duckboard_slide_droop_motion() {
     check("duckboard-slide-droop");
 }
 
+/// Seeded random tasks between graph poses (a stable start, any goal; the stick
+/// turned to a random roll, which is the same physical state): every plan that
+/// comes back passes every check above, the open hand clear of the object in
+/// every frame among them.
+fn random_tasks(object: &str, seed: u64, tasks: usize) -> usize {
+    use rand::{Rng, SeedableRng};
+    let b = repose_tests::built(object);
+    let world = b.world();
+    let axisymmetric = b.cell.object(object).unwrap().axisymmetric();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let with_nodes: Vec<usize> =
+        (0..b.graph.poses.len()).filter(|&i| b.graph.pose_offsets[i + 1] > b.graph.pose_offsets[i]).collect();
+    let flat: Vec<usize> = with_nodes.iter().copied().filter(|&i| b.graph.poses[i].is_flat()).collect();
+    let mut planned = 0;
+    for k in 0..tasks {
+        let mut start = b.graph.poses[flat[rng.random_range(0..flat.len())]].iso();
+        let mut goal = b.graph.poses[with_nodes[rng.random_range(0..with_nodes.len())]].iso();
+        if axisymmetric {
+            start *= Iso::rotation(Vec3::x() * rng.random_range(-3.1..3.1));
+            goal *= Iso::rotation(Vec3::x() * rng.random_range(-3.1..3.1));
+        }
+        let query = repose_planner::graph::Query::new(&b.graph, &world, &start, &goal);
+        let mode = repose_planner::graph::Mode::Combined;
+        if let Ok((_, t, _)) = motion::solve(&query, &world, mode, &MotionSettings::default(), 30) {
+            check_plan(&format!("{object} task {k}"), object, &t, &goal, axisymmetric);
+            planned += 1;
+        }
+    }
+    planned
+}
+
 #[test]
-fn duckboard_slide_regrasp_droop_motion() {
-    check("duckboard-slide-regrasp-droop");
+fn random_stick_tasks_pass_every_check() {
+    let planned = random_tasks("stick", 3, 8);
+    eprintln!("stick: {planned} of 8 random tasks planned");
+    assert!(planned >= 3, "{planned} of 8 planned");
+}
+
+#[test]
+fn random_duckboard_tasks_pass_every_check() {
+    let planned = random_tasks("duckboard", 5, 8);
+    eprintln!("duck-board: {planned} of 8 random tasks planned");
+    assert!(planned >= 2, "{planned} of 8 planned");
 }

@@ -43,7 +43,8 @@ fn solve(name: &str) {
     for w in plan.steps.windows(2) {
         match w[1].primitive {
             Some(Primitive::Droop) => {
-                let (ga, gb) = (&db.grasps[w[0].grasp.unwrap() as usize], &db.grasps[w[1].grasp.unwrap() as usize]);
+                let (ga, gb) =
+                    (&db.grasps[w[0].grasp.unwrap() as usize], &db.grasps[w[1].grasp.unwrap() as usize]);
                 let (a, b) = (iso_from_wire(&w[0].object), iso_from_wire(&w[1].object));
                 let jaw = (a * ga.object_from_tcp()).rotation * Vec3::y();
                 assert!(((b * gb.object_from_tcp()).rotation * Vec3::y() - jaw).norm() < 1e-2);
@@ -59,7 +60,10 @@ fn solve(name: &str) {
             }
             Some(Primitive::Lift) | Some(Primitive::Place) => {
                 let g = &db.grasps[w[0].grasp.or(w[1].grasp).unwrap() as usize];
-                assert!(fig.holds_lifted(&com, &g.grasp_point()), "{name}: lifted by a grasp that does not hold");
+                assert!(
+                    fig.holds_lifted(&com, &g.grasp_point()),
+                    "{name}: lifted by a grasp that does not hold"
+                );
             }
             _ => {}
         }
@@ -94,11 +98,6 @@ fn stick_slide_regrasp_droop() {
 #[test]
 fn duckboard_slide_droop() {
     solve("duckboard-slide-droop");
-}
-
-#[test]
-fn duckboard_slide_regrasp_droop() {
-    solve("duckboard-slide-regrasp-droop");
 }
 
 #[test]

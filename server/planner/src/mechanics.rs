@@ -195,7 +195,11 @@ impl DroopSample {
     /// the grasp point is straight above the contact (no vertical plane).
     pub fn at(contact: &Pt3, grasp: &Pt3, com: &Pt3) -> Option<DroopSample> {
         let h = Vec3::new(grasp.x - contact.x, grasp.y - contact.y, 0.0).try_normalize(1e-9)?;
-        Some(DroopSample { gx: (grasp - contact).dot(&h), gz: grasp.z - contact.z, xm: (com - contact).dot(&h) })
+        Some(DroopSample {
+            gx: (grasp - contact).dot(&h),
+            gz: grasp.z - contact.z,
+            xm: (com - contact).dot(&h),
+        })
     }
 
     /// Angle of the line contact → grasp above the table, radians.
@@ -214,7 +218,9 @@ pub enum MechanicsFailure {
     WouldNotDroop { theta_deg: f64, load: f64, force: f64, safety: f64 },
     #[error("drooping down jams at {theta_deg:.0}° (limit {limit_deg:.0}°)")]
     Jams { theta_deg: f64, limit_deg: f64 },
-    #[error("the soft grip slips out at {theta_deg:.0}°: {need:.1} N to carry, {capacity:.1} N at {force:.0} N")]
+    #[error(
+        "the soft grip slips out at {theta_deg:.0}°: {need:.1} N to carry, {capacity:.1} N at {force:.0} N"
+    )]
     SlipsOut { theta_deg: f64, need: f64, capacity: f64, force: f64 },
     #[error("the jaw axis is tilted {tilt_deg:.1}° from horizontal (at most {limit_deg:.0}° to droop)")]
     JawTilted { tilt_deg: f64, limit_deg: f64 },
@@ -222,7 +228,9 @@ pub enum MechanicsFailure {
     SlideSlips { utilisation: f64 },
     #[error("the arm would carry {load:.2} kg, beyond its {payload:.2} kg payload")]
     Payload { load: f64, payload: f64 },
-    #[error("the grip cannot hold it lifted: {torque:.2} N·m about the jaws × {safety}, {capacity:.2} N·m capacity")]
+    #[error(
+        "the grip cannot hold it lifted: {torque:.2} N·m about the jaws × {safety}, {capacity:.2} N·m capacity"
+    )]
     WouldNotHold { torque: f64, capacity: f64, safety: f64 },
 }
 
@@ -284,7 +292,13 @@ impl Mechanics {
 
     /// Whether a firm grasp at `grasp` with jaw axis `jaw` holds the object lifted
     /// at this orientation (no drooping, no slipping), with the safety factor.
-    pub fn holds_lifted(&self, com: &Pt3, grasp: &Pt3, jaw: &Vec3, gamma: f64) -> Result<(), MechanicsFailure> {
+    pub fn holds_lifted(
+        &self,
+        com: &Pt3,
+        grasp: &Pt3,
+        jaw: &Vec3,
+        gamma: f64,
+    ) -> Result<(), MechanicsFailure> {
         self.holds_with_torque(gravity_torque(com, grasp, jaw, self.mass).abs(), gamma)
     }
 
@@ -297,11 +311,18 @@ impl Mechanics {
     fn holds_with_torque(&self, torque: f64, gamma: f64) -> Result<(), MechanicsFailure> {
         let firm = self.grip(self.firm.force, gamma);
         if !self.within_payload() {
-            return Err(MechanicsFailure::Payload { load: self.mass + self.gripper_mass, payload: self.payload });
+            return Err(MechanicsFailure::Payload {
+                load: self.mass + self.gripper_mass,
+                payload: self.payload,
+            });
         }
         let s = self.safety;
         if torque * s > firm.torsional_capacity() || self.weight() * s > firm.tangential_capacity() {
-            return Err(MechanicsFailure::WouldNotHold { torque, capacity: firm.torsional_capacity(), safety: s });
+            return Err(MechanicsFailure::WouldNotHold {
+                torque,
+                capacity: firm.torsional_capacity(),
+                safety: s,
+            });
         }
         Ok(())
     }
@@ -383,7 +404,12 @@ impl Mechanics {
 
     /// The softest force in the soft range at which drooping through `samples`
     /// works ([`Mechanics::droop_at`]); else why the softest fails.
-    pub fn droop_force(&self, samples: &[DroopSample], up: bool, gamma: f64) -> Result<f64, MechanicsFailure> {
+    pub fn droop_force(
+        &self,
+        samples: &[DroopSample],
+        up: bool,
+        gamma: f64,
+    ) -> Result<f64, MechanicsFailure> {
         let [lo, hi] = self.soft_range;
         let step = self.settings.force_step.max(1e-3);
         let mut first = None;
@@ -454,7 +480,8 @@ impl Mechanics {
             let phi = k as f64 * std::f64::consts::TAU / 36.0;
             let drag = Vec3::new(phi.cos(), phi.sin(), 0.0) * (self.table_friction * n);
             let force = Vec3::new(0.0, 0.0, n - w) + drag;
-            let moment = (com - grasp).cross(&Vec3::new(0.0, 0.0, -w)) + (c - grasp).cross(&(Vec3::z() * n + drag));
+            let moment =
+                (com - grasp).cross(&Vec3::new(0.0, 0.0, -w)) + (c - grasp).cross(&(Vec3::z() * n + drag));
             let f_t = (force - jaw * force.dot(jaw)).norm();
             let m_n = moment.dot(jaw);
             let m_p = (moment - jaw * m_n).norm();
@@ -559,14 +586,19 @@ mod tests {
         assert!(nominal.is_some(), "droops at the nominal figure");
         assert!(!m.droop_possible(l, 0.328, 0.1, 0.3, 8), "but not with the margin");
         // Grasp at the far end: droops up from 20° to 50° at the softest force.
-        let samples: Vec<_> = (0..=8).map(|k| sample(0.63, 0.328, (20.0 + 30.0 * k as f64 / 8.0f64).to_radians())).collect();
+        let samples: Vec<_> =
+            (0..=8).map(|k| sample(0.63, 0.328, (20.0 + 30.0 * k as f64 / 8.0f64).to_radians())).collect();
         assert_eq!(m.droop_force(&samples, true, gamma), Ok(m.soft_range[0]));
         // ...but stalls before 90°.
         let stall = (0..900)
             .map(|k| k as f64 * 0.1f64.to_radians())
             .find(|&t| m.droop_at(&[sample(0.63, 0.328, t)], true, 20.0, gamma).is_err())
             .unwrap();
-        assert!(stall.to_degrees() > 55.0 && stall.to_degrees() < 89.0, "stalls at {:.1}°", stall.to_degrees());
+        assert!(
+            stall.to_degrees() > 55.0 && stall.to_degrees() < 89.0,
+            "stalls at {:.1}°",
+            stall.to_degrees()
+        );
         // Down jams once tan θ exceeds jam_margin / μ_t.
         let jam = (m.settings.jam_margin / m.table_friction).atan();
         assert!(m.droop_at(&[sample(0.63, 0.328, jam - 0.05)], false, 20.0, gamma).is_ok());
@@ -606,7 +638,8 @@ mod tests {
         // Mean |r| over the rectangle [-a,a]×[-b,b], d its half diagonal.
         let mean_radius = |a: f64, b: f64| {
             let d = a.hypot(b);
-            (2.0 * a * b * d + a.powi(3) * ((b + d) / a).ln() + b.powi(3) * ((a + d) / b).ln()) / (6.0 * a * b)
+            (2.0 * a * b * d + a.powi(3) * ((b + d) / a).ln() + b.powi(3) * ((a + d) / b).ln())
+                / (6.0 * a * b)
         };
         let mean = mean_radius(0.011, 0.01875);
         assert!((mean - 0.011617).abs() < 2e-5, "{mean}");
@@ -628,7 +661,9 @@ mod tests {
         // (The board's y is 0.33 m: the faces at y = ±0.0175 are not its faces;
         // turn the grasp so the jaw is along the board's z, its thickness.)
         let g = Grasp {
-            tcp: crate::math::iso_to_wire(&crate::math::Iso::rotation(Vec3::x() * std::f64::consts::FRAC_PI_2)),
+            tcp: crate::math::iso_to_wire(&crate::math::Iso::rotation(
+                Vec3::x() * std::f64::consts::FRAC_PI_2,
+            )),
             contacts: [[0.0, 0.0, 0.0175], [0.0, 0.0, -0.0175]],
             normals: [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]],
             ..g
@@ -636,12 +671,20 @@ mod tests {
         let gamma = pad_torsion(&cell, board, &g);
         assert!((gamma - 0.9 * mean).abs() < 0.03 * 0.9 * mean, "γ {gamma} vs {}", 0.9 * mean);
         // Half the pad over the board's end: a smaller patch, less torsion.
-        let over = Grasp { tcp: crate::math::iso_to_wire(&(crate::math::Iso::translation(0.375, 0.0, 0.0) * crate::math::iso_from_wire(&g.tcp))), ..g.clone() };
+        let over = Grasp {
+            tcp: crate::math::iso_to_wire(
+                &(crate::math::Iso::translation(0.375, 0.0, 0.0) * crate::math::iso_from_wire(&g.tcp)),
+            ),
+            ..g.clone()
+        };
         let half = pad_torsion(&cell, board, &over);
         let expect = 0.9 * mean_radius(0.0055, 0.01875);
         assert!((half - expect).abs() < 0.03 * expect, "γ {half} vs {expect}");
         // A cylinder: the cell's estimate.
-        assert_eq!(pad_torsion(&cell, cell.object("stick").unwrap(), &g), cell.spec.gripper.pad_torsional_friction);
+        assert_eq!(
+            pad_torsion(&cell, cell.object("stick").unwrap(), &g),
+            cell.spec.gripper.pad_torsional_friction
+        );
     }
 
     #[test]
@@ -661,7 +704,14 @@ mod tests {
         let mut small = m;
         small.payload = 0.5;
         let c = Pt3::new(-0.3, 0.0, 0.0);
-        let tilted = small.slide_check(&Pt3::new(0.3, 0.0, 0.3), &Vec3::y(), &Pt3::new(0.0, 0.0, 0.15), &c, false, gamma);
+        let tilted = small.slide_check(
+            &Pt3::new(0.3, 0.0, 0.3),
+            &Vec3::y(),
+            &Pt3::new(0.0, 0.0, 0.15),
+            &c,
+            false,
+            gamma,
+        );
         assert!(matches!(tilted, Err(MechanicsFailure::Payload { .. })), "{tilted:?}");
     }
 }

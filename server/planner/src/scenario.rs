@@ -101,16 +101,15 @@ pub enum ScenarioError {
 }
 
 /// The built-in scenarios, embedded so a bare name works from any directory: the
-/// paper's four experiments in its order, then extra tasks.
-pub const BUILTIN: [(&str, &str); 5] = [
+/// paper's four experiments in its order. (An extra duck-board task, set 2
+/// task 1's structure on the board, was dropped when the mechanics gained their
+/// margins: its end-held tilted slides need 1.84× the firm grip's capacity with
+/// the safety factor 2, so it was never robustly feasible.)
+pub const BUILTIN: [(&str, &str); 4] = [
     ("stick-one-transition", include_str!("../../../assets/scenarios/stick-one-transition.toml")),
     ("stick-two-transitions", include_str!("../../../assets/scenarios/stick-two-transitions.toml")),
     ("stick-slide-regrasp-droop", include_str!("../../../assets/scenarios/stick-slide-regrasp-droop.toml")),
     ("duckboard-slide-droop", include_str!("../../../assets/scenarios/duckboard-slide-droop.toml")),
-    (
-        "duckboard-slide-regrasp-droop",
-        include_str!("../../../assets/scenarios/duckboard-slide-regrasp-droop.toml"),
-    ),
 ];
 
 /// The directory of the built-in scenarios in the source tree.

@@ -202,11 +202,7 @@ pub fn run(
             // Tasks whose plan in `mode` matches: Droop count, Release count.
             let mut found = 0;
             for t in &list {
-                let options = QueryOptions {
-                    mode: None,
-                    lift: !find.no_lift,
-                    ..Default::default()
-                };
+                let options = QueryOptions { mode: None, lift: !find.no_lift, ..Default::default() };
                 let query = Query::with_options(&graph, &world, &t.start, &t.goal, options);
                 let mode = match find.mode.as_str() {
                     "droop-only" => Mode::DroopOnly,

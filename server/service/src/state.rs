@@ -376,11 +376,8 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
                 Replay::new(&cell.cell, &r.object, tr).map_err(|e| PlanError::Internal(e.to_string()))?;
             let json = serde_json::to_string(&replay).map_err(|e| PlanError::Internal(e.to_string()))?;
             let name = r.scenario.clone().unwrap_or_else(|| "request".into());
-            let script = urscript::program(
-                &cell.cell,
-                tr,
-                &format!("{name}: {} {:?}", r.object, plan.primitives()),
-            );
+            let script =
+                urscript::program(&cell.cell, tr, &format!("{name}: {} {:?}", r.object, plan.primitives()));
             (json, script, tr.points.len() as u32, tr.duration())
         }
         None => (String::new(), String::new(), 0, 0.0),

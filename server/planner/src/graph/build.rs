@@ -357,7 +357,9 @@ pub fn build(
     let holds: Vec<bool> = db
         .grasps
         .iter()
-        .map(|g| mechanics.holds_lifted_anywhere(&com, &g.grasp_point(), world.torsion[g.id as usize]).is_ok())
+        .map(|g| {
+            mechanics.holds_lifted_anywhere(&com, &g.grasp_point(), world.torsion[g.id as usize]).is_ok()
+        })
         .collect();
     let mut lifted = HashMap::new();
     for (g, h) in holds.iter().enumerate() {

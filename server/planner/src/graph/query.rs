@@ -392,7 +392,8 @@ impl<'g> Query<'g> {
     /// multiple of `step` (radians), as [`QueryOptions::roll_step`]. Connects the
     /// query again (start grasps that meet only a rolled goal are needed now).
     pub fn with_roll_symmetry(self, world: &World, step: f64) -> Self {
-        let options = QueryOptions { mode: self.mode, lift: self.allow_lift, roll_step: Some(step), strict_roll: true };
+        let options =
+            QueryOptions { mode: self.mode, lift: self.allow_lift, roll_step: Some(step), strict_roll: true };
         let q = Self::with_options(self.graph, world, &self.start, &self.goal, options);
         if self.informed { q } else { q.uninformed(world) }
     }

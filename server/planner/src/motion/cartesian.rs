@@ -233,7 +233,8 @@ pub(super) fn droop(
             DroopSample::at(&contact, &(o * ga.grasp_point()), &(o * com))
         })
         .collect();
-    let drooping = drooping.ok_or(SegmentFailure::Inconsistent("the grasp is above the table contact".into()))?;
+    let drooping =
+        drooping.ok_or(SegmentFailure::Inconsistent("the grasp is above the table contact".into()))?;
     let up = samples.last().expect("sampled").1.translation.z > samples[0].1.translation.z;
     let force = b
         .world

@@ -478,7 +478,10 @@ fn take(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(), S
 fn release(b: &mut Builder, g: &Grasp) -> Result<(), SegmentFailure> {
     let at = *b.last();
     if !jaws_clear(b, &at.joints, &at.object, g) {
-        return Err(SegmentFailure::Collision { at: 0.0, what: "the opening fingers touch the object".into() });
+        return Err(SegmentFailure::Collision {
+            at: 0.0,
+            what: "the opening fingers touch the object".into(),
+        });
     }
     let open = b.open();
     b.jaws(Motion::Release, open, None);
@@ -527,7 +530,12 @@ fn transfer(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(
         let jaw = w.tcp.rotation * Vec3::y();
         b.world
             .mechanics
-            .holds_lifted(&(w.object * com), &(w.object * g.grasp_point()), &jaw, b.world.torsion[g.id as usize])
+            .holds_lifted(
+                &(w.object * com),
+                &(w.object * g.grasp_point()),
+                &jaw,
+                b.world.torsion[g.id as usize],
+            )
             .map_err(|why| SegmentFailure::Mechanics { at: 100.0 * k as f64 / n, why })?;
     }
     let scale = b.settings.velocity_scale;

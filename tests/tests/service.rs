@@ -171,7 +171,10 @@ fn the_service_over_zenoh() {
                 "scenario file" => matches!(&err, PlanError::InvalidRequest(m) if m.contains("built-in")),
                 "unknown object" => matches!(err, PlanError::UnknownObject(..)),
                 "off the table" => matches!(err, PlanError::StartNotOnTable(_)),
-                _ => matches!(err, PlanError::VersionMismatch { server: 1, request: 0 }),
+                _ => matches!(
+                    err,
+                    PlanError::VersionMismatch { server: repose_proto::PROTOCOL_VERSION, request: 0 }
+                ),
             };
             assert!(ok, "{what}: {err:?}");
             assert!(c.plan(&good).await.is_ok(), "served after {what}");

@@ -96,6 +96,22 @@ impl DroopPath {
     }
 }
 
+/// Where the object at `pose`, one end on the table, touches it: its lowest
+/// point, and where a whole edge or face is lowest, the end of it on the far side
+/// of the object's centre from the grasp point `grasp` (a droop pivots about the
+/// far end).
+pub fn table_contact(object: &ObjectGeometry, pose: &Iso, grasp: &Pt3) -> Pt3 {
+    let placed = object.geometry.placed(pose);
+    let low = placed.lowest_point();
+    let centre = pose.translation.vector;
+    let away = Vec3::new(centre.x - grasp.x, centre.y - grasp.y, 0.0);
+    let Some(away) = away.try_normalize(1e-9) else { return low };
+    // A tilt of a microradian towards the far side breaks the tie, and moves a
+    // unique lowest point by nothing that matters.
+    let far = placed.support(&(-Vec3::z() + away * 1e-6));
+    if far.z - low.z < 1e-5 { far } else { low }
+}
+
 /// The object path of a slide from `a` to `c` that keeps it on the table: moved
 /// and turned about the vertical (`Ok(None)`: plain interpolation), or a pivot,
 /// turned rigidly about a horizontal axis through its table contact (`Ok(Some)`:

@@ -161,12 +161,8 @@ impl Scenario {
         start: &Iso,
         goal: &Iso,
     ) -> crate::graph::Query<'g> {
-        let options = crate::graph::QueryOptions {
-            mode: None,
-            lift: self.lift,
-            roll_step: None,
-            strict_roll: self.strict_roll,
-        };
+        let options =
+            crate::graph::QueryOptions { mode: None, lift: self.lift, strict_roll: self.strict_roll };
         crate::graph::Query::with_options(graph, world, start, goal, options)
     }
 

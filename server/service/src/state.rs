@@ -346,7 +346,6 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
     let options = repose_planner::graph::QueryOptions {
         mode: Some(mode_of(r.mode)),
         lift: r.options.lift,
-        roll_step: None,
         strict_roll: r.options.strict_roll,
     };
     let q = repose_planner::graph::Query::with_options(graph, &world, &start, &goal, options);

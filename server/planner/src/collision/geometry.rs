@@ -198,14 +198,19 @@ fn cylinder_axis_fix() -> Rot {
 impl Placed {
     /// The world point of this geometry lowest along z (support point in −z).
     pub fn lowest_point(&self) -> Pt3 {
+        self.support(&-Vec3::z())
+    }
+
+    /// The world point of this geometry farthest along `dir` (its support point).
+    pub fn support(&self, dir: &Vec3) -> Pt3 {
         match self {
             Placed::Capsule { a, b, radius } => {
-                let p = if a.z <= b.z { a } else { b };
-                Pt3::new(p.x, p.y, p.z - radius)
+                let p = if a.coords.dot(dir) >= b.coords.dot(dir) { a } else { b };
+                p + dir.normalize() * *radius
             }
             Placed::Shape { pose, geometry } => {
-                // Support in −z: express −z in the local frame, pick the extreme point.
-                let d = pose.rotation.inverse() * -Vec3::z();
+                // Express the direction in the local frame, pick the extreme point.
+                let d = pose.rotation.inverse() * dir;
                 let local = match geometry {
                     ShapeRef::Box(h) => Pt3::new(h.x.copysign(d.x), h.y.copysign(d.y), h.z.copysign(d.z)),
                     ShapeRef::Cylinder { radius, half_length } => {

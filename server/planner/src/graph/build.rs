@@ -213,9 +213,10 @@ impl<'a> World<'a> {
     ) -> Result<(), crate::mechanics::MechanicsFailure> {
         let section = self.cell.object(&self.object.name).expect("the world's object is in its cell");
         let jaw = object_pose.rotation * (g.object_from_tcp().rotation * Vec3::y());
-        let contact = self.object.geometry.placed(object_pose).lowest_point();
+        let grasp = object_pose * g.grasp_point();
+        let contact = crate::droop::table_contact(&self.object, object_pose, &grasp);
         self.mechanics.slide_check(
-            &(object_pose * g.grasp_point()),
+            &grasp,
             &jaw,
             &(object_pose * Pt3::from(section.com)),
             &contact,

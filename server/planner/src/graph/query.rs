@@ -112,11 +112,10 @@ fn any_terminal(
 pub struct Query<'g> {
     pub(super) graph: &'g Graph,
     pub(super) start: Iso,
-    goal: Iso,
     pub(super) starts: Vec<Terminal>,
     pub(super) goals: Vec<Terminal>,
     pub(super) near_start: Vec<(u32, f64)>,
-    /// Goal poses accepted: the goal, and with roll symmetry its rolls.
+    /// Goal poses accepted (the goal; the search takes any number of variants).
     pub(super) goal_variants: Vec<Iso>,
     pub(super) near_goal: Vec<Vec<(u32, f64)>>,
     pub(super) goal_stable: bool,
@@ -227,12 +226,6 @@ pub struct QueryOptions {
     pub mode: Option<Mode>,
     /// Lifted transfers allowed (never in droop-only).
     pub lift: bool,
-    /// Accept the goal turned about the object's long axis (local x) by any
-    /// whole multiple of this angle (radians): for an axisymmetric object (a
-    /// cylinder with its COM on the axis) those poses are the same physical
-    /// state. Opt-in: a plan then ends at one of them, not necessarily at the
-    /// goal's frame.
-    pub roll_step: Option<f64>,
     /// Keep the start's and goal's roll about the long axis as given, even for an
     /// axisymmetric object. By default such an object's start and goal are
     /// turned about their own axis to the roll the graph was built at
@@ -244,7 +237,7 @@ impl Default for QueryOptions {
     /// Every mode, lifts allowed, the goal exactly (up to an axisymmetric
     /// object's invisible roll).
     fn default() -> Self {
-        QueryOptions { mode: None, lift: true, roll_step: None, strict_roll: false }
+        QueryOptions { mode: None, lift: true, strict_roll: false }
     }
 }
 
@@ -297,9 +290,7 @@ impl<'g> Query<'g> {
         )
     }
 
-    /// A query connected as `options` say: one connection, goal rolls included
-    /// (cheaper than [`Query::with_roll_symmetry`] after the fact, which connects
-    /// again).
+    /// A query connected as `options` say.
     pub fn with_options(
         graph: &'g Graph,
         world: &World,
@@ -315,13 +306,7 @@ impl<'g> Query<'g> {
             }
             _ => (start, goal),
         };
-        let goals = match options.roll_step {
-            Some(step) => {
-                let n = (std::f64::consts::TAU / step).round() as usize;
-                (0..n).map(|k| goal * Iso::rotation(Vec3::x() * (k as f64 * step))).collect()
-            }
-            None => vec![*goal],
-        };
+        let goals = vec![*goal];
         let lift = options.lift && options.mode != Some(Mode::DroopOnly);
         Self::connect(graph, world, start, goals, lift, options.mode, true)
     }
@@ -375,7 +360,6 @@ impl<'g> Query<'g> {
         Query {
             graph,
             start: *start,
-            goal,
             starts,
             goals: goal_list,
             near_start,
@@ -386,16 +370,6 @@ impl<'g> Query<'g> {
             informed,
             mode,
         }
-    }
-
-    /// Accept the goal turned about the object's long axis (local x) by any whole
-    /// multiple of `step` (radians), as [`QueryOptions::roll_step`]. Connects the
-    /// query again (start grasps that meet only a rolled goal are needed now).
-    pub fn with_roll_symmetry(self, world: &World, step: f64) -> Self {
-        let options =
-            QueryOptions { mode: self.mode, lift: self.allow_lift, roll_step: Some(step), strict_roll: true };
-        let q = Self::with_options(self.graph, world, &self.start, &self.goal, options);
-        if self.informed { q } else { q.uninformed(world) }
     }
 
     /// Forbid lifted transfers: the object stays on the table throughout (the

@@ -142,12 +142,14 @@ pub enum PlanError {
     StartNotOnTable(String),
     #[error("goal pose not on the table: {0}")]
     GoalNotOnTable(String),
-    #[error("no reachable collision-free grasp at the start")]
-    StartUnreachable,
-    #[error("no reachable collision-free grasp at the goal")]
-    GoalUnreachable,
-    #[error("no path from start to goal in mode {0:?}")]
-    NoPath(Mode),
+    #[error("goal pose out of range: {0}")]
+    GoalOutOfRange(String),
+    #[error("no reachable collision-free grasp at the start: {0}")]
+    StartUnreachable(String),
+    #[error("no reachable collision-free grasp at the goal: {0}")]
+    GoalUnreachable(String),
+    #[error("no path from start to goal in mode {0:?}: {1}")]
+    NoPath(Mode, String),
     #[error("no feasible motion: {0}")]
     MotionFailed(String),
     #[error("deadline of {0} ms exceeded")]

@@ -445,5 +445,18 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
         assert_eq!(q.search(mode, &HashSet::new()).err(), Some(SearchError::StartUnreachable));
         let q = Query::for_mode(&f.graph, &world, &start, &far(&goal), mode, false);
         assert_eq!(q.search(mode, &HashSet::new()).err(), Some(SearchError::GoalUnreachable));
+        // The explanation counts the grasps: all of them beyond the arm's reach.
+        let why = q.explain(&world, mode, &SearchError::GoalUnreachable);
+        let n = f.db.grasps.len();
+        assert_eq!(why, format!("goal: 0 of {n} grasps reachable ({n} beyond the arm's reach)"));
     }
+    // A tilted goal in regrasp-only says why it cannot be reached.
+    let tilted = f.graph.poses.iter().find(|p| !p.is_flat()).unwrap().iso();
+    let q = Query::for_mode(&f.graph, &world, &start, &tilted, Mode::RegraspOnly, false);
+    let err = q.search(Mode::RegraspOnly, &HashSet::new()).unwrap_err();
+    let why = q.explain(&world, Mode::RegraspOnly, &err);
+    assert!(
+        why.contains("regrasp-only cannot end tilted") && why.contains("lifted transfers are off"),
+        "{why}"
+    );
 }

@@ -152,6 +152,21 @@ fn the_service_over_zenoh() {
                 );
                 c.plan_raw(repose_proto::codec::encode(&r)).await
             }),
+            ("too steep", {
+                // Propped at 80° on its −x end: beyond the bouquets' 75°.
+                let (a, r, l) = (80f64.to_radians(), 0.016, 0.656);
+                let z = l / 2.0 * a.sin() + r * a.cos();
+                let goal = Pose { p: [0.35, 0.0, z], q: [(a / 2.0).cos(), 0.0, -(a / 2.0).sin(), 0.0] };
+                let r = PlanRequest::new("stick", stick_flat(0.3, 0.0), goal, Mode::Combined);
+                c.plan_raw(repose_proto::codec::encode(&r)).await
+            }),
+            ("out of reach", {
+                // Along y at the table's far edge, 0.95 m from the base.
+                let h = std::f64::consts::FRAC_1_SQRT_2;
+                let far = Pose { p: [0.95, 0.0, 0.016], q: [h, 0.0, 0.0, h] };
+                let r = PlanRequest::new("stick", far, far, Mode::Combined);
+                c.plan_raw(repose_proto::codec::encode(&r)).await
+            }),
             ("old version", {
                 let mut r = good.clone();
                 r.version = 0;
@@ -171,6 +186,10 @@ fn the_service_over_zenoh() {
                 "scenario file" => matches!(&err, PlanError::InvalidRequest(m) if m.contains("built-in")),
                 "unknown object" => matches!(err, PlanError::UnknownObject(..)),
                 "off the table" => matches!(err, PlanError::StartNotOnTable(_)),
+                "too steep" => matches!(&err, PlanError::GoalOutOfRange(m) if m.contains("80°")),
+                "out of reach" => {
+                    matches!(&err, PlanError::StartUnreachable(m) if m.starts_with("start: 0 of") && m.contains("beyond the arm's reach"))
+                }
                 _ => matches!(
                     err,
                     PlanError::VersionMismatch { server: repose_proto::PROTOCOL_VERSION, request: 0 }

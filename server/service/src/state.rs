@@ -342,6 +342,14 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
         return Err(PlanError::GoalNotOnTable(e));
     }
     let graph = &state.graph;
+    // A goal steeper than drooping can take it (the graph's highest bouquet).
+    let pitch = (goal.rotation * repose_planner::math::Vec3::x()).z.abs().asin().to_degrees();
+    if pitch > graph.settings.max_pitch_deg + 0.5 {
+        return Err(PlanError::GoalOutOfRange(format!(
+            "goal pitch {pitch:.0}° beyond the {:.0}° drooping reaches in this cell",
+            graph.settings.max_pitch_deg
+        )));
+    }
     // Connected for the request's mode only: grasps that mode cannot use are not tried.
     let options = repose_planner::graph::QueryOptions {
         mode: Some(mode_of(r.mode)),
@@ -351,10 +359,13 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
     let q = repose_planner::graph::Query::with_options(graph, &world, &start, &goal, options);
     let connect_ms = t.elapsed().as_secs_f64() * 1e3;
     let mode = mode_of(r.mode);
-    let search_error = |e: SearchError| match e {
-        SearchError::StartUnreachable => PlanError::StartUnreachable,
-        SearchError::GoalUnreachable => PlanError::GoalUnreachable,
-        SearchError::NoPath(m) => PlanError::NoPath(mode_to(m)),
+    let search_error = |e: SearchError| {
+        let why = q.explain(&world, mode, &e);
+        match e {
+            SearchError::StartUnreachable => PlanError::StartUnreachable(why),
+            SearchError::GoalUnreachable => PlanError::GoalUnreachable(why),
+            SearchError::NoPath(m) => PlanError::NoPath(mode_to(m), why),
+        }
     };
     let t_search = Instant::now();
     let (plan, trajectory, researches) = if r.options.motion {

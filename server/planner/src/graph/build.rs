@@ -135,6 +135,58 @@ impl<'a> World<'a> {
             .collect()
     }
 
+    /// Why the grasps of the database do or do not hold the object at
+    /// `object_pose`: each grasp counted at the first check it fails, in
+    /// [`World::solve_branches`]'s order. What a failure explanation quotes.
+    pub fn diagnose(&self, object_pose: &Iso) -> String {
+        let mut scratch = Scratch::default();
+        let (mut reach, mut below, mut no_ik, mut collide, mut ok) = (0, 0, 0, 0, 0);
+        let mut example = None;
+        let top = self.collision.table_top;
+        for g in self.grasps {
+            let tcp = object_pose * g.object_from_tcp();
+            if (Pt3::from(tcp.translation.vector) - self.shoulder).norm() > self.reach {
+                reach += 1;
+            } else if self.hand_open.iter().any(|h| h.placed(&tcp).lowest_point().z < top - 1e-3) {
+                below += 1;
+            } else if self.robot.ik_near(&tcp, &self.home).as_slice().is_empty() {
+                no_ik += 1;
+            } else if self.solve_branches(object_pose, g, 1, &mut scratch).is_empty() {
+                collide += 1;
+                if example.is_none() {
+                    let q = self.robot.ik_near(&tcp, &self.home).as_slice()[0];
+                    let held = Held { object: &self.object, tcp_from_object: tcp.inverse() * object_pose };
+                    let report = self.collision.check(self.robot, &q, g.width, Some(&held), &mut scratch);
+                    example = report.overlaps.first().map(|o| {
+                        let name = Some(self.object.name.as_str());
+                        format!(
+                            "{} × {}",
+                            self.collision.part_name(o.a, name),
+                            self.collision.part_name(o.b, name)
+                        )
+                    });
+                }
+            } else {
+                ok += 1;
+            }
+        }
+        let mut parts = Vec::new();
+        for (n, what) in [
+            (reach, "beyond the arm's reach"),
+            (below, "with the hand below the table top"),
+            (no_ik, "without an IK solution within the joint limits"),
+        ] {
+            if n > 0 {
+                parts.push(format!("{n} {what}"));
+            }
+        }
+        if collide > 0 {
+            let e = example.map(|e| format!(", e.g. {e}")).unwrap_or_default();
+            parts.push(format!("{collide} in collision{e}"));
+        }
+        format!("{ok} of {} grasps reachable ({})", self.grasps.len(), parts.join(", "))
+    }
+
     /// Whether the hand at grasp `g` on the object resting at `object_pose` (arm at
     /// `q`) opens fully clear of it ([`World::jaws_clear`]) and backs out
     /// `s.approach_distance` along its approach axis, reachable without a branch

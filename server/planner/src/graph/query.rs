@@ -399,6 +399,47 @@ impl<'g> Query<'g> {
         (grasps(&self.starts), grasps(&self.goals))
     }
 
+    /// Why `error` (from this query's search in `mode`) happened, in words a
+    /// robot programmer can act on: the grasps at an unreachable end counted by
+    /// what rejects them, or for a missing path what each end reaches and what
+    /// the mode cannot do.
+    pub fn explain(&self, world: &World, mode: Mode, error: &SearchError) -> String {
+        let s = &self.graph.settings;
+        let pitch = |pose: &Iso| (pose.rotation * Vec3::x()).z.abs().asin().to_degrees();
+        let goal = &self.goal_variants[0];
+        match error {
+            SearchError::StartUnreachable => format!("start: {}", world.diagnose(&self.start)),
+            SearchError::GoalUnreachable => format!("goal: {}", world.diagnose(goal)),
+            SearchError::NoPath(_) => {
+                let (a, b) = self.terminal_grasps();
+                let mut why = format!(
+                    "{} grasp(s) reach the start and {} the goal, but no chain of {mode:?} edges joins them",
+                    a.len(),
+                    b.len()
+                );
+                if mode == Mode::RegraspOnly && !self.goal_stable {
+                    why += &format!("; regrasp-only cannot end tilted (goal pitch {:.0}°)", pitch(goal));
+                }
+                if mode == Mode::DroopOnly {
+                    why += "; droop-only keeps its first grasp: the start's grasps must droop to the goal";
+                }
+                if !self.allow_lift {
+                    why += "; lifted transfers are off";
+                }
+                if self.near_goal.iter().all(|n| n.is_empty()) {
+                    why += &format!(
+                        "; the goal is within {:.2} m and half a yaw step of no graph pose \
+                         (bouquets every {}° up to {}°)",
+                        1.5 * s.grid_spacing,
+                        s.pitch_step_deg,
+                        s.max_pitch_deg
+                    );
+                }
+                why
+            }
+        }
+    }
+
     /// Searches in `mode`, never using an edge in `blocked` (pairs of
     /// [`super::PlanStep::vertex`] ids: graph nodes, or this query's start and goal states).
     pub fn search(&self, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Result<Plan, SearchError> {

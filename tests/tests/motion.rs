@@ -123,13 +123,15 @@ fn check_plan(name: &str, object: &str, t: &Trajectory, goal: &Iso, roll_free: b
             assert!((a.object.translation.vector - c.object.translation.vector).norm() < 1e-12);
         }
     }
-    // Ends at the goal: within 5 mm / 2° (up to the roll where the scenario says so).
+    // Ends at the goal: within 2 mm / 0.5° (up to the roll where it is invisible).
     let end = pts.last().unwrap().object;
-    assert!((end.translation.vector - goal.translation.vector).norm() < 5e-3, "{name}: ends off the goal");
+    let d = (end.translation.vector - goal.translation.vector).norm();
+    assert!(d < 2e-3, "{name}: ends {:.1} mm off the goal", 1e3 * d);
+    let exact = 0.5f64.to_radians();
     if roll_free {
-        assert!(motion_axis_angle(&end, goal) < max_turn);
+        assert!(motion_axis_angle(&end, goal) < exact);
     } else {
-        assert!(end.rotation.angle_to(&goal.rotation) < max_turn, "{name}: ends turned from the goal");
+        assert!(end.rotation.angle_to(&goal.rotation) < exact, "{name}: ends turned from the goal");
     }
     // The replay and the URScript.
     let dir = std::env::temp_dir().join(format!("repose-motion-test-{}-{name}", std::process::id()));
@@ -310,9 +312,23 @@ fn random_tasks(object: &str, seed: u64, tasks: usize) -> usize {
         (0..b.graph.poses.len()).filter(|&i| b.graph.pose_offsets[i + 1] > b.graph.pose_offsets[i]).collect();
     let flat: Vec<usize> = with_nodes.iter().copied().filter(|&i| b.graph.poses[i].is_flat()).collect();
     let mut planned = 0;
+    let tilted: Vec<usize> = with_nodes.iter().copied().filter(|&i| !b.graph.poses[i].is_flat()).collect();
+    let section = b.cell.object(object).unwrap();
     for k in 0..tasks {
         let mut start = b.graph.poses[flat[rng.random_range(0..flat.len())]].iso();
         let mut goal = b.graph.poses[with_nodes[rng.random_range(0..with_nodes.len())]].iso();
+        if k % 2 == 1 && !tilted.is_empty() {
+            // Off the graph's grid: a continuous pitch, contact and yaw near a
+            // tilted graph pose.
+            let p = &b.graph.poses[tilted[rng.random_range(0..tilted.len())]];
+            let base = &b.graph.placements[b.graph.bouquet_bases[0]];
+            let yaw = p.yaw as f64 * std::f64::consts::TAU / b.graph.settings.yaw_steps as f64;
+            let (x, y) =
+                (p.contact[0] + rng.random_range(-0.04..0.04), p.contact[1] + rng.random_range(-0.04..0.04));
+            let pitch = rng.random_range(15f64..60.0).to_radians();
+            let yaw = yaw + rng.random_range(-10f64..10.0).to_radians();
+            goal = repose_planner::graph::poses::bouquet_pose(&b.cell, section, base, pitch, x, y, yaw).0;
+        }
         if axisymmetric {
             start *= Iso::rotation(Vec3::x() * rng.random_range(-3.1..3.1));
             goal *= Iso::rotation(Vec3::x() * rng.random_range(-3.1..3.1));
@@ -329,9 +345,9 @@ fn random_tasks(object: &str, seed: u64, tasks: usize) -> usize {
 
 #[test]
 fn random_stick_tasks_pass_every_check() {
-    let planned = random_tasks("stick", 3, 8);
-    eprintln!("stick: {planned} of 8 random tasks planned");
-    assert!(planned >= 3, "{planned} of 8 planned");
+    let planned = random_tasks("stick", 3, 10);
+    eprintln!("stick: {planned} of 10 random tasks planned");
+    assert!(planned >= 5, "{planned} of 10 planned");
 }
 
 #[test]

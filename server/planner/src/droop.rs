@@ -112,6 +112,25 @@ pub fn table_contact(object: &ObjectGeometry, pose: &Iso, grasp: &Pt3) -> Pt3 {
     if far.z - low.z < 1e-5 { far } else { low }
 }
 
+/// The pitch of the object's long axis (local x) above the table, radians
+/// (negative: its +x end lower).
+pub fn pitch_of(pose: &Iso) -> f64 {
+    (pose.rotation * Vec3::x()).z.clamp(-1.0, 1.0).asin()
+}
+
+/// `pose` turned about the horizontal line through `contact` across its long
+/// axis, to pitch `to` (a pivot about the table contact). `None` when the axis is
+/// vertical.
+pub fn pitched(pose: &Iso, contact: &Pt3, to: f64) -> Option<Iso> {
+    let u = pose.rotation * Vec3::x();
+    let axis = nalgebra::Unit::try_new(u.cross(&Vec3::z()), 1e-9)?;
+    let turn = Iso::from_parts(
+        nalgebra::Translation3::from(contact.coords),
+        Rot::from_axis_angle(&axis, to - pitch_of(pose)),
+    ) * Iso::translation(-contact.x, -contact.y, -contact.z);
+    Some(turn * pose)
+}
+
 /// The object path of a slide from `a` to `c` that keeps it on the table: moved
 /// and turned about the vertical (`Ok(None)`: plain interpolation), or a pivot,
 /// turned rigidly about a horizontal axis through its table contact (`Ok(Some)`:

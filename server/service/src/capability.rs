@@ -68,7 +68,8 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64, near: Option<f64>)
             let start = placement_pose(cell, &graph.placements[ps], x, y, yaw);
             let (goal, what) = if tilted_goal {
                 let base = base.expect("a tilted goal has a bouquet base");
-                let pitch = rng.random_range(1..=s.pitch_steps().min(4)) as f64 * s.pitch_step_deg;
+                // Any pitch, not the bouquets' grid.
+                let pitch = rng.random_range(15.0..=60.0f64.min(s.max_pitch_deg));
                 (
                     bouquet_pose(cell, object, &graph.placements[base], pitch.to_radians(), gx, gy, gyaw).0,
                     format!("tilted {pitch:.0}° on placement {base}"),
@@ -82,6 +83,12 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64, near: Option<f64>)
                 yaw.to_degrees(),
                 gyaw.to_degrees()
             );
+            // Any roll of an axisymmetric object: the same physical state.
+            let roll = |rng: &mut rand_chacha::ChaCha8Rng| {
+                let r = if object.axisymmetric() { rng.random_range(-3.14..3.14f64) } else { 0.0 };
+                Iso::rotation(repose_planner::math::Vec3::x() * r)
+            };
+            let (start, goal) = (start * roll(&mut rng), goal * roll(&mut rng));
             if valid(&start) && valid(&goal) {
                 out.push(Task { start, goal, tilted_goal, describe });
             }
@@ -125,10 +132,7 @@ pub fn run(
         let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default())?;
         let world = World::new(&cell, &robot, &collision, object, &db.grasps, settings.home)?;
         let mut solved: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
-        // An axisymmetric object (a cylinder with its COM on the axis) is in the same
-        // state at any roll (the default): report also with the roll kept strictly.
-        let symmetric = section.axisymmetric();
-        let mut solved_sym: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
+        let mut solved_grounded: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
         let mut times = Vec::new();
         let mut connect = Vec::new();
         let mut searches = Vec::new();
@@ -139,8 +143,8 @@ pub fn run(
             let q0 = Instant::now();
             let query = Query::new(&graph, &world, &t.start, &t.goal);
             connect.push(q0.elapsed().as_secs_f64() * 1e3);
-            let roll = QueryOptions { strict_roll: true, ..Default::default() };
-            let sym = symmetric.then(|| Query::with_options(&graph, &world, &t.start, &t.goal, roll));
+            // The paper's premise too: the object never lifted.
+            let grounded = Query::new_without_lifts(&graph, &world, &t.start, &t.goal);
             for (name, mode) in [
                 ("regrasp-only", Mode::RegraspOnly),
                 ("droop-only", Mode::DroopOnly),
@@ -155,10 +159,8 @@ pub fn run(
                 if let Err(e) = &r {
                     *failures.entry(format!("{name}: {e}")).or_default() += 1;
                 }
-                if let Some(sym) = &sym {
-                    let ok = sym.search(mode, &HashSet::new()).is_ok();
-                    solved_sym.entry(name).or_default()[t.tilted_goal as usize] += ok as usize;
-                }
+                let ok = grounded.search(mode, &HashSet::new()).is_ok();
+                solved_grounded.entry(name).or_default()[t.tilted_goal as usize] += ok as usize;
                 let e = solved.entry(name).or_default();
                 e[t.tilted_goal as usize] += r.is_ok() as usize;
                 if let Ok(plan) = r
@@ -190,14 +192,12 @@ pub fn run(
             connect[connect.len() / 2],
             searches[searches.len() / 2]
         );
-        if symmetric {
-            println!(
-                "| {object}, strict roll | {n} | {} | {} | {} | |",
-                cellf_of(&solved_sym, "regrasp-only"),
-                cellf_of(&solved_sym, "droop-only"),
-                cellf_of(&solved_sym, "combined"),
-            );
-        }
+        println!(
+            "| {object}, without lifts | {n} | {} | {} | {} | |",
+            cellf_of(&solved_grounded, "regrasp-only"),
+            cellf_of(&solved_grounded, "droop-only"),
+            cellf_of(&solved_grounded, "combined"),
+        );
         if let Some(find) = find {
             // Tasks whose plan in `mode` matches: Droop count, Release count.
             let mut found = 0;

@@ -36,18 +36,36 @@ pub(super) fn slides_to(graph: &Graph, a: &Iso, b: &Iso) -> bool {
         && rel.angle() <= yaw_tol
 }
 
-/// Graph poses a query pose connects to by a slide ([`slides_to`]).
-fn near_poses(graph: &Graph, pose: &Iso) -> Vec<(u32, f64)> {
+/// Graph poses a query pose connects to with the grasp kept: by a slide
+/// ([`slides_to`]), or, for a pose with one end on the table, by a slide at a
+/// graph pose's pitch and a pivot about the query pose's table contact to its own
+/// pitch, at most one bouquet step away ([`pivoted_slides_to`]). So any pitch is
+/// served, not only the bouquets' grid.
+fn near_poses(graph: &Graph, world: &World, pose: &Iso) -> Vec<(u32, f64)> {
     graph
         .poses
         .iter()
         .enumerate()
         .filter_map(|(i, p)| {
             let iso = p.iso();
-            slides_to(graph, pose, &iso)
+            (slides_to(graph, pose, &iso) || pivoted_slides_to(graph, world, pose, &iso))
                 .then(|| (i as u32, (iso.translation.vector - pose.translation.vector).norm()))
         })
         .collect()
+}
+
+/// Whether the object at `a` (one end on the table) reaches the graph pose `b`
+/// by a pivot about its table contact to `b`'s pitch (at most one pitch step)
+/// and a slide ([`slides_to`]): the motion level executes it in that order, or
+/// reversed.
+pub(super) fn pivoted_slides_to(graph: &Graph, world: &World, a: &Iso, b: &Iso) -> bool {
+    let (pa, pb) = (crate::droop::pitch_of(a), crate::droop::pitch_of(b));
+    let step = graph.settings.pitch_step_deg.to_radians();
+    if (pa - pb).abs() < 1e-6 || (pa - pb).abs() > step + 1e-6 || pa.abs() < 1e-6 {
+        return false;
+    }
+    let contact = world.object.geometry.placed(a).lowest_point();
+    crate::droop::pitched(a, &contact, pb).is_some_and(|mid| slides_to(graph, &mid, b))
 }
 
 /// The reachable grasps at `pose`, one terminal per free branch; with
@@ -328,8 +346,8 @@ impl<'g> Query<'g> {
         let goal = goals[0];
         let goal_stable = is_stable_pose(graph, &goal, world.collision.table_top);
         let s = &graph.settings;
-        let near_start = near_poses(graph, start);
-        let near_goal: Vec<Vec<(u32, f64)>> = goals.iter().map(|g| near_poses(graph, g)).collect();
+        let near_start = near_poses(graph, world, start);
+        let near_goal: Vec<Vec<(u32, f64)>> = goals.iter().map(|g| near_poses(graph, world, g)).collect();
         let direct = goals.iter().any(|g| slides_to(graph, start, g));
         let useful = |near: &[(u32, f64)]| useful_grasps(graph, world, near, lift, direct, mode);
         let mut useful_start = useful(&near_start);

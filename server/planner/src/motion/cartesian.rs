@@ -156,6 +156,46 @@ pub(super) fn straight(
 /// table: moved and turned about the vertical, or turned about its table contact
 /// (a pivot across bouquet pitches; [`crate::droop::pivot_centre`]).
 pub(super) fn slide(b: &mut Builder, a: &Iso, c: &Iso, g: &Grasp) -> Result<Vec<Waypoint>, SegmentFailure> {
+    let q0 = b.last().joints;
+    match slide_from(b, &q0, a, c, g) {
+        Err(SegmentFailure::Inconsistent(why)) => {
+            // Between poses of different pitch that are no single turn apart (a
+            // query end off the bouquets' pitch grid): a pivot about the tilted
+            // end's table contact to the other's pitch, and a slide.
+            let mid = split_pivot(b, a, c).ok_or(SegmentFailure::Inconsistent(why))?;
+            let mut points = slide_from(b, &q0, a, &mid, g)?;
+            let q1 = points.last().expect("non-empty").joints;
+            let rest = slide_from(b, &q1, &mid, c, g)?;
+            points.extend(rest.into_iter().skip(1));
+            Ok(points)
+        }
+        other => other,
+    }
+}
+
+/// The pose between `a` and `c` where a slide and a pivot meet: `c` pivoted to
+/// `a`'s pitch about its contact (slide, then pivot), or `a` pivoted to `c`'s
+/// (pivot, then slide), whichever the poses allow.
+fn split_pivot(b: &Builder, a: &Iso, c: &Iso) -> Option<Iso> {
+    use crate::droop::{pitch_of, pitched};
+    let contact = |p: &Iso| b.world.object.geometry.placed(p).lowest_point();
+    let planar = |x: &Iso, y: &Iso| {
+        let rel = y.rotation * x.rotation.inverse();
+        (rel * crate::math::Vec3::z() - crate::math::Vec3::z()).norm() < 1e-6
+    };
+    pitched(c, &contact(c), pitch_of(a))
+        .filter(|m| planar(a, m))
+        .or_else(|| pitched(a, &contact(a), pitch_of(c)).filter(|m| planar(m, c)))
+}
+
+/// A slide from `a` to `c` starting with the arm at `q0` (see [`slide`]).
+fn slide_from(
+    b: &mut Builder,
+    q0: &Joints,
+    a: &Iso,
+    c: &Iso,
+    g: &Grasp,
+) -> Result<Vec<Waypoint>, SegmentFailure> {
     let centre = pivot_centre(a, c, &b.world.object).map_err(SegmentFailure::Inconsistent)?;
     if let Some(pivot) = centre {
         if (pivot.z - b.world.collision.table_top).abs() > 3e-3 {
@@ -180,8 +220,7 @@ pub(super) fn slide(b: &mut Builder, a: &Iso, c: &Iso, g: &Grasp) -> Result<Vec<
         let o = pivot_path(&a, &c, centre, s);
         Ok((o * object_from_tcp, o))
     };
-    let q0 = b.last().joints;
-    let points = follow(b, &q0, &path, b.firm(g.width), true)?;
+    let points = follow(b, q0, &path, b.firm(g.width), true)?;
     // The mechanics along the path actually executed: flat slides and tilted ones.
     let flat = super::rests_stably(b.world, &a);
     for (k, w) in points.iter().enumerate() {

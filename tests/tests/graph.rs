@@ -460,3 +460,51 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
         "{why}"
     );
 }
+
+#[test]
+fn goals_off_the_pitch_grid_are_reached_exactly_and_optimally() {
+    let f = fixture();
+    let world =
+        World::new(&f.cell, &f.robot, &f.collision, "stick", &f.db.grasps, f.graph.settings.home).unwrap();
+    let stick = repose_planner::ObjectGeometry::from_section(f.cell.object("stick").unwrap()).unwrap();
+    let start = f
+        .graph
+        .poses
+        .iter()
+        .enumerate()
+        .find(|(i, p)| p.is_flat() && f.graph.pose_offsets[*i + 1] > f.graph.pose_offsets[*i])
+        .unwrap()
+        .1
+        .iso();
+    let mut solved = 0;
+    for (i, p) in f.graph.poses.iter().enumerate().filter(|(_, p)| !p.is_flat()).step_by(7).take(40) {
+        if f.graph.pose_offsets[i + 1] == f.graph.pose_offsets[i] {
+            continue;
+        }
+        // Pitched 7° more about its own table contact: off the 15° grid.
+        let contact = stick.geometry.placed(&p.iso()).lowest_point();
+        let pitch = repose_planner::droop::pitch_of(&p.iso()) + 7f64.to_radians();
+        let goal = repose_planner::droop::pitched(&p.iso(), &contact, pitch).unwrap();
+        let low = stick.geometry.placed(&goal).lowest_point().z;
+        assert!(low.abs() < 1e-9, "still on the table: {low}");
+        for mode in [Mode::DroopOnly, Mode::Combined] {
+            let informed =
+                Query::for_mode(&f.graph, &world, &start, &goal, mode, false).search(mode, &HashSet::new());
+            let dijkstra = Query::for_mode(&f.graph, &world, &start, &goal, mode, false)
+                .uninformed(&world)
+                .search(mode, &HashSet::new());
+            assert_eq!(informed.as_ref().err(), dijkstra.as_ref().err(), "{mode:?}");
+            if let (Ok(a), Ok(b)) = (&informed, &dijkstra) {
+                assert!((a.cost - b.cost).abs() < 1e-6, "{mode:?}: A* {} vs Dijkstra {}", a.cost, b.cost);
+                let end = repose_planner::math::iso_from_wire(&a.steps.last().unwrap().object);
+                assert!((end.translation.vector - goal.translation.vector).norm() < 1e-9);
+                assert!(
+                    (end.rotation * Vec3::x() - goal.rotation * Vec3::x()).norm() < 1e-9,
+                    "at the goal's pitch"
+                );
+                solved += 1;
+            }
+        }
+    }
+    assert!(solved >= 10, "{solved} off-grid goals solved");
+}

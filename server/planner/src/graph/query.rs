@@ -36,32 +36,41 @@ pub(super) fn slides_to(graph: &Graph, a: &Iso, b: &Iso) -> bool {
         && rel.angle() <= yaw_tol
 }
 
-/// Graph poses a query pose connects to with the grasp kept: by a slide
-/// ([`slides_to`]), or, for a pose with one end on the table, by a slide at a
-/// graph pose's pitch and a pivot about the query pose's table contact to its own
-/// pitch, at most one bouquet step away ([`pivoted_slides_to`]). So any pitch is
-/// served, not only the bouquets' grid.
+/// Graph poses a query pose connects to with the grasp kept, with the cost of
+/// that connection: by a slide ([`slides_to`]), or, for a pose with one end on the
+/// table, by a slide at a graph pose's pitch and a pivot about the query pose's
+/// table contact to its own pitch, at most one bouquet step away
+/// ([`pivoted_slides_to`]; a slide's cost and a pivot's). So any pitch is served,
+/// not only the bouquets' grid.
 fn near_poses(graph: &Graph, world: &World, pose: &Iso) -> Vec<(u32, f64)> {
+    let c = &graph.settings.costs;
     graph
         .poses
         .iter()
         .enumerate()
         .filter_map(|(i, p)| {
             let iso = p.iso();
-            (slides_to(graph, pose, &iso) || pivoted_slides_to(graph, world, pose, &iso))
-                .then(|| (i as u32, (iso.translation.vector - pose.translation.vector).norm()))
+            let slide =
+                c.slide + c.slide_per_metre * (iso.translation.vector - pose.translation.vector).norm();
+            if slides_to(graph, pose, &iso) {
+                Some((i as u32, slide))
+            } else {
+                pivoted_slides_to(graph, world, pose, &iso).then_some((i as u32, slide + c.pivot))
+            }
         })
         .collect()
 }
 
 /// Whether the object at `a` (one end on the table) reaches the graph pose `b`
-/// by a pivot about its table contact to `b`'s pitch (at most one pitch step)
+/// by a pivot about its table contact to `b`'s pitch (less than one pitch step)
 /// and a slide ([`slides_to`]): the motion level executes it in that order, or
 /// reversed.
 pub(super) fn pivoted_slides_to(graph: &Graph, world: &World, a: &Iso, b: &Iso) -> bool {
     let (pa, pb) = (crate::droop::pitch_of(a), crate::droop::pitch_of(b));
     let step = graph.settings.pitch_step_deg.to_radians();
-    if (pa - pb).abs() < 1e-6 || (pa - pb).abs() > step + 1e-6 || pa.abs() < 1e-6 {
+    // Strictly within a step: an end on the pitch grid has graph poses at its own
+    // pitch, and reaches the others by the graph's own droops and pivots.
+    if (pa - pb).abs() < 1e-6 || (pa - pb).abs() > step - 1e-6 || pa.abs() < 1e-6 {
         return false;
     }
     let contact = world.object.geometry.placed(a).lowest_point();
@@ -132,6 +141,7 @@ pub struct Query<'g> {
     pub(super) start: Iso,
     pub(super) starts: Vec<Terminal>,
     pub(super) goals: Vec<Terminal>,
+    /// Graph poses the start connects to, with each connection's cost.
     pub(super) near_start: Vec<(u32, f64)>,
     /// Goal poses accepted (the goal; the search takes any number of variants).
     pub(super) goal_variants: Vec<Iso>,

@@ -215,8 +215,8 @@ pub(super) fn search_query(
         let v = s0 + k as u32;
         virtual_out.entry(source).or_default().push((v, c.regrasp / 2.0, Primitive::Regrasp));
         let out = virtual_out.entry(v).or_default();
-        for (node, d) in grasp_nodes(t, near_start) {
-            out.push((node, slide(d), Primitive::Slide));
+        for (node, cost) in grasp_nodes(t, near_start) {
+            out.push((node, cost, Primitive::Slide));
         }
         if mode != Mode::DroopOnly {
             if let Some(&hub) = lifted_hub.get(&t.grasp)
@@ -242,8 +242,8 @@ pub(super) fn search_query(
     let mut into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
     for (j, t) in goals.iter().enumerate() {
         let v = g0 + j as u32;
-        for (node, d) in grasp_nodes(t, &near_goal[t.variant as usize]) {
-            into_goal.entry(node).or_default().push((v, slide(d), Primitive::Slide));
+        for (node, cost) in grasp_nodes(t, &near_goal[t.variant as usize]) {
+            into_goal.entry(node).or_default().push((v, cost, Primitive::Slide));
         }
         if lift && let Some(&hub) = lifted_hub.get(&t.grasp) {
             into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
@@ -295,17 +295,22 @@ pub(super) fn search_query(
     // below). The goal's pitch is that of the graph poses it slides from; a goal
     // variant with none is reached only by a place or a direct slide: no bound.
     let step = (c.droop.min(c.pivot)) * (1.0 - 1e-6);
-    let pitch_of_near = |near: &[(u32, f64)]| {
-        near.first().map(|&(p, _)| super::index::pitch_of(graph.poses[p as usize].kind) as f64)
+    // An end off the pitch grid joins poses of two neighbouring pitches: all count.
+    let pitches_of_near = |near: &[(u32, f64)]| -> Vec<f64> {
+        near.iter().map(|&(p, _)| super::index::pitch_of(graph.poses[p as usize].kind) as f64).collect()
     };
-    let goal_pitches: Option<Vec<f64>> = near_goal.iter().map(|near| pitch_of_near(near)).collect();
+    let goal_pitches: Option<Vec<f64>> = if near_goal.iter().any(|near| near.is_empty()) {
+        None
+    } else {
+        Some(near_goal.iter().flat_map(|near| pitches_of_near(near)).collect())
+    };
     let goal_pitches = if query.informed { goal_pitches.unwrap_or_default() } else { Vec::new() };
     let pitch_bound =
         |p: f64| goal_pitches.iter().map(|g| step * (p - g).abs()).fold(f64::INFINITY, f64::min);
     let pitch_bound = |p: f64| if goal_pitches.is_empty() { 0.0 } else { pitch_bound(p) };
-    let start_pitch = pitch_of_near(near_start);
-    let start_h =
-        (index.rate * to_goal(&start.translation.vector)).max(start_pitch.map_or(0.0, pitch_bound)).min(cap);
+    let start_pitch = pitches_of_near(near_start).into_iter().map(pitch_bound).fold(f64::INFINITY, f64::min);
+    let start_pitch = if start_pitch.is_finite() { start_pitch } else { 0.0 };
+    let start_h = (index.rate * to_goal(&start.translation.vector)).max(start_pitch).min(cap);
     // A third bound: a node whose grasp class holds no goal grasp must change
     // class (a release and a regrasp) first; a released node must take a grasp.
     let mut goal_classes: Vec<u32> =

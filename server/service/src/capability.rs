@@ -133,6 +133,9 @@ pub fn run(
         let world = World::new(&cell, &robot, &collision, object, &db.grasps, settings.home)?;
         let mut solved: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
         let mut solved_grounded: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
+        // Tasks whose start and goal each have a reachable grasp; of them, solved
+        // in combined mode with and without lifts.
+        let mut in_reach = [0usize; 3];
         let mut times = Vec::new();
         let mut connect = Vec::new();
         let mut searches = Vec::new();
@@ -145,6 +148,9 @@ pub fn run(
             connect.push(q0.elapsed().as_secs_f64() * 1e3);
             // The paper's premise too: the object never lifted.
             let grounded = Query::new_without_lifts(&graph, &world, &t.start, &t.goal);
+            let (a, b) = query.terminal_grasps();
+            let reachable = !a.is_empty() && !b.is_empty();
+            in_reach[0] += reachable as usize;
             for (name, mode) in [
                 ("regrasp-only", Mode::RegraspOnly),
                 ("droop-only", Mode::DroopOnly),
@@ -161,6 +167,10 @@ pub fn run(
                 }
                 let ok = grounded.search(mode, &HashSet::new()).is_ok();
                 solved_grounded.entry(name).or_default()[t.tilted_goal as usize] += ok as usize;
+                if mode == Mode::Combined && reachable {
+                    in_reach[1] += r.is_ok() as usize;
+                    in_reach[2] += ok as usize;
+                }
                 let e = solved.entry(name).or_default();
                 e[t.tilted_goal as usize] += r.is_ok() as usize;
                 if let Ok(plan) = r
@@ -197,6 +207,14 @@ pub fn run(
             cellf_of(&solved_grounded, "regrasp-only"),
             cellf_of(&solved_grounded, "droop-only"),
             cellf_of(&solved_grounded, "combined"),
+        );
+        let pct = |k: usize| 100.0 * k as f64 / in_reach[0].max(1) as f64;
+        eprintln!(
+            "{object}: {} of {n} tasks in reach (a grasp reaches both ends); combined plans {:.0} % of them, \
+             {:.0} % without lifts",
+            in_reach[0],
+            pct(in_reach[1]),
+            pct(in_reach[2])
         );
         if let Some(find) = find {
             // Tasks whose plan in `mode` matches: Droop count, Release count.

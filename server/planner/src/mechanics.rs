@@ -60,7 +60,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cell::{Cell, ObjectSection, ShapeSpec};
 use crate::grasp::Grasp;
-use crate::math::{Pt3, Vec3};
+use crate::math::{Pt3, Rot, Vec3};
 
 /// Standard gravity, m/s².
 pub const G: f64 = 9.81;
@@ -244,8 +244,9 @@ pub struct Mechanics {
     pub table_friction: f64,
     /// Loads × `safety` ≤ capacities.
     pub safety: f64,
-    /// The pad's width (its smaller side), m: the lever of the pads' pressure.
-    pub pad_width: f64,
+    /// The pad's `[width along TCP x, length along TCP z]`, m: the levers of the
+    /// pads' pressure.
+    pub pad_size: [f64; 2],
     /// The firm grip (full force).
     pub firm: Grip,
     /// The soft forces a droop may be commanded at, N.
@@ -263,7 +264,7 @@ impl Mechanics {
             payload: cell.spec.robot.payload,
             table_friction: cell.table_friction(object),
             safety: m.safety,
-            pad_width: g.pad_size[0].min(g.pad_size[1]),
+            pad_size: g.pad_size,
             firm: Grip {
                 force: g.grip_force[1],
                 pad_friction: g.pad_friction,
@@ -443,19 +444,22 @@ impl Mechanics {
         self.droop_force(&samples, theta1 > theta0, self.firm.torsional_friction).is_ok()
     }
 
-    /// Whether the firm grip at `grasp` (jaw axis `jaw`) slides the object with
+    /// Whether the firm grip at `grasp` (TCP orientation `tcp`: jaw axis its y)
+    /// slides the object with
     /// its COM at `com` over the table with the safety factor. `contact`: the
     /// object's lowest point; `flat`: it lies on a face (the table then carries
     /// all of it, the pressure centred under the COM), else it rests on one end.
     pub fn slide_check(
         &self,
         grasp: &Pt3,
-        jaw: &Vec3,
+        tcp: &Rot,
         com: &Pt3,
         contact: &Pt3,
         flat: bool,
         gamma: f64,
     ) -> Result<(), MechanicsFailure> {
+        let (pad_x, jaw, pad_z) = (tcp * Vec3::x(), tcp * Vec3::y(), tcp * Vec3::z());
+        let jaw = &jaw;
         let w = self.weight();
         let (c, n) = if flat {
             (Pt3::new(com.x, com.y, contact.z), w)
@@ -474,7 +478,10 @@ impl Mechanics {
         let s = self.safety;
         let firm = self.grip(self.firm.force, gamma);
         let (f_max, t_max) = (firm.tangential_capacity(), firm.torsional_capacity());
-        let tilt_max = self.firm.force * self.pad_width;
+        // A moment about the pad's x is carried by the pressure shifting along its
+        // length (z), one about its z by shifting across its width (x).
+        let [width, length] = self.pad_size;
+        let (tilt_x, tilt_z) = (self.firm.force * length, self.firm.force * width);
         let mut worst: f64 = 0.0;
         for k in 0..36 {
             let phi = k as f64 * std::f64::consts::TAU / 36.0;
@@ -484,9 +491,9 @@ impl Mechanics {
                 (com - grasp).cross(&Vec3::new(0.0, 0.0, -w)) + (c - grasp).cross(&(Vec3::z() * n + drag));
             let f_t = (force - jaw * force.dot(jaw)).norm();
             let m_n = moment.dot(jaw);
-            let m_p = (moment - jaw * m_n).norm();
             let u = s * (f_t / f_max).hypot(m_n / t_max);
-            worst = worst.max(u).max(s * m_p / tilt_max);
+            let tilt = s * (moment.dot(&pad_x) / tilt_x).hypot(moment.dot(&pad_z) / tilt_z);
+            worst = worst.max(u).max(tilt);
         }
         if worst > 1.0 { Err(MechanicsFailure::SlideSlips { utilisation: worst }) } else { Ok(()) }
     }
@@ -694,24 +701,20 @@ mod tests {
         // Flat stick along x, held from above 0.3 m from the COM, jaw along y:
         // the drag's moment about the vertical (0.33 N·m) is in the pad plane.
         let (g, com, floor) = (Pt3::new(0.3, 0.0, 0.016), Pt3::new(0.0, 0.0, 0.016), Pt3::origin());
-        assert!(m.slide_check(&g, &Vec3::y(), &com, &floor, true, gamma).is_ok());
+        let (jaw_y, jaw_z) =
+            (Rot::identity(), Rot::from_axis_angle(&Vec3::x_axis(), std::f64::consts::FRAC_PI_2));
+        assert!(m.slide_check(&g, &jaw_y, &com, &floor, true, gamma).is_ok());
         // Held from the side (jaw vertical): the same moment is pad torsion,
         // 0.33 N·m × 2 against 1.41 N·m: still holds; with pads a quarter as
         // torsionally stiff it would not.
-        assert!(m.slide_check(&g, &Vec3::z(), &com, &floor, true, gamma).is_ok());
-        assert!(m.slide_check(&g, &Vec3::z(), &com, &floor, true, gamma / 4.0).is_err());
+        assert!(m.slide_check(&g, &jaw_z, &com, &floor, true, gamma).is_ok());
+        assert!(m.slide_check(&g, &jaw_z, &com, &floor, true, gamma / 4.0).is_err());
         // A payload too small for the hand's share.
         let mut small = m;
         small.payload = 0.5;
         let c = Pt3::new(-0.3, 0.0, 0.0);
-        let tilted = small.slide_check(
-            &Pt3::new(0.3, 0.0, 0.3),
-            &Vec3::y(),
-            &Pt3::new(0.0, 0.0, 0.15),
-            &c,
-            false,
-            gamma,
-        );
+        let tilted =
+            small.slide_check(&Pt3::new(0.3, 0.0, 0.3), &jaw_y, &Pt3::new(0.0, 0.0, 0.15), &c, false, gamma);
         assert!(matches!(tilted, Err(MechanicsFailure::Payload { .. })), "{tilted:?}");
     }
 }

@@ -264,12 +264,12 @@ impl<'a> World<'a> {
         flat: bool,
     ) -> Result<(), crate::mechanics::MechanicsFailure> {
         let section = self.cell.object(&self.object.name).expect("the world's object is in its cell");
-        let jaw = object_pose.rotation * (g.object_from_tcp().rotation * Vec3::y());
+        let tcp = object_pose.rotation * g.object_from_tcp().rotation;
         let grasp = object_pose * g.grasp_point();
         let contact = crate::droop::table_contact(&self.object, object_pose, &grasp);
         self.mechanics.slide_check(
             &grasp,
-            &jaw,
+            &tcp,
             &(object_pose * Pt3::from(section.com)),
             &contact,
             flat,

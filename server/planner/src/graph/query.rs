@@ -141,6 +141,10 @@ pub struct Query<'g> {
     pub(super) start: Iso,
     pub(super) starts: Vec<Terminal>,
     pub(super) goals: Vec<Terminal>,
+    /// Whether the start's (goal's) terminals are only a witness that some grasp
+    /// reaches it: none of the grasps that do leads where the other end can be
+    /// reached from.
+    stranded: [bool; 2],
     /// Graph poses the start connects to, with each connection's cost.
     pub(super) near_start: Vec<(u32, f64)>,
     /// Goal poses accepted (the goal; the search takes any number of variants).
@@ -367,8 +371,10 @@ impl<'g> Query<'g> {
             meeting_grasps(graph, filter, &near_start, &near_goal, &mut useful_start, &mut useful_goals);
         }
         let mut starts = terminals(world, s, start, 0, true, &useful_start);
+        let mut stranded = [false; 2];
         if starts.is_empty() {
             starts = any_terminal(world, s, start, 0, true);
+            stranded[0] = !starts.is_empty();
         }
         let mut goal_list: Vec<Terminal> = goals
             .iter()
@@ -384,8 +390,10 @@ impl<'g> Query<'g> {
                     Some(any_terminal(world, s, g, k as u16, goal_stable)).filter(|t| !t.is_empty())
                 })
                 .unwrap_or_default();
+            stranded[1] = !goal_list.is_empty();
         }
         Query {
+            stranded,
             graph,
             start: *start,
             starts,
@@ -440,11 +448,19 @@ impl<'g> Query<'g> {
             SearchError::GoalUnreachable => format!("goal: {}", world.diagnose(goal)),
             SearchError::NoPath(_) => {
                 let (a, b) = self.terminal_grasps();
-                let mut why = format!(
-                    "{} grasp(s) reach the start and {} the goal, but no chain of {mode:?} edges joins them",
-                    a.len(),
-                    b.len()
-                );
+                let mut why = match self.stranded {
+                    [true, _] | [_, true] => format!(
+                        "the {} is reachable, but by no grasp that leads into a part of the graph the {} \
+                         can be reached from in {mode:?}",
+                        if self.stranded[0] { "start" } else { "goal" },
+                        if self.stranded[0] { "goal" } else { "start" },
+                    ),
+                    _ => format!(
+                        "{} grasp(s) reach the start and {} the goal, but no chain of {mode:?} edges joins them",
+                        a.len(),
+                        b.len()
+                    ),
+                };
                 if mode == Mode::RegraspOnly && !self.goal_stable {
                     why += &format!("; regrasp-only cannot end tilted (goal pitch {:.0}°)", pitch(goal));
                 }

@@ -137,10 +137,12 @@ impl<'a> World<'a> {
 
     /// Why the grasps of the database do or do not hold the object at
     /// `object_pose`: each grasp counted at the first check it fails, in
-    /// [`World::solve_branches`]'s order. What a failure explanation quotes.
-    pub fn diagnose(&self, object_pose: &Iso) -> String {
+    /// [`World::solve_branches`]'s order, then (`backing_out`, for the first take
+    /// at a start and the last release at a stable goal) [`World::backs_out`].
+    /// What a failure explanation quotes.
+    pub fn diagnose(&self, object_pose: &Iso, s: &GraphSettings, backing_out: bool) -> String {
         let mut scratch = Scratch::default();
-        let (mut reach, mut below, mut no_ik, mut collide, mut ok) = (0, 0, 0, 0, 0);
+        let (mut reach, mut below, mut no_ik, mut collide, mut stuck, mut ok) = (0, 0, 0, 0, 0, 0);
         let mut example = None;
         let top = self.collision.table_top;
         for g in self.grasps {
@@ -151,23 +153,20 @@ impl<'a> World<'a> {
                 below += 1;
             } else if self.robot.ik_near(&tcp, &self.home).as_slice().is_empty() {
                 no_ik += 1;
-            } else if self.solve_branches(object_pose, g, 1, &mut scratch).is_empty() {
-                collide += 1;
-                if example.is_none() {
-                    let q = self.robot.ik_near(&tcp, &self.home).as_slice()[0];
-                    let held = Held { object: &self.object, tcp_from_object: tcp.inverse() * object_pose };
-                    let report = self.collision.check(self.robot, &q, g.width, Some(&held), &mut scratch);
-                    example = report.overlaps.first().map(|o| {
-                        let name = Some(self.object.name.as_str());
-                        format!(
-                            "{} × {}",
-                            self.collision.part_name(o.a, name),
-                            self.collision.part_name(o.b, name)
-                        )
-                    });
-                }
             } else {
-                ok += 1;
+                let branches = self.solve_branches(object_pose, g, s.max_branches, &mut scratch);
+                if branches.is_empty() {
+                    collide += 1;
+                    if example.is_none() {
+                        example = self.first_overlap(object_pose, g, &mut scratch);
+                    }
+                } else if backing_out
+                    && !branches.iter().any(|q| self.backs_out(object_pose, g, q, s, &mut scratch))
+                {
+                    stuck += 1;
+                } else {
+                    ok += 1;
+                }
             }
         }
         let mut parts = Vec::new();
@@ -184,7 +183,23 @@ impl<'a> World<'a> {
             let e = example.map(|e| format!(", e.g. {e}")).unwrap_or_default();
             parts.push(format!("{collide} in collision{e}"));
         }
+        if stuck > 0 {
+            parts.push(format!("{stuck} the open hand cannot back out of clear of the object"));
+        }
         format!("{ok} of {} grasps reachable ({})", self.grasps.len(), parts.join(", "))
+    }
+
+    /// The first overlap, named, of the arm holding the object at `object_pose`
+    /// by `g` in the IK branch nearest home: an example for [`World::diagnose`].
+    fn first_overlap(&self, object_pose: &Iso, g: &Grasp, scratch: &mut Scratch) -> Option<String> {
+        let tcp = object_pose * g.object_from_tcp();
+        let q = *self.robot.ik_near(&tcp, &self.home).as_slice().first()?;
+        let held = Held { object: &self.object, tcp_from_object: tcp.inverse() * object_pose };
+        let report = self.collision.check(self.robot, &q, g.width, Some(&held), scratch);
+        let name = Some(self.object.name.as_str());
+        report.overlaps.first().map(|o| {
+            format!("{} × {}", self.collision.part_name(o.a, name), self.collision.part_name(o.b, name))
+        })
     }
 
     /// Whether the hand at grasp `g` on the object resting at `object_pose` (arm at

@@ -444,8 +444,8 @@ impl<'g> Query<'g> {
         let pitch = |pose: &Iso| (pose.rotation * Vec3::x()).z.abs().asin().to_degrees();
         let goal = &self.goal_variants[0];
         match error {
-            SearchError::StartUnreachable => format!("start: {}", world.diagnose(&self.start)),
-            SearchError::GoalUnreachable => format!("goal: {}", world.diagnose(goal)),
+            SearchError::StartUnreachable => format!("start: {}", world.diagnose(&self.start, s, true)),
+            SearchError::GoalUnreachable => format!("goal: {}", world.diagnose(goal, s, self.goal_stable)),
             SearchError::NoPath(_) => {
                 let (a, b) = self.terminal_grasps();
                 let mut why = match self.stranded {

@@ -574,6 +574,21 @@ impl CollisionModel {
         report
     }
 
+    /// Whether both fingers at jaw `width`, the TCP at `tcp`, clear the resting
+    /// object: the part of [`CollisionModel::is_free_beside`] that changes with
+    /// the width alone (the arm does not move while the jaws do).
+    pub fn fingers_clear(&self, tcp: &Iso, width: f64, resting: &Resting) -> bool {
+        let object = resting.object.geometry.placed(&resting.pose);
+        let width = width.clamp(self.stroke[0], self.stroke[1]);
+        [1i8, -1].iter().all(|&side| {
+            !overlaps(
+                &finger_geometry(&self.finger, side, width).placed(tcp),
+                &object,
+                self.settings.clearance,
+            )
+        })
+    }
+
     /// Whether `q` is free beside the resting object (see [`CollisionModel::check_beside`]).
     pub fn is_free_beside(
         &self,

@@ -241,10 +241,13 @@ impl<'a> World<'a> {
         let open = self.cell.spec.gripper.stroke[1];
         let near = (g.width + PAD_CLEARANCE).min(open);
         let resting = Resting { object: &self.object, pose: *object_pose };
-        (0..=4).all(|k| {
-            let width = near + (open - near) * k as f64 / 4.0;
-            self.collision.is_free_beside(self.robot, q, width, &resting, scratch)
-        })
+        let tcp = object_pose * g.object_from_tcp();
+        // The whole arm once, fully open; the fingers alone at the other widths.
+        self.collision.is_free_beside(self.robot, q, open, &resting, scratch)
+            && (0..4).all(|k| {
+                let width = near + (open - near) * k as f64 / 4.0;
+                self.collision.fingers_clear(&tcp, width, &resting)
+            })
     }
 
     /// Whether the arm at `qa` (an edge's start) reaches the TCP pose `tcp` midway

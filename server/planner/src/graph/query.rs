@@ -44,6 +44,9 @@ pub(super) fn slides_to(graph: &Graph, a: &Iso, b: &Iso) -> bool {
 /// not only the bouquets' grid.
 fn near_poses(graph: &Graph, world: &World, pose: &Iso) -> Vec<(u32, f64)> {
     let c = &graph.settings.costs;
+    // An end resting flat has no pivot; a tilted one pivots about its lowest point.
+    let contact = (crate::droop::pitch_of(pose).abs() > 1e-6)
+        .then(|| world.object.geometry.placed(pose).lowest_point());
     graph
         .poses
         .iter()
@@ -55,17 +58,18 @@ fn near_poses(graph: &Graph, world: &World, pose: &Iso) -> Vec<(u32, f64)> {
             if slides_to(graph, pose, &iso) {
                 Some((i as u32, slide))
             } else {
-                pivoted_slides_to(graph, world, pose, &iso).then_some((i as u32, slide + c.pivot))
+                let pivots = contact.is_some_and(|c| pivoted_slides_to(graph, pose, &c, &iso));
+                pivots.then_some((i as u32, slide + c.pivot))
             }
         })
         .collect()
 }
 
-/// Whether the object at `a` (one end on the table) reaches the graph pose `b`
-/// by a pivot about its table contact to `b`'s pitch (less than one pitch step)
+/// Whether the object at `a` (one end on the table at `contact`) reaches the
+/// graph pose `b` by a pivot about that contact to `b`'s pitch (less than one pitch step)
 /// and a slide ([`slides_to`]): the motion level executes it in that order, or
 /// reversed.
-pub(super) fn pivoted_slides_to(graph: &Graph, world: &World, a: &Iso, b: &Iso) -> bool {
+pub(super) fn pivoted_slides_to(graph: &Graph, a: &Iso, contact: &crate::math::Pt3, b: &Iso) -> bool {
     let (pa, pb) = (crate::droop::pitch_of(a), crate::droop::pitch_of(b));
     let step = graph.settings.pitch_step_deg.to_radians();
     // Strictly within a step: an end on the pitch grid has graph poses at its own
@@ -73,8 +77,7 @@ pub(super) fn pivoted_slides_to(graph: &Graph, world: &World, a: &Iso, b: &Iso) 
     if (pa - pb).abs() < 1e-6 || (pa - pb).abs() > step - 1e-6 || pa.abs() < 1e-6 {
         return false;
     }
-    let contact = world.object.geometry.placed(a).lowest_point();
-    crate::droop::pitched(a, &contact, pb).is_some_and(|mid| slides_to(graph, &mid, b))
+    crate::droop::pitched(a, contact, pb).is_some_and(|mid| slides_to(graph, &mid, b))
 }
 
 /// The reachable grasps at `pose`, one terminal per free branch; with

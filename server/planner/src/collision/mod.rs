@@ -569,7 +569,15 @@ impl CollisionModel {
         if first_only && !report.is_free() {
             return report;
         }
-        let o = Fixed::new(String::new(), &resting.object.geometry, &resting.pose);
+        // The object's culling sphere and capsule are its own, made once.
+        let (obj, pose) = (resting.object, &resting.pose);
+        let o = Fixed {
+            name: String::new(),
+            placed: obj.geometry.placed(pose),
+            center: pose * obj.sphere_center,
+            radius: obj.sphere_radius,
+            bound: (pose * obj.bound.0, pose * obj.bound.1, obj.bound.2),
+        };
         self.bodies_against(&o, Part::Object, s, first_only, &mut report);
         report
     }

@@ -34,6 +34,7 @@ pub mod index;
 pub mod poses;
 pub mod query;
 pub mod search;
+pub mod world;
 
 use serde::{Deserialize, Serialize};
 

@@ -1,0 +1,286 @@
+//! The world the graph's node and edge checks run in, shared by the build and
+//! by queries: reachability (IK branches, cheap rejections first), the hand's
+//! back-out and jaws clear of a resting object, midway edge checks, the mechanics
+//! of sliding at a pose, and why no grasp reaches a pose.
+
+use super::GraphSettings;
+use super::build::GraphError;
+use crate::cell::Cell;
+use crate::collision::{CollisionModel, Geometry, Held, ObjectGeometry, Resting, Scratch};
+use crate::grasp::Grasp;
+use crate::math::{Iso, Pt3};
+use crate::mechanics::Mechanics;
+use crate::robot::{Joints, RobotModel};
+
+/// How far beyond the contacts the open pads must clear a resting object, metres
+/// (the grasp annotation's own finger clearance).
+pub const PAD_CLEARANCE: f64 = 0.002;
+
+/// Everything node checks need, shared by the build and by queries.
+pub struct World<'a> {
+    pub cell: &'a Cell,
+    pub robot: &'a RobotModel,
+    pub collision: &'a CollisionModel,
+    pub object: ObjectGeometry,
+    pub grasps: &'a [Grasp],
+    /// Hand bodies (TCP frame) at each grasp's width are built on demand; the
+    /// fully open hand is a conservative stand-in for the table pre-check.
+    hand_open: Vec<Geometry>,
+    /// Farthest TCP distance from the shoulder the arm reaches, metres.
+    reach: f64,
+    shoulder: Pt3,
+    pub home: Joints,
+    /// The object's mechanics (default settings; a graph build uses its own).
+    pub mechanics: Mechanics,
+    /// Each grasp's pad torsional friction per newton, m ([`crate::mechanics::pad_torsion`]).
+    pub torsion: Vec<f64>,
+}
+
+impl<'a> World<'a> {
+    pub fn new(
+        cell: &'a Cell,
+        robot: &'a RobotModel,
+        collision: &'a CollisionModel,
+        object: &str,
+        grasps: &'a [Grasp],
+        home: Joints,
+    ) -> Result<World<'a>, GraphError> {
+        let section = cell.object(object).ok_or_else(|| GraphError::UnknownObject(object.to_owned()))?;
+        Ok(Self::with_geometry(cell, robot, collision, ObjectGeometry::from_section(section)?, grasps, home))
+    }
+
+    /// As [`World::new`], with the object's geometry made once beforehand (a
+    /// mesh object's hull is computed from its file: a server keeps it per
+    /// object rather than reading the mesh per query).
+    pub fn with_geometry(
+        cell: &'a Cell,
+        robot: &'a RobotModel,
+        collision: &'a CollisionModel,
+        object: ObjectGeometry,
+        grasps: &'a [Grasp],
+        home: Joints,
+    ) -> World<'a> {
+        let dh = &cell.spec.robot.ur_dh;
+        let tcp = robot.flange_from_tcp.translation.vector.norm();
+        let section = cell.object(&object.name).expect("the object's geometry comes from its cell");
+        World {
+            mechanics: Mechanics::new(cell, section, Default::default()),
+            torsion: grasps.iter().map(|g| crate::mechanics::pad_torsion(cell, section, g)).collect(),
+            cell,
+            robot,
+            collision,
+            object,
+            grasps,
+            hand_open: collision
+                .hand_geometry(robot, cell.spec.gripper.stroke[1])
+                .into_iter()
+                .map(|(_, g)| g)
+                .collect(),
+            reach: (dh.a2.abs() + dh.a3.abs()).hypot(dh.d4 + dh.d6) + dh.d5 + tcp,
+            shoulder: robot.world_from_base * Pt3::new(0.0, 0.0, dh.d1),
+            home,
+        }
+    }
+
+    /// Arm configurations holding the object at `object_pose` by grasp `g`:
+    /// reachable, within limits, collision-free (object–table contact allowed), one
+    /// per IK branch, nearest the home configuration first, at most `limit` (the
+    /// collision checks stop there: nodes and query terminals keep `max_branches`).
+    /// Cheap rejections first.
+    pub fn solve_branches(
+        &self,
+        object_pose: &Iso,
+        g: &Grasp,
+        limit: usize,
+        scratch: &mut Scratch,
+    ) -> Vec<Joints> {
+        let tcp = object_pose * g.object_from_tcp();
+        if (Pt3::from(tcp.translation.vector) - self.shoulder).norm() > self.reach {
+            return Vec::new();
+        }
+        let top = self.collision.table_top;
+        if self.hand_open.iter().any(|h| h.placed(&tcp).lowest_point().z < top - 1e-3) {
+            return Vec::new();
+        }
+        let held = Held { object: &self.object, tcp_from_object: tcp.inverse() * object_pose };
+        let mut sols: Vec<Joints> = self.robot.ik_near(&tcp, &self.home).as_slice().to_vec();
+        sols.sort_by(|a, b| {
+            crate::robot::ur::joint_distance2(a, &self.home)
+                .total_cmp(&crate::robot::ur::joint_distance2(b, &self.home))
+        });
+        sols.into_iter()
+            .filter(|q| self.collision.is_free(self.robot, q, g.width, Some(&held), scratch))
+            .take(limit)
+            .collect()
+    }
+
+    /// Why the grasps of the database do or do not hold the object at
+    /// `object_pose`: each grasp counted at the first check it fails, in
+    /// [`World::solve_branches`]'s order, then (`backing_out`, for the first take
+    /// at a start and the last release at a stable goal) [`World::backs_out`].
+    /// What a failure explanation quotes.
+    pub fn diagnose(&self, object_pose: &Iso, s: &GraphSettings, backing_out: bool) -> String {
+        let mut scratch = Scratch::default();
+        let (mut reach, mut below, mut no_ik, mut collide, mut stuck, mut ok) = (0, 0, 0, 0, 0, 0);
+        let mut example = None;
+        let top = self.collision.table_top;
+        for g in self.grasps {
+            let tcp = object_pose * g.object_from_tcp();
+            if (Pt3::from(tcp.translation.vector) - self.shoulder).norm() > self.reach {
+                reach += 1;
+            } else if self.hand_open.iter().any(|h| h.placed(&tcp).lowest_point().z < top - 1e-3) {
+                below += 1;
+            } else if self.robot.ik_near(&tcp, &self.home).as_slice().is_empty() {
+                no_ik += 1;
+            } else {
+                let branches = self.solve_branches(object_pose, g, s.max_branches, &mut scratch);
+                if branches.is_empty() {
+                    collide += 1;
+                    if example.is_none() {
+                        example = self.first_overlap(object_pose, g, &mut scratch);
+                    }
+                } else if backing_out
+                    && !branches.iter().any(|q| self.backs_out(object_pose, g, q, s, &mut scratch))
+                {
+                    stuck += 1;
+                } else {
+                    ok += 1;
+                }
+            }
+        }
+        let mut parts = Vec::new();
+        for (n, what) in [
+            (reach, "beyond the arm's reach"),
+            (below, "with the hand below the table top"),
+            (no_ik, "without an IK solution within the joint limits"),
+        ] {
+            if n > 0 {
+                parts.push(format!("{n} {what}"));
+            }
+        }
+        if collide > 0 {
+            let e = example.map(|e| format!(", e.g. {e}")).unwrap_or_default();
+            parts.push(format!("{collide} in collision{e}"));
+        }
+        if stuck > 0 {
+            parts.push(format!("{stuck} the open hand cannot back out of clear of the object"));
+        }
+        format!("{ok} of {} grasps reachable ({})", self.grasps.len(), parts.join(", "))
+    }
+
+    /// The first overlap, named, of the arm holding the object at `object_pose`
+    /// by `g` in the IK branch nearest home: an example for [`World::diagnose`].
+    fn first_overlap(&self, object_pose: &Iso, g: &Grasp, scratch: &mut Scratch) -> Option<String> {
+        let tcp = object_pose * g.object_from_tcp();
+        let q = *self.robot.ik_near(&tcp, &self.home).as_slice().first()?;
+        let held = Held { object: &self.object, tcp_from_object: tcp.inverse() * object_pose };
+        let report = self.collision.check(self.robot, &q, g.width, Some(&held), scratch);
+        let name = Some(self.object.name.as_str());
+        report.overlaps.first().map(|o| {
+            format!("{} × {}", self.collision.part_name(o.a, name), self.collision.part_name(o.b, name))
+        })
+    }
+
+    /// Whether the hand at grasp `g` on the object resting at `object_pose` (arm at
+    /// `q`) opens fully clear of it ([`World::jaws_clear`]) and backs out
+    /// `s.approach_distance` along its approach axis, reachable without a branch
+    /// flip and clear of the object (arm, palm and open fingers) at the half and
+    /// full distance.
+    pub fn backs_out(
+        &self,
+        object_pose: &Iso,
+        g: &Grasp,
+        q: &Joints,
+        s: &GraphSettings,
+        scratch: &mut Scratch,
+    ) -> bool {
+        if !self.jaws_clear(object_pose, g, q, scratch) {
+            return false;
+        }
+        let distance = s.approach_distance;
+        let open = self.cell.spec.gripper.stroke[1];
+        let tcp = object_pose * g.object_from_tcp();
+        let resting = Resting { object: &self.object, pose: *object_pose };
+        let mut prev = *q;
+        [0.5, 1.0].iter().all(|f| {
+            let back = tcp * Iso::translation(0.0, 0.0, -distance * f);
+            let Some(next) = self.nearest_ik(&back, &prev, s.max_half_edge_joint_change) else {
+                return false;
+            };
+            prev = next;
+            self.collision.is_free_beside(self.robot, &next, open, &resting, scratch)
+        })
+    }
+
+    /// Whether the fingers at grasp `g` (arm at `q`) open from the contacts to
+    /// fully open, or close the other way, touching the object resting at
+    /// `object_pose` nowhere: the arm, palm and fingers checked at widths from
+    /// [`PAD_CLEARANCE`] beyond the contacts to fully open.
+    pub fn jaws_clear(&self, object_pose: &Iso, g: &Grasp, q: &Joints, scratch: &mut Scratch) -> bool {
+        let open = self.cell.spec.gripper.stroke[1];
+        let near = (g.width + PAD_CLEARANCE).min(open);
+        let resting = Resting { object: &self.object, pose: *object_pose };
+        let tcp = object_pose * g.object_from_tcp();
+        // The whole arm once, fully open; the fingers alone at the other widths.
+        self.collision.is_free_beside(self.robot, q, open, &resting, scratch)
+            && (0..4).all(|k| {
+                let width = near + (open - near) * k as f64 / 4.0;
+                self.collision.fingers_clear(&tcp, width, &resting)
+            })
+    }
+
+    /// Whether the arm at `qa` (an edge's start) reaches the TCP pose `tcp` midway
+    /// along the edge without a branch flip and is free there, holding the object
+    /// at `object`.
+    pub fn midway_free(
+        &self,
+        tcp: &Iso,
+        object: &Iso,
+        qa: &Joints,
+        qb: &Joints,
+        width: f64,
+        s: &GraphSettings,
+        scratch: &mut Scratch,
+    ) -> bool {
+        let Some(q) = self.nearest_ik(tcp, qa, s.max_half_edge_joint_change) else { return false };
+        // The branch followed from `qa` must be the one `qb` is in: nodes of one
+        // pose and grasp in other branches get their own edges.
+        if crate::robot::ur::max_joint_change(&q, qb) > s.max_half_edge_joint_change {
+            return false;
+        }
+        let held = Held { object: &self.object, tcp_from_object: tcp.inverse() * object };
+        self.collision.is_free(self.robot, &q, width, Some(&held), scratch)
+    }
+
+    /// The mechanics of sliding (or pivoting) the object at `object_pose` in a firm
+    /// grasp `g`; `flat`: it lies on a face, else on one end.
+    pub fn slide_mechanics(
+        &self,
+        object_pose: &Iso,
+        g: &Grasp,
+        flat: bool,
+    ) -> Result<(), crate::mechanics::MechanicsFailure> {
+        let section = self.cell.object(&self.object.name).expect("the world's object is in its cell");
+        let tcp = object_pose.rotation * g.object_from_tcp().rotation;
+        let grasp = object_pose * g.grasp_point();
+        let contact = crate::droop::table_contact(&self.object, object_pose, &grasp);
+        self.mechanics.slide_check(
+            &grasp,
+            &tcp,
+            &(object_pose * Pt3::from(section.com)),
+            &contact,
+            flat,
+            self.torsion[g.id as usize],
+        )
+    }
+
+    /// The IK solution at `tcp` nearest `from`, if no joint changes more than `bound`.
+    fn nearest_ik(&self, tcp: &Iso, from: &Joints, bound: f64) -> Option<Joints> {
+        let sols = self.robot.ik_near(tcp, from);
+        let best = sols.as_slice().iter().min_by(|a, b| {
+            crate::robot::ur::max_joint_change(a, from)
+                .total_cmp(&crate::robot::ur::max_joint_change(b, from))
+        })?;
+        (crate::robot::ur::max_joint_change(best, from) <= bound).then_some(*best)
+    }
+}

@@ -156,9 +156,7 @@ pub fn build(
     let holds: Vec<bool> = db
         .grasps
         .iter()
-        .map(|g| {
-            mechanics.holds_lifted_anywhere(&com, &g.grasp_point(), world.torsion[g.id as usize]).is_ok()
-        })
+        .map(|g| mechanics.holds_lifted_anywhere(&com, &g.grasp_point(), world.torsion(g)).is_ok())
         .collect();
     let mut lifted = HashMap::new();
     for (g, h) in holds.iter().enumerate() {
@@ -299,7 +297,7 @@ pub fn build(
                                 let Some(&g2) = family_members.get(&(g.family, r)) else { continue };
                                 let Some(targets) = index.get(&(q, g2)).cloned() else { continue };
                                 let gb = &db.grasps[g2 as usize];
-                                let gamma = world.torsion[grasp as usize];
+                                let gamma = world.torsion(g);
                                 if !droop_valid((p, &poses[q as usize]), (g, gb), &com, &mechanics, gamma) {
                                     continue;
                                 }

@@ -32,8 +32,9 @@ pub struct World<'a> {
     pub home: Joints,
     /// The object's mechanics (default settings; a graph build uses its own).
     pub mechanics: Mechanics,
-    /// Each grasp's pad torsional friction per newton, m ([`crate::mechanics::pad_torsion`]).
-    pub torsion: Vec<f64>,
+    /// Each grasp's pad torsional friction per newton, m, computed when first
+    /// asked ([`World::torsion`]): a query uses few of the database's grasps.
+    torsion: Vec<std::sync::OnceLock<f64>>,
 }
 
 impl<'a> World<'a> {
@@ -65,7 +66,7 @@ impl<'a> World<'a> {
         let section = cell.object(&object.name).expect("the object's geometry comes from its cell");
         World {
             mechanics: Mechanics::new(cell, section, Default::default()),
-            torsion: grasps.iter().map(|g| crate::mechanics::pad_torsion(cell, section, g)).collect(),
+            torsion: (0..grasps.len()).map(|_| std::sync::OnceLock::new()).collect(),
             cell,
             robot,
             collision,
@@ -252,6 +253,15 @@ impl<'a> World<'a> {
         self.collision.is_free(self.robot, &q, width, Some(&held), scratch)
     }
 
+    /// Grasp `g`'s pad torsional friction per newton on this object, m
+    /// ([`crate::mechanics::pad_torsion`]).
+    pub fn torsion(&self, g: &Grasp) -> f64 {
+        *self.torsion[g.id as usize].get_or_init(|| {
+            let section = self.cell.object(&self.object.name).expect("the world's object is in its cell");
+            crate::mechanics::pad_torsion(self.cell, section, g)
+        })
+    }
+
     /// The mechanics of sliding (or pivoting) the object at `object_pose` in a firm
     /// grasp `g`; `flat`: it lies on a face, else on one end.
     pub fn slide_mechanics(
@@ -270,7 +280,7 @@ impl<'a> World<'a> {
             &(object_pose * Pt3::from(section.com)),
             &contact,
             flat,
-            self.torsion[g.id as usize],
+            self.torsion(g),
         )
     }
 

@@ -276,13 +276,12 @@ pub(super) fn droop(
     let drooping =
         drooping.ok_or(SegmentFailure::Inconsistent("the grasp is above the table contact".into()))?;
     let up = samples.last().expect("sampled").1.translation.z > samples[0].1.translation.z;
-    let force =
-        b.world.mechanics.droop_force(&drooping, up, b.world.torsion[ga.id as usize]).map_err(|why| {
-            if std::env::var_os("REPOSE_DEBUG_MOTION").is_some() {
-                eprintln!("droop samples (up {up}): first {:?} last {:?}", drooping.first(), drooping.last());
-            }
-            SegmentFailure::Mechanics { at: 0.0, why }
-        })?;
+    let force = b.world.mechanics.droop_force(&drooping, up, b.world.torsion(ga)).map_err(|why| {
+        if std::env::var_os("REPOSE_DEBUG_MOTION").is_some() {
+            eprintln!("droop samples (up {up}): first {:?} last {:?}", drooping.first(), drooping.last());
+        }
+        SegmentFailure::Mechanics { at: 0.0, why }
+    })?;
     let lookup = move |s: f64| -> Result<(Iso, Iso), SegmentFailure> {
         // Piecewise interpolation of the finely solved path.
         let x = s * (samples.len() - 1) as f64;

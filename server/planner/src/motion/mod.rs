@@ -530,12 +530,7 @@ fn transfer(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(
         let jaw = w.tcp.rotation * Vec3::y();
         b.world
             .mechanics
-            .holds_lifted(
-                &(w.object * com),
-                &(w.object * g.grasp_point()),
-                &jaw,
-                b.world.torsion[g.id as usize],
-            )
+            .holds_lifted(&(w.object * com), &(w.object * g.grasp_point()), &jaw, b.world.torsion(g))
             .map_err(|why| SegmentFailure::Mechanics { at: 100.0 * k as f64 / n, why })?;
     }
     let scale = b.settings.velocity_scale;

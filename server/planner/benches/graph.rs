@@ -1,7 +1,8 @@
 //! Criterion bench of the task level on the default stick graph, as the server
 //! plans it: the query of scenario `stick-one-transition` (connect start and goal,
-//! then the droop-only search) and of `stick-slide-regrasp-droop` (combined, goal
-//! up to roll). The graph build itself is timed by `repose-server graph`.
+//! then the droop-only search) and of `stick-slide-regrasp-droop` (combined, no
+//! lifts, start and goal at the graph's canonical roll), and a goal propped at a
+//! pitch off the bouquets' grid. The graph build itself is timed by `repose-server graph`.
 
 use std::collections::HashSet;
 use std::hint::black_box;
@@ -35,20 +36,28 @@ fn query(c: &mut Criterion) {
     g.bench_function("search_droop_only", |b| {
         b.iter(|| black_box(q.search(Mode::DroopOnly, &HashSet::new()).unwrap()))
     });
-    // Set 2's task, as the server plans it: combined, no lifts, the goal accepted
-    // at any roll about the stick's axis (twelve goal poses to connect).
+    // Set 2's task, as the server plans it: combined, no lifts.
     let scenario = Scenario::load("stick-slide-regrasp-droop").unwrap();
     let (start, goal) = scenario.poses(&cell, &settings).unwrap();
-    let options = QueryOptions {
-        mode: Some(Mode::Combined),
-        lift: scenario.lift,
-        roll_step: Some(settings.roll_step_deg.to_radians()),
-    };
+    let options = QueryOptions { mode: Some(Mode::Combined), lift: scenario.lift, ..Default::default() };
     let connect = || Query::with_options(&graph, &world, &start, &goal, options);
     let q = connect();
     assert!(q.search(Mode::Combined, &HashSet::new()).is_ok());
-    g.bench_function("connect_start_goal_combined_roll", |b| b.iter(|| black_box(connect())));
+    g.bench_function("connect_start_goal_combined", |b| b.iter(|| black_box(connect())));
     g.bench_function("search_combined", |b| {
+        b.iter(|| black_box(q.search(Mode::Combined, &HashSet::new()).unwrap()))
+    });
+    // The same goal pitched 7° beyond its bouquet: off the grid, reached by a
+    // slide and a pivot.
+    let object = repose_planner::ObjectGeometry::from_section(cell.object("stick").unwrap()).unwrap();
+    let contact = object.geometry.placed(&goal).lowest_point();
+    let pitch = repose_planner::droop::pitch_of(&goal) - 7f64.to_radians();
+    let off_grid = repose_planner::droop::pitched(&goal, &contact, pitch).unwrap();
+    let connect = || Query::with_options(&graph, &world, &start, &off_grid, options);
+    let q = connect();
+    assert!(q.search(Mode::Combined, &HashSet::new()).is_ok());
+    g.bench_function("connect_off_grid_goal", |b| b.iter(|| black_box(connect())));
+    g.bench_function("search_off_grid_goal", |b| {
         b.iter(|| black_box(q.search(Mode::Combined, &HashSet::new()).unwrap()))
     });
     g.finish();

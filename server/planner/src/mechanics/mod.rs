@@ -398,6 +398,10 @@ impl Mechanics {
                         force,
                     });
                 }
+                let carried = state.hand_load.max(0.0) / G + self.gripper_mass;
+                if carried > self.payload {
+                    return Err(MechanicsFailure::Payload { load: carried, payload: self.payload });
+                }
             }
         }
         Ok(())

@@ -209,3 +209,15 @@ fn slide_drag_is_checked_in_its_worst_direction() {
         small.slide_check(&Pt3::new(0.3, 0.0, 0.3), &jaw_y, &Pt3::new(0.0, 0.0, 0.15), &c, false, gamma);
     assert!(matches!(tilted, Err(MechanicsFailure::Payload { .. })), "{tilted:?}");
 }
+
+#[test]
+fn a_droop_keeps_the_hand_share_within_the_payload() {
+    let m = stick();
+    let gamma = m.firm.torsional_friction;
+    let samples: Vec<_> =
+        (0..=4).map(|k| sample(0.63, 0.328, (20.0 + 5.0 * k as f64).to_radians())).collect();
+    assert!(m.droop_at(&samples, true, 20.0, gamma).is_ok());
+    // An arm rated for the gripper alone cannot carry the hand's share.
+    let weak = Mechanics { payload: m.gripper_mass + 0.01, ..m };
+    assert!(matches!(weak.droop_at(&samples, true, 20.0, gamma), Err(MechanicsFailure::Payload { .. })));
+}

@@ -96,20 +96,32 @@ impl DroopPath {
     }
 }
 
-/// Where the object at `pose`, one end on the table, touches it: its lowest
-/// point, and where a whole edge or face is lowest, the end of it on the far side
-/// of the object's centre from the grasp point `grasp` (a droop pivots about the
-/// far end).
-pub fn table_contact(object: &ObjectGeometry, pose: &Iso, grasp: &Pt3) -> Pt3 {
+/// Where the table's normal force acts on the object at `pose`, one end on the
+/// table: its lowest point; where a whole edge is lowest, on the edge at the far
+/// side of the object's centre from the grasp point `grasp` (a droop pivots about
+/// the far end), at the point nearest below the COM `com`: the pressure along a
+/// resting edge shifts to where equilibrium needs it, within the edge.
+pub fn table_contact(object: &ObjectGeometry, pose: &Iso, grasp: &Pt3, com: &Pt3) -> Pt3 {
     let placed = object.geometry.placed(pose);
     let low = placed.lowest_point();
     let centre = pose.translation.vector;
     let away = Vec3::new(centre.x - grasp.x, centre.y - grasp.y, 0.0);
     let Some(away) = away.try_normalize(1e-9) else { return low };
-    // A tilt of a microradian towards the far side breaks the tie, and moves a
+    // Tilts of a microradian towards the far side break the ties, and move a
     // unique lowest point by nothing that matters.
-    let far = placed.support(&(-Vec3::z() + away * 1e-6));
-    if far.z - low.z < 1e-5 { far } else { low }
+    let at_low = |p: Pt3| (p.z - low.z < 1e-5).then_some(p);
+    let side = Vec3::new(-away.y, away.x, 0.0);
+    let tilt = |d: Vec3| placed.support(&(-Vec3::z() + d * 1e-6));
+    let Some(far) = at_low(tilt(away)) else { return low };
+    match (at_low(tilt(away + side)), at_low(tilt(away - side))) {
+        (Some(a), Some(b)) if (b - a).norm() > 1e-9 => {
+            // The point of the edge a–b nearest the COM, horizontally.
+            let ab = Vec3::new(b.x - a.x, b.y - a.y, 0.0);
+            let t = (Vec3::new(com.x - a.x, com.y - a.y, 0.0).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+            a + (b - a) * t
+        }
+        _ => far,
+    }
 }
 
 /// The pitch of the object's long axis (local x) above the table, radians

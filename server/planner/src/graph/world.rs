@@ -273,15 +273,9 @@ impl<'a> World<'a> {
         let section = self.cell.object(&self.object.name).expect("the world's object is in its cell");
         let tcp = object_pose.rotation * g.object_from_tcp().rotation;
         let grasp = object_pose * g.grasp_point();
-        let contact = crate::droop::table_contact(&self.object, object_pose, &grasp);
-        self.mechanics.slide_check(
-            &grasp,
-            &tcp,
-            &(object_pose * Pt3::from(section.com)),
-            &contact,
-            flat,
-            self.torsion(g),
-        )
+        let com = object_pose * Pt3::from(section.com);
+        let contact = crate::droop::table_contact(&self.object, object_pose, &grasp, &com);
+        self.mechanics.slide_check(&grasp, &tcp, &com, &contact, flat, self.torsion(g))
     }
 
     /// The IK solution at `tcp` nearest `from`, if no joint changes more than `bound`.

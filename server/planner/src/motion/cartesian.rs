@@ -268,9 +268,9 @@ pub(super) fn droop(
     let drooping: Option<Vec<DroopSample>> = samples
         .iter()
         .map(|(_, _, o)| {
-            let grasp = o * ga.grasp_point();
-            let contact = crate::droop::table_contact(&b.world.object, o, &grasp);
-            DroopSample::at(&contact, &grasp, &(o * com))
+            let (grasp, com) = (o * ga.grasp_point(), o * com);
+            let contact = crate::droop::table_contact(&b.world.object, o, &grasp, &com);
+            DroopSample::at(&contact, &grasp, &com)
         })
         .collect();
     let drooping =

@@ -422,10 +422,11 @@ impl Mechanics {
         while f <= hi + 1e-9 {
             match self.droop_at(samples, up, f, gamma) {
                 Ok(()) => return Ok(f),
-                // Stiffer pads only make "would not droop" worse.
-                Err(e @ MechanicsFailure::WouldNotDroop { .. }) | Err(e @ MechanicsFailure::Jams { .. }) => {
-                    return Err(first.unwrap_or(e));
-                }
+                // A jam does not depend on the force; going up, stiffer pads only
+                // make "would not droop" worse (going down a larger force raises
+                // the table's load, so the search goes on).
+                Err(e @ MechanicsFailure::Jams { .. }) => return Err(first.unwrap_or(e)),
+                Err(e @ MechanicsFailure::WouldNotDroop { .. }) if up => return Err(first.unwrap_or(e)),
                 Err(e) => {
                     first.get_or_insert(e);
                 }

@@ -221,3 +221,17 @@ fn a_droop_keeps_the_hand_share_within_the_payload() {
     let weak = Mechanics { payload: m.gripper_mass + 0.01, ..m };
     assert!(matches!(weak.droop_at(&samples, true, 20.0, gamma), Err(MechanicsFailure::Payload { .. })));
 }
+
+#[test]
+fn a_droop_down_with_the_com_beyond_the_grasp_searches_up_the_force_range() {
+    // Going down the pads' torque raises the table's load: with the COM 5 cm
+    // beyond the grasp (horizontally), N = (W (G_x − x_m) + τ/s)/(G_x − μ G_z) is
+    // negative at the softest 20 N and positive once τ/s exceeds W · 0.05 m.
+    let m = stick();
+    let gamma = m.firm.torsional_friction;
+    let p = DroopSample { gx: 0.3, gz: 0.1, xm: 0.35 };
+    assert!(matches!(m.droop_at(&[p], false, 20.0, gamma), Err(MechanicsFailure::WouldNotDroop { .. })));
+    let f = m.droop_force(&[p], false, gamma).expect("a firmer soft grip droops it down");
+    let need = m.weight() * (p.xm - p.gx) * m.safety / (2.0 * gamma);
+    assert!(f >= need && f <= need + m.settings.force_step + 1e-9, "{f} N, need {need:.1} N");
+}

@@ -161,31 +161,43 @@ pub(super) fn slide(b: &mut Builder, a: &Iso, c: &Iso, g: &Grasp) -> Result<Vec<
         Err(SegmentFailure::Inconsistent(why)) => {
             // Between poses of different pitch that are no single turn apart (a
             // query end off the bouquets' pitch grid): a pivot about the tilted
-            // end's table contact to the other's pitch, and a slide.
-            let mid = split_pivot(b, a, c).ok_or(SegmentFailure::Inconsistent(why))?;
-            let mut points = slide_from(b, &q0, a, &mid, g)?;
-            let q1 = points.last().expect("non-empty").joints;
-            let rest = slide_from(b, &q1, &mid, c, g)?;
-            points.extend(rest.into_iter().skip(1));
-            Ok(points)
+            // end's table contact to the other's pitch, and a slide; each order
+            // the poses allow is tried.
+            let mut failure = SegmentFailure::Inconsistent(why);
+            for mid in split_pivots(b, a, c) {
+                let legs = slide_from(b, &q0, a, &mid, g).and_then(|mut points| {
+                    let q1 = points.last().expect("non-empty").joints;
+                    let rest = slide_from(b, &q1, &mid, c, g)?;
+                    points.extend(rest.into_iter().skip(1));
+                    Ok(points)
+                });
+                match legs {
+                    Ok(points) => return Ok(points),
+                    Err(e) => failure = e,
+                }
+            }
+            Err(failure)
         }
         other => other,
     }
 }
 
-/// The pose between `a` and `c` where a slide and a pivot meet: `c` pivoted to
-/// `a`'s pitch about its contact (slide, then pivot), or `a` pivoted to `c`'s
-/// (pivot, then slide), whichever the poses allow.
-fn split_pivot(b: &Builder, a: &Iso, c: &Iso) -> Option<Iso> {
+/// The poses between `a` and `c` where a slide and a pivot meet: a tilted `c`
+/// pivoted to `a`'s pitch about its own contact (slide, then pivot: how a goal
+/// off the grid is entered), and a tilted `a` pivoted to `c`'s (pivot, then
+/// slide: how a start off the grid leaves). A pose lying flat has no single
+/// contact to pivot about, so it is never the one pivoted.
+fn split_pivots(b: &Builder, a: &Iso, c: &Iso) -> Vec<Iso> {
     use crate::droop::{pitch_of, pitched};
-    let contact = |p: &Iso| b.world.object.geometry.placed(p).lowest_point();
+    let tilted_contact =
+        |p: &Iso| (pitch_of(p).abs() > 1e-6).then(|| b.world.object.geometry.placed(p).lowest_point());
     let planar = |x: &Iso, y: &Iso| {
         let rel = y.rotation * x.rotation.inverse();
         (rel * crate::math::Vec3::z() - crate::math::Vec3::z()).norm() < 1e-6
     };
-    pitched(c, &contact(c), pitch_of(a))
-        .filter(|m| planar(a, m))
-        .or_else(|| pitched(a, &contact(a), pitch_of(c)).filter(|m| planar(m, c)))
+    let slide_first = tilted_contact(c).and_then(|k| pitched(c, &k, pitch_of(a))).filter(|m| planar(a, m));
+    let pivot_first = tilted_contact(a).and_then(|k| pitched(a, &k, pitch_of(c))).filter(|m| planar(m, c));
+    slide_first.into_iter().chain(pivot_first).collect()
 }
 
 /// A slide from `a` to `c` starting with the arm at `q0` (see [`slide`]).
@@ -221,9 +233,10 @@ fn slide_from(
         Ok((o * object_from_tcp, o))
     };
     let points = follow(b, q0, &path, b.firm(g.width), true)?;
-    // The mechanics along the path actually executed: flat slides and tilted ones.
-    let flat = super::rests_stably(b.world, &a);
+    // The mechanics along the path actually executed, each point as it rests:
+    // flat, or on one end (a pivot from flat is tilted after its first step).
     for (k, w) in points.iter().enumerate() {
+        let flat = super::rests_stably(b.world, &w.object);
         b.world.slide_mechanics(&w.object, g, flat).map_err(|e| SegmentFailure::Mechanics {
             at: 100.0 * k as f64 / (points.len() - 1).max(1) as f64,
             why: e,

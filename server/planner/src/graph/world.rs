@@ -12,6 +12,12 @@ use crate::math::{Iso, Pt3};
 use crate::mechanics::Mechanics;
 use crate::robot::{Joints, RobotModel};
 
+/// See [`World::cheap_rejection`].
+enum CheapRejection {
+    BeyondReach,
+    HandBelowTable,
+}
+
 /// How far beyond the contacts the open pads must clear a resting object, metres
 /// (the grasp annotation's own finger clearance).
 pub const PAD_CLEARANCE: f64 = 0.002;
@@ -96,11 +102,7 @@ impl<'a> World<'a> {
         scratch: &mut Scratch,
     ) -> Vec<Joints> {
         let tcp = object_pose * g.object_from_tcp();
-        if (Pt3::from(tcp.translation.vector) - self.shoulder).norm() > self.reach {
-            return Vec::new();
-        }
-        let top = self.collision.table_top;
-        if self.hand_open.iter().any(|h| h.placed(&tcp).lowest_point().z < top - 1e-3) {
+        if self.cheap_rejection(&tcp).is_some() {
             return Vec::new();
         }
         let held = Held { object: &self.object, tcp_from_object: tcp.inverse() * object_pose };
@@ -115,6 +117,19 @@ impl<'a> World<'a> {
             .collect()
     }
 
+    /// Why a TCP pose is out of the question before any IK: beyond the reach
+    /// sphere about the shoulder, or the open hand below the table top.
+    fn cheap_rejection(&self, tcp: &Iso) -> Option<CheapRejection> {
+        let top = self.collision.table_top;
+        if (Pt3::from(tcp.translation.vector) - self.shoulder).norm() > self.reach {
+            Some(CheapRejection::BeyondReach)
+        } else if self.hand_open.iter().any(|h| h.placed(tcp).lowest_point().z < top - 1e-3) {
+            Some(CheapRejection::HandBelowTable)
+        } else {
+            None
+        }
+    }
+
     /// Why the grasps of the database do or do not hold the object at
     /// `object_pose`: each grasp counted at the first check it fails, in
     /// [`World::solve_branches`]'s order, then (`backing_out`, for the first take
@@ -124,13 +139,13 @@ impl<'a> World<'a> {
         let mut scratch = Scratch::default();
         let (mut reach, mut below, mut no_ik, mut collide, mut stuck, mut ok) = (0, 0, 0, 0, 0, 0);
         let mut example = None;
-        let top = self.collision.table_top;
         for g in self.grasps {
             let tcp = object_pose * g.object_from_tcp();
-            if (Pt3::from(tcp.translation.vector) - self.shoulder).norm() > self.reach {
-                reach += 1;
-            } else if self.hand_open.iter().any(|h| h.placed(&tcp).lowest_point().z < top - 1e-3) {
-                below += 1;
+            if let Some(r) = self.cheap_rejection(&tcp) {
+                match r {
+                    CheapRejection::BeyondReach => reach += 1,
+                    CheapRejection::HandBelowTable => below += 1,
+                }
             } else if self.robot.ik_near(&tcp, &self.home).as_slice().is_empty() {
                 no_ik += 1;
             } else {

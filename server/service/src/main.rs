@@ -3,7 +3,7 @@
 //! `serve` runs the server over Zenoh; `demo` is the main job (a server on
 //! loopback and the paper's scenarios through the thin client). The other commands
 //! run the planner in process: `report`, `graph`, `grasps`, `plan`, `capability`,
-//! `bench`, `fit-capsules`.
+//! `bench`, `fit-capsules`; `verify` replays a plan in an independent physics check.
 
 mod bench;
 mod capability;
@@ -14,6 +14,7 @@ mod mainjob;
 mod plan;
 mod serve;
 mod state;
+mod verify;
 
 use std::path::PathBuf;
 
@@ -128,6 +129,9 @@ enum Command {
         #[arg(long)]
         motion: bool,
     },
+    /// Replay plans (`repose-replay/1`) in rapier3d, independently of the planner, and
+    /// judge them: exit 0 pass, 1 fail, 2 unreadable.
+    Verify(verify::VerifyArgs),
     /// Time IK, FK and collision checks on this machine (medians; build with --release).
     Bench,
     /// Fit capsules enclosing a URDF's collision geometry and print them as URDF
@@ -172,6 +176,7 @@ fn main() -> std::process::ExitCode {
     zenoh::init_log_from_env_or("error");
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Verify(args) => return verify::run(&args),
         Command::Demo { out } => runtime().and_then(|rt| rt.block_on(mainjob::run(&out))),
         Command::Serve { cell, zenoh_config, listen, peers, cache, workers, queue, objects } => (|| {
             let cell = match cell {

@@ -192,7 +192,12 @@ impl Replay {
             return (a.tcp.to_pose(), a.width);
         };
         let s = ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
-        let pose = a.tcp.to_pose().lerp(&b.tcp.to_pose(), s as f32);
+        let (from, mut to) = (a.tcp.to_pose(), b.tcp.to_pose());
+        // q and -q are one rotation: interpolate the short way (writers may flip signs).
+        if from.rotation.dot(to.rotation) < 0.0 {
+            to.rotation = -to.rotation;
+        }
+        let pose = from.lerp(&to, s as f32);
         (pose, a.width + (b.width - a.width) * s)
     }
 

@@ -285,17 +285,6 @@ impl Run<'_> {
             return Err(Fault::FellOffTable);
         }
         let (depth, touching) = scene.contact_with(scene.table, TOUCH);
-        if std::env::var_os("REPOSE_VERIFY_TRACE").is_some() && self.outcome.steps % 10 == 0 {
-            {
-                let (ax, an) = object.rotation.to_axis_angle();
-                eprintln!(
-                    "step {} frame {i} t {t:.3} table depth {depth:.4} touching {touching} obj {:?} rot {:?} hand {:?}",
-                    self.outcome.steps,
-                    object.translation,
-                    ax * an.to_degrees(),
-                    scene.hand_pose().translation
-                );
-            }
         }
         let mut deepest = (depth as f64, "table");
         let primitive = replay.frames[i].primitive;

@@ -99,7 +99,12 @@ impl Scene {
     }
 
     /// Moves the hand and the pads to the TCP pose and jaw width of the next step.
-    pub fn drive_hand(&mut self, tcp: Pose, width: f32) {
+    pub fn drive_hand(&mut self, mut tcp: Pose, width: f32) {
+        // Keep the quaternion's sign continuous: rapier derives the kinematic hand's
+        // velocity from the pose change, and q → -q would read as a full turn.
+        if self.hand_pose().rotation.dot(tcp.rotation) < 0.0 {
+            tcp.rotation = -tcp.rotation;
+        }
         self.world.bodies[self.hand].set_next_kinematic_position(tcp);
         for (side, (body, _)) in [1.0f32, -1.0].into_iter().zip(self.pads) {
             self.world.bodies[body].set_next_kinematic_position(pad_pose(

@@ -285,7 +285,6 @@ impl Run<'_> {
             return Err(Fault::FellOffTable);
         }
         let (depth, touching) = scene.contact_with(scene.table, TOUCH);
-        }
         let mut deepest = (depth as f64, "table");
         let primitive = replay.frames[i].primitive;
         if self.hold.is_none() {

@@ -1,43 +1,151 @@
-//! The verifier against hand-written plans: the ones a planner must never make fail,
-//! the physically sound ones pass.
+//! The verifier against hand-written plans: the mistakes a planner could make must
+//! fail, the physically sound plans pass. The plans are geometry written here (see
+//! `common`), their expected outcome the statics of each case, worked in comments.
 
 mod common;
 
 use common::*;
 use rapier3d::prelude::*;
-use repose_verify::{Fault, Model, simulate};
+use repose_verify::{Fault, Model, Outcome, simulate};
 
-fn verdict(plan: &Synth) -> repose_verify::Outcome {
+fn outcome(plan: &Synth) -> Outcome {
     simulate(&plan.replay(), &Model::default()).expect("the replay simulates")
+}
+
+/// Lifts the stick at `grasp`, carries it by `shift`, puts it down and lets go.
+fn pick_and_place(force: f64, offset: f32, shift: Vec3) -> Synth {
+    let rest = stick_at(0.35, 0.0);
+    let goal = Pose::from_translation(shift) * rest;
+    let mut plan = Synth::new();
+    let at = approach_and_grasp(&mut plan, rest, rest * Vec3::new(offset, 0.0, 0.0));
+    let held = at.inverse() * rest;
+    let up = Pose::from_translation(Vec3::new(0.0, 0.0, 0.1)) * at;
+    let over = Pose::from_translation(shift) * up;
+    let down_at = Pose::from_translation(shift) * at;
+    for (a, b) in [(at, up), (up, over), (over, down_at)] {
+        plan.segment("transfer", "closed", (0.032, 0.032), force, 1.0, |s| {
+            let tcp = lerp(a, b, s);
+            (tcp, tcp * held)
+        });
+    }
+    plan.segment("release", "open", (0.032, 0.085), 0.0, 0.3, |_| (down_at, goal));
+    let away = Pose::from_translation(Vec3::new(0.0, 0.0, 0.08)) * down_at;
+    plan.segment("depart", "open", (0.085, 0.085), 0.0, 1.0, |s| (lerp(down_at, away, s), goal));
+    plan
+}
+
+/// The stick pitched by `pitch` about the bottom of its far (−x) end.
+fn pitched(rest: Pose, pitch: f32) -> Pose {
+    let pivot = rest * Vec3::new(-LENGTH / 2.0, 0.0, -RADIUS);
+    Pose::from_translation(pivot)
+        * Pose::from_rotation(Rotation::from_rotation_y(-pitch))
+        * Pose::from_translation(-pivot)
+        * rest
+}
+
+/// Grasps the stick `offset` from its centre towards the +x end and droops it up to
+/// `pitch` and back down: the TCP keeps its orientation and follows the grasp point
+/// on the arc about the far end, so the in-hand angle equals the pitch.
+fn droop_up_and_down(grip: &'static str, force: f64, offset: f32, pitch: f32) -> Synth {
+    let rest = stick_at(0.35, 0.0);
+    let mut plan = Synth::new();
+    let grasp = rest * Vec3::new(offset, 0.0, 0.0);
+    approach_and_grasp(&mut plan, rest, grasp);
+    let hand = |p: f32| {
+        let object = pitched(rest, p);
+        (above(object * Vec3::new(offset, 0.0, 0.0), 0.0), object)
+    };
+    plan.segment("droop", grip, (0.032, 0.032), force, 3.0, |s| hand(pitch * s));
+    plan.segment("droop", grip, (0.032, 0.032), force, 3.0, |s| hand(pitch * (1.0 - s)));
+    let at = above(grasp, 0.0);
+    plan.segment("release", "open", (0.032, 0.085), 0.0, 0.3, |_| (at, rest));
+    plan.segment("depart", "open", (0.085, 0.085), 0.0, 1.0, |s| (lerp(at, above(grasp, 0.08), s), rest));
+    plan
 }
 
 #[test]
 fn pick_and_place_passes() {
+    let outcome = outcome(&pick_and_place(235.0, 0.0, Vec3::new(0.1, 0.05, 0.0)));
+    assert!(outcome.passed(), "{outcome:?}");
+    let [position, angle] = outcome.final_error.expect("ran to the end");
+    assert!(position < 0.005 && angle < 1.0, "{outcome:?}");
+}
+
+/// Held 0.25 m from the COM, the stick's weight turns it in a 20 N grip: the gravity
+/// torque m g a = 0.28 · 9.81 · 0.25 = 0.69 N·m, against the pads' torsional
+/// capacity μ F (r₊ + r₋) ≈ 0.9 · 20 · 0.013 = 0.23 N·m, so the far end stays down.
+#[test]
+fn droop_up_and_down_passes() {
+    let outcome = outcome(&droop_up_and_down("soft", 20.0, 0.25, 25f32.to_radians()));
+    assert!(outcome.passed(), "{outcome:?}");
+    assert!(outcome.max_deviation[1] < 3.0, "the droop follows the plan: {outcome:?}");
+}
+
+/// A closed grip (235 N: capacity ≈ 2.7 N·m ≫ 0.69 N·m) does not let the stick turn:
+/// the hand lifts it level and its far end leaves the table.
+#[test]
+fn droop_in_a_closed_grip_fails() {
+    let outcome = outcome(&droop_up_and_down("closed", 235.0, 0.25, 25f32.to_radians()));
+    let failure = outcome.failure.expect("a closed grip cannot droop");
+    assert_eq!(failure.primitive, "droop", "{failure}");
+    assert!(matches!(failure.fault, Fault::LostTableContact { .. } | Fault::Diverged { .. }), "{failure}");
+}
+
+/// Held at the COM, gravity has no lever about the jaw axis: nothing turns the stick
+/// in hand, and it rises level.
+#[test]
+fn droop_held_at_the_com_fails() {
+    let outcome = outcome(&droop_up_and_down("soft", 20.0, 0.0, 25f32.to_radians()));
+    let failure = outcome.failure.expect("nothing droops at the COM");
+    assert_eq!(failure.primitive, "droop", "{failure}");
+}
+
+/// An open hand moving 16 mm above the table across the stick: a pad hits it.
+#[test]
+fn open_finger_through_the_object_fails() {
     let rest = stick_at(0.35, 0.0);
-    let goal = stick_at(0.45, 0.05);
     let mut plan = Synth::new();
-    let at = approach_and_grasp(&mut plan, rest, rest.translation);
-    let lifted = at.prepend_translation(Vec3::ZERO);
+    let (from, to) = (above(Vec3::new(0.45, -0.15, RADIUS), 0.0), above(Vec3::new(0.45, 0.15, RADIUS), 0.0));
+    plan.segment("transit", "open", (0.085, 0.085), 0.0, 3.0, |s| (lerp(from, to, s), rest));
+    let failure = outcome(&plan).failure.expect("the pad sweeps through the stick");
+    assert_eq!(failure.primitive, "transit", "{failure}");
+    assert!(matches!(failure.fault, Fault::FingerInObject { .. } | Fault::Diverged { .. }), "{failure}");
+}
+
+/// Slid sideways 20 cm, held 0.3 m from its centre at 5 N: the table's drag
+/// μ m g = 0.4 · 0.28 · 9.81 = 1.1 N acts about 0.3 m from the grasp, 0.33 N·m about
+/// the vertical, against a pad capacity about that axis of
+/// F (e₊ + e₋) + μ F d ≈ 5 · 0.022 + 0.9 · 5 · 0.032 = 0.25 N·m.
+#[test]
+fn long_slide_far_from_the_com_at_low_force_fails() {
+    let rest = stick_at(0.35, 0.0);
+    let mut plan = Synth::new();
+    let grasp = rest * Vec3::new(0.3, 0.0, 0.0);
+    let at = approach_and_grasp(&mut plan, rest, grasp);
+    let shift = Vec3::new(0.0, 0.2, 0.0);
     let held = at.inverse() * rest;
-    let up = Pose::from_translation(Vec3::new(0.0, 0.0, 0.1)) * at;
-    let over = Pose::from_translation(goal.translation - rest.translation) * up;
-    let down_at = Pose::from_translation(goal.translation - rest.translation) * at;
-    plan.segment("transfer", "closed", (0.032, 0.032), 235.0, 1.0, |s| {
-        let tcp = lerp(lifted, up, s);
+    let end = Pose::from_translation(shift) * at;
+    plan.segment("slide", "closed", (0.032, 0.032), 5.0, 2.0, |s| {
+        let tcp = lerp(at, end, s);
         (tcp, tcp * held)
     });
-    plan.segment("transfer", "closed", (0.032, 0.032), 235.0, 1.0, |s| {
-        let tcp = lerp(up, over, s);
-        (tcp, tcp * held)
-    });
-    plan.segment("transfer", "closed", (0.032, 0.032), 235.0, 1.0, |s| {
-        let tcp = lerp(over, down_at, s);
-        (tcp, tcp * held)
-    });
-    plan.segment("release", "open", (0.032, 0.085), 0.0, 0.3, |_| (down_at, goal));
-    plan.segment("depart", "open", (0.085, 0.085), 0.0, 1.0, |s| {
-        (lerp(down_at, Pose::from_translation(Vec3::new(0.0, 0.0, 0.08)) * down_at, s), goal)
-    });
-    let outcome = verdict(&plan);
+    let failure = outcome(&plan).failure.expect("the stick turns in the grasp");
+    assert_eq!(failure.primitive, "slide", "{failure}");
+    assert!(matches!(failure.fault, Fault::TurnedInClosedGrip { .. }), "{failure}");
+}
+
+/// Lifted 0.3 m from its centre at 20 N: the gravity torque 0.82 N·m exceeds the
+/// pads' torsional capacity ≈ 0.23 N·m, and the stick swings down in the hand.
+#[test]
+fn lift_the_grip_cannot_hold_fails() {
+    let outcome = outcome(&pick_and_place(20.0, 0.3, Vec3::new(0.0, 0.05, 0.0)));
+    let failure = outcome.failure.expect("the grip cannot hold the stick level");
+    assert_eq!(failure.primitive, "transfer", "{failure}");
+}
+
+/// The same lift at the full 235 N (capacity ≈ 2.7 N·m) holds.
+#[test]
+fn lift_far_from_the_com_at_full_force_passes() {
+    let outcome = outcome(&pick_and_place(235.0, 0.3, Vec3::new(0.0, 0.05, 0.0)));
     assert!(outcome.passed(), "{outcome:?}");
 }

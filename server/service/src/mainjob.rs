@@ -41,10 +41,11 @@ pub async fn run(out: &Path) -> Result<()> {
     let dir = out.join("plans");
     println!();
     println!(
-        "| scenario | sequence | regrasps | droop runs | points | motion | plan (server) | round trip |"
+        "| scenario | sequence | regrasps | droop runs | points | motion | plan (server) | round trip | physics (nominal) | robust (corners passed) |"
     );
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     let mut failures = 0;
+    let mut notes = Vec::new();
     for name in PAPER_SCENARIOS {
         let t = Instant::now();
         let mut request = PlanRequest::scenario(name);
@@ -52,8 +53,9 @@ pub async fn run(out: &Path) -> Result<()> {
         match client.plan(&request).await {
             Ok(p) => {
                 let rtt = t.elapsed().as_secs_f64() * 1e3;
+                let (nominal, robust) = verify(&p.replay_json, name, &mut notes);
                 println!(
-                    "| {name} | {} | {} | {} | {} | {:.1} s | {:.0} ms | {:.0} ms |",
+                    "| {name} | {} | {} | {} | {} | {:.1} s | {:.0} ms | {:.0} ms | {nominal} | {robust} |",
                     p.primitives.join(", "),
                     p.regrasps,
                     p.droop_runs,
@@ -82,6 +84,14 @@ pub async fn run(out: &Path) -> Result<()> {
         }
     }
     println!();
+    for note in notes {
+        println!("- {note}");
+    }
+    println!(
+        "(physics: each replay in rapier3d by `repose-server verify`, at the nominal figures and at the 32 \
+         corners of pad friction ×0.7/1.3, pad torsion ×0.5/3, grip force ±25 %, table friction ±30 %, mass ±10 %)"
+    );
+    println!();
     println!(
         "wrote the replays, URScripts and pictures (storyboard, graph; SVG and PNG) to {}",
         dir.display()
@@ -94,4 +104,28 @@ pub async fn run(out: &Path) -> Result<()> {
         PAPER_SCENARIOS.len()
     );
     Ok(())
+}
+
+/// The independent physics check of a plan: the nominal verdict and the sweep's
+/// count, with the first failures as notes under the table.
+fn verify(replay_json: &str, name: &str, notes: &mut Vec<String>) -> (String, String) {
+    let report = repose_verify::Replay::parse(replay_json)
+        .and_then(|replay| repose_verify::Report::make(&replay, &repose_verify::Model::default(), true));
+    let report = match report {
+        Ok(report) => report,
+        Err(e) => return (format!("error: {e}"), String::new()),
+    };
+    let nominal = match &report.nominal.failure {
+        None => "pass".to_string(),
+        Some(f) => {
+            notes.push(format!("{name}, nominal: {f}"));
+            format!("FAIL at frame {} ({})", f.frame, f.primitive)
+        }
+    };
+    let sweep = report.sweep.as_ref().expect("swept");
+    let passed = sweep.corners.len() - sweep.failed();
+    if let Some(f) = &sweep.worst().outcome.failure {
+        notes.push(format!("{name}, worst corner ({}): {f}", sweep.worst().corner));
+    }
+    (nominal, format!("{passed}/{}", sweep.corners.len()))
 }

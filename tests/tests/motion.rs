@@ -4,7 +4,8 @@
 //! within their velocity limits; no collision but the intended object–table
 //! contact; during slide and droop the object stays on the table and the grasp
 //! point between the pads; the plan ends at the goal. The replay file holds every
-//! field and convention of `repose-replay/1`, and the URScript is well-formed.
+//! field and convention of `repose-replay/1`, passes the physics replay of
+//! `repose-verify`, and the URScript is well-formed.
 
 use repose_planner::export::replay::Replay;
 use repose_planner::export::urscript;
@@ -138,6 +139,10 @@ fn check_plan(name: &str, object: &str, t: &Trajectory, goal: &Iso, roll_free: b
     let path = dir.join(format!("{name}.replay.json"));
     Replay::new(&b.cell, object, t).unwrap().write(&b.cell, &path).unwrap();
     check_replay(&std::fs::read_to_string(&path).unwrap(), robot, &b.cell);
+    // The independent physics replay (rapier3d, no planner code) must pass too.
+    let replay = repose_verify::Replay::load(&path).unwrap();
+    let outcome = repose_verify::simulate(&replay, &repose_verify::Model::default()).unwrap();
+    assert!(outcome.passed(), "{name}: physics verification: {}", outcome.failure.unwrap());
     let script = urscript::program(&b.cell, t, name);
     check_urscript(&script);
     check_urscript_forces(&script, t, &b.cell);

@@ -281,7 +281,8 @@ impl Run<'_> {
         let com = object * Vec3::new(cx, cy, cz);
         let table = &replay.table;
         let off_xy = (0..2).any(|k| (com[k] as f64 - table.center[k]).abs() > table.size[k] / 2.0);
-        if off_xy || (com.z as f64) < table.top_z - 0.02 {
+        // Held, the object may pass over the table's edge; let go there, it falls.
+        if (off_xy && self.hold.is_none()) || (com.z as f64) < table.top_z - 0.02 {
             return Err(Fault::FellOffTable);
         }
         let (depth, touching) = scene.contact_with(scene.table, TOUCH);

@@ -116,6 +116,7 @@ pub fn run(
     near: Option<f64>,
     examples: bool,
     find: Option<Find>,
+    verify: usize,
 ) -> Result<()> {
     let find = find.as_ref();
     let cell = Cell::builtin();
@@ -216,6 +217,21 @@ pub fn run(
             pct(in_reach[1]),
             pct(in_reach[2])
         );
+        if verify > 0 {
+            for lifts in [true, false] {
+                let [planned, nominal, robust] =
+                    verify_tasks(&cell, object, &graph, &world, &list[..verify.min(n)], lifts);
+                let pct = |k: usize| 100.0 * k as f64 / planned.max(1) as f64;
+                eprintln!(
+                    "{object}{}: of the first {} tasks, {planned} planned to motion; physics passes {nominal} \
+                     ({:.0} %) at the nominal figures, {robust} ({:.0} %) at all 32 corners",
+                    if lifts { "" } else { ", without lifts" },
+                    verify.min(n),
+                    pct(nominal),
+                    pct(robust)
+                );
+            }
+        }
         if let Some(find) = find {
             // Tasks whose plan in `mode` matches: Droop count, Release count.
             let mut found = 0;
@@ -270,4 +286,50 @@ pub fn run(
         "(`repose capability --tasks {n} --seed {seed}`; connect = reachable grasps at start and goal, search = combined-mode A*)"
     );
     Ok(())
+}
+
+/// Plans `tasks` to motion in combined mode and replays each plan through
+/// `repose-verify`: how many planned, passed at the nominal figures, passed at every
+/// corner of the sweep.
+fn verify_tasks(
+    cell: &Cell,
+    object: &str,
+    graph: &repose_planner::graph::Graph,
+    world: &World,
+    tasks: &[Task],
+    lifts: bool,
+) -> [usize; 3] {
+    let mut counts = [0; 3];
+    for t in tasks {
+        let query = if lifts {
+            Query::new(graph, world, &t.start, &t.goal)
+        } else {
+            Query::new_without_lifts(graph, world, &t.start, &t.goal)
+        };
+        let settings = repose_planner::motion::MotionSettings::default();
+        let Ok((_, trajectory, _)) =
+            repose_planner::motion::solve(&query, world, Mode::Combined, &settings, 5)
+        else {
+            continue;
+        };
+        counts[0] += 1;
+        let Ok(replay) = repose_planner::export::replay::Replay::new(cell, object, &trajectory) else {
+            continue;
+        };
+        let json = serde_json::to_string(&replay).expect("a replay serialises");
+        let report = repose_verify::Replay::parse(&json)
+            .and_then(|r| repose_verify::Report::make(&r, &repose_verify::Model::default(), true));
+        if let Ok(report) = report {
+            if let Some(f) = &report.nominal.failure {
+                eprintln!(
+                    "    {object} ({}): physics fails at {f}: {}",
+                    if lifts { "lifts" } else { "no lifts" },
+                    t.describe
+                );
+            }
+            counts[1] += report.nominal.passed() as usize;
+            counts[2] += report.passed() as usize;
+        }
+    }
+    counts
 }

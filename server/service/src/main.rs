@@ -128,6 +128,10 @@ enum Command {
         /// With `--find`: also require the motion level to succeed (with lazy re-search).
         #[arg(long)]
         motion: bool,
+        /// Plan the first N tasks to motion (with and without lifts) and replay each
+        /// plan through `repose-server verify --sweep`: the verified and robust fractions.
+        #[arg(long, default_value_t = 0)]
+        verify: usize,
     },
     /// Replay plans (`repose-replay/1`) in rapier3d, independently of the planner, and
     /// judge them: exit 0 pass, 1 fail, 2 unreadable.
@@ -199,6 +203,7 @@ fn main() -> std::process::ExitCode {
             releases,
             no_lift,
             motion,
+            verify,
         } => capability::run(
             &objects,
             tasks,
@@ -206,6 +211,7 @@ fn main() -> std::process::ExitCode {
             near,
             examples,
             find.map(|mode| capability::Find { mode, no_lift, droop_runs, releases, motion }),
+            verify,
         ),
         Command::Plan(args) => plan::run(&args),
         Command::Graph { target: Target { cell, object, out } } => graph::run(cell.as_deref(), &object, &out),

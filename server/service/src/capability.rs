@@ -300,7 +300,7 @@ fn verify_tasks(
     lifts: bool,
 ) -> [usize; 3] {
     let mut counts = [0; 3];
-    for t in tasks {
+    for (k, t) in tasks.iter().enumerate() {
         let query = if lifts {
             Query::new(graph, world, &t.start, &t.goal)
         } else {
@@ -321,10 +321,15 @@ fn verify_tasks(
             .and_then(|r| repose_verify::Report::make(&r, &repose_verify::Model::default(), true));
         if let Ok(report) = report {
             if let Some(f) = &report.nominal.failure {
+                // Keep the failing replay for `repose-server verify` and a viewer.
+                let mode = if lifts { "lifts" } else { "no-lifts" };
+                let path =
+                    std::path::PathBuf::from(format!("out/capability/{object}-{mode}-task{k}.replay.json"));
+                let kept = repose_planner::codec::write_atomic(&path, json.as_bytes()).is_ok();
                 eprintln!(
-                    "    {object} ({}): physics fails at {f}: {}",
-                    if lifts { "lifts" } else { "no lifts" },
-                    t.describe
+                    "    {object} ({mode}) task {k}: physics fails at {f}: {}{}",
+                    t.describe,
+                    if kept { format!(" ({})", path.display()) } else { String::new() }
                 );
             }
             counts[1] += report.nominal.passed() as usize;

@@ -9,7 +9,9 @@
 //! * torsional capacity about the pad normal (TCP y, the axis a soft grip turns
 //!   about): `μ F (r₊ + r₋)`, with `r` a patch's mean distance from its centroid (the
 //!   soft-finger model; a line contact of length `L` gives `r = L / 4`), times the
-//!   model's torsion scale;
+//!   model's torsion scale, but never beyond the patch's farthest point (a stiffer
+//!   pad moves pressure outwards, not off the patch: a line contact resists at most
+//!   twice its uniform figure);
 //! * tilt capacity about TCP x (z): the pressure shifting to the patch's far edge,
 //!   `F (e₊ + e₋)` with `e` a patch's half extent along z (x), plus the pads' friction
 //!   at their half separation `d / 2`, `μ F d`.
@@ -35,6 +37,9 @@ pub struct Patch {
     pub centre: Vec3,
     /// Each pad's mean distance from its patch centroid, summed over both pads, m.
     pub torsion_radius: f32,
+    /// Each pad's largest distance from its patch centroid, summed: no pressure
+    /// distribution over the patch resists turning with a longer lever, m.
+    pub torsion_radius_max: f32,
     /// Half extents along TCP x and z, summed over both pads, m.
     pub extent: [f32; 2],
     /// The distance between the two pads' contact planes, m.
@@ -58,15 +63,16 @@ impl Patch {
         let (shape, pose) = (collider.shape(), *collider.position());
         let [hw, hl] = scene.pad_half;
         let (nx, nz) = ((2.0 * hw / GRID).round() as i32, (2.0 * hl / GRID).round() as i32);
-        let mut sides = [(Vec3::ZERO, 0.0f32, [0.0f32; 2], 0.0f32); 2];
+        let mut sides = [(Vec3::ZERO, 0.0f32, [0.0f32; 2], 0.0f32, 0.0f32); 2];
         for (k, side) in [1.0f32, -1.0].into_iter().enumerate() {
             let mut hits = Vec::new();
-            for i in 0..=nx {
-                for j in 0..=nz {
+            // Cell centres: each sample stands for an equal piece of the pad.
+            for i in 0..nx {
+                for j in 0..nz {
                     let local = Vec3::new(
-                        -hw + 2.0 * hw * i as f32 / nx as f32,
+                        -hw + 2.0 * hw * (i as f32 + 0.5) / nx as f32,
                         side * max_width / 2.0,
-                        -hl + 2.0 * hl * j as f32 / nz as f32,
+                        -hl + 2.0 * hl * (j as f32 + 0.5) / nz as f32,
                     );
                     let ray = Ray::new(tcp * local, tcp.rotation * Vec3::new(0.0, -side, 0.0));
                     if let Some(toi) = shape.cast_ray(&pose, &ray, max_width, true) {
@@ -90,11 +96,13 @@ impl Patch {
             let radius = touch.iter().map(|p| in_plane(p).length()).sum::<f32>() / touch.len() as f32;
             let ex = touch.iter().map(|p| in_plane(p).x.abs()).fold(0.0, f32::max);
             let ez = touch.iter().map(|p| in_plane(p).z.abs()).fold(0.0, f32::max);
-            sides[k] = (centroid, radius, [ex, ez], centroid.y);
+            let farthest = touch.iter().map(|p| in_plane(p).length()).fold(0.0, f32::max);
+            sides[k] = (centroid, radius, [ex, ez], centroid.y, farthest);
         }
         Some(Patch {
             centre: (sides[0].0 + sides[1].0) / 2.0,
             torsion_radius: sides[0].1 + sides[1].1,
+            torsion_radius_max: sides[0].4 + sides[1].4,
             extent: [sides[0].2[0] + sides[1].2[0], sides[0].2[1] + sides[1].2[1]],
             separation: (sides[0].3 - sides[1].3).abs(),
         })
@@ -103,7 +111,7 @@ impl Patch {
     pub fn capacity(&self, force: f32, mu: f32, torsion_scale: f32) -> Capacity {
         Capacity {
             tangential: 2.0 * mu * force,
-            torsion: torsion_scale * mu * force * self.torsion_radius,
+            torsion: mu * force * (torsion_scale * self.torsion_radius).min(self.torsion_radius_max),
             tilt_x: force * self.extent[1] + mu * force * self.separation,
             tilt_z: force * self.extent[0] + mu * force * self.separation,
         }

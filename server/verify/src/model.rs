@@ -16,7 +16,7 @@ pub struct Model {
     pub pad_friction: f64,
     /// Scales the pads' torsional (soft-finger) resistance computed from the contact
     /// patch: 1 is uniform pressure over the patch; 0.5 a point-like contact, 3 a
-    /// stiff strip.
+    /// stiff strip, capped where all the pressure would sit at the patch's rim.
     pub torsion_scale: f64,
     /// Scales every frame's grip force (the controller's force is ±25 % off).
     pub force_scale: f64,

@@ -212,6 +212,7 @@ impl Run<'_> {
             let compliance = self.model.pad_compliance as f32;
             if let Some(patch) = Patch::sample(scene, scene.hand_pose(), max_width, compliance) {
                 hold.patch.torsion_radius = patch.torsion_radius;
+                hold.patch.torsion_radius_max = patch.torsion_radius_max;
                 hold.patch.extent = patch.extent;
                 hold.patch.separation = patch.separation;
                 hold.capacity = capacity(self.model, &hold.patch, hold.force);

@@ -207,6 +207,20 @@ impl Run<'_> {
         if position_m > FRAME_POSITION || angle_deg > FRAME_ANGLE_DEG {
             return Err(Fault::Diverged { position_m, angle_deg });
         }
+        if std::env::var_os("TRACE").is_some()
+            && let Some(h) = &self.hold
+        {
+            let in_hand = scene.hand_pose().inverse() * scene.object_pose();
+            let (ax, an) = (in_hand.rotation * h.closed_reference.inverse()).to_axis_angle();
+            let v = scene.world.bodies[scene.hand].angvel();
+            let l = scene.world.bodies[scene.hand].linvel();
+            eprintln!(
+                "frame {i} t {:.3} turn {:?} hand w {v:?} v {l:?} cap {:?}",
+                self.replay.frames[i].t,
+                ax * an.to_degrees(),
+                h.capacity
+            );
+        }
         if let Some(hold) = &mut self.hold {
             let max_width = self.replay.gripper.max_width as f32;
             let compliance = self.model.pad_compliance as f32;

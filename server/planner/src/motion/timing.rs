@@ -1,50 +1,110 @@
-//! Time parameterisation of one segment: a trapezoidal profile along the path.
+//! Time parameterisation of one segment: a speed profile along the path with
+//! velocity and acceleration limits per joint.
 //!
 //! The path parameter `s` is the time the path takes at full (scaled) speed, so
 //! `|dq_i/ds| ≤ scale · v_max_i` on every piece; running `s` with `ṡ ≤ 1` keeps
 //! every joint within its velocity limit, and `s̈ ≤ min_i a_max_i / (scale · v_max_i)`
-//! keeps the tangential acceleration of every joint within its limit. The
-//! profile starts and ends at rest (each segment does: a primitive changes there).
+//! keeps the tangential acceleration of every joint within its limit. Where the path
+//! bends, the joint velocities turn from one piece's direction to the next's: the
+//! speed there is bounded so that this turn, spread over the shorter adjacent piece,
+//! also stays within the acceleration limits (otherwise a held object is whipped
+//! round a corner at full speed, which a physics replay shows slipping in the hand).
+//! A forward and a backward pass make the profile reachable. The profile starts and
+//! ends at rest (each segment does: a primitive changes there).
 
 use crate::robot::Joints;
 
 /// Times (from 0) of the points `q` of one segment.
+///
+/// Each piece `k` runs at a constant path speed `w_k ≤ 1` (a reader interpolates
+/// linearly between points, so the joint velocities are constant on a piece and
+/// change at the points). Between pieces the change of every joint velocity, over
+/// the half pieces either side, stays within `a_max`: the same finite difference
+/// a linear-interpolating controller or simulator sees. The segment starts and ends
+/// at rest.
 pub fn time_path(q: &[Joints], v_max: &Joints, a_max: &Joints, scale: f64) -> Vec<f64> {
-    let mut s = vec![0.0];
-    for w in q.windows(2) {
-        let ds = (0..6).map(|i| (w[1][i] - w[0][i]).abs() / (scale * v_max[i])).fold(0.0, f64::max);
-        s.push(s.last().expect("non-empty") + ds);
+    // Piece lengths in s, and joint velocities per unit path speed.
+    let ds: Vec<f64> = q
+        .windows(2)
+        .map(|w| (0..6).map(|i| (w[1][i] - w[0][i]).abs() / (scale * v_max[i])).fold(0.0, f64::max))
+        .collect();
+    let dir: Vec<Joints> = q
+        .windows(2)
+        .zip(&ds)
+        .map(|(w, &d)| std::array::from_fn(|i| if d > 0.0 { (w[1][i] - w[0][i]) / d } else { 0.0 }))
+        .collect();
+    let n = ds.len();
+    // Pieces that do not move take no part in the profile.
+    let moving: Vec<usize> = (0..n).filter(|&k| ds[k] > 0.0).collect();
+    let mut w = vec![1.0f64; n];
+    // Where the path bends, both pieces at one speed u turn the joint velocities by
+    // |Δdir_i| u over the two half pieces, (ds_a + ds_b) / 2u: cap both at the u
+    // that keeps this within a_max. At equal speeds below the cap a bend then
+    // fits, so the passes below can always settle a pair between their speeds.
+    for pair in moving.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        for i in 0..6 {
+            let turn = (dir[b][i] - dir[a][i]).abs();
+            if turn > 0.0 {
+                let cap = (a_max[i] * (ds[a] + ds[b]) / (2.0 * turn)).sqrt();
+                w[a] = w[a].min(cap);
+                w[b] = w[b].min(cap);
+            }
+        }
     }
-    let total = *s.last().expect("non-empty");
-    let a = (0..6).map(|i| a_max[i] / (scale * v_max[i])).fold(f64::INFINITY, f64::min);
-    let (t_acc, s_acc) = (1.0 / a, 0.5 / a);
-    let t_of = |x: f64| -> f64 {
-        if total >= 2.0 * s_acc {
-            // Accelerate to full speed, cruise, decelerate.
-            let cruise = total - 2.0 * s_acc;
-            if x < s_acc {
-                (2.0 * x / a).sqrt()
-            } else if x <= s_acc + cruise {
-                t_acc + (x - s_acc)
-            } else {
-                2.0 * t_acc + cruise - (2.0 * (total - x).max(0.0) / a).sqrt()
-            }
-        } else {
-            // Never reaches full speed: accelerate to the middle, decelerate.
-            let half_t = (total / a).sqrt();
-            if x <= total / 2.0 {
-                (2.0 * x / a).sqrt()
-            } else {
-                2.0 * half_t - (2.0 * (total - x).max(0.0) / a).sqrt()
-            }
-        }
+    // Whether piece `b` at speed `wb` follows piece `a` at `wa` within the limits
+    // (`None`: a standstill at the segment's start or end).
+    let fits = |a: Option<(usize, f64)>, b: Option<(usize, f64)>| {
+        let vel = |p: Option<(usize, f64)>, i: usize| p.map_or(0.0, |(k, s)| dir[k][i] * s);
+        let half = |p: Option<(usize, f64)>| p.map_or(0.0, |(k, s)| 0.5 * ds[k] / s);
+        let dt = half(a) + half(b);
+        (0..6).all(|i| (vel(b, i) - vel(a, i)).abs() <= a_max[i] * dt * (1.0 + 1e-9))
     };
-    let mut t: Vec<f64> = s.iter().map(|&x| t_of(x)).collect();
-    // Strictly increasing times even where the arm does not move.
-    for k in 1..t.len() {
-        if t[k] <= t[k - 1] {
-            t[k] = t[k - 1] + 1e-3;
+    // The fastest speed of `k`, not above its current one, that its neighbour can
+    // reach or leave within the limits. Only a piece faster than its neighbour is
+    // slowed here (the neighbour's own pass slows it otherwise); between the
+    // neighbour's speed, which always fits, and the current one, the fitting
+    // speeds form an interval.
+    let slowest_fit = |w: &[f64], k: usize, neighbour: Option<usize>, after: bool| {
+        let pair = |s: f64| {
+            let (me, other) = (Some((k, s)), neighbour.map(|j| (j, w[j])));
+            if after { fits(other, me) } else { fits(me, other) }
+        };
+        let floor = neighbour.map_or(0.0, |j| w[j]);
+        if w[k] <= floor || pair(w[k]) {
+            return w[k];
         }
+        let (mut lo, mut hi) = (floor, w[k]);
+        // 24 halvings: the speed to 1e-7 of full speed.
+        for _ in 0..24 {
+            let mid = 0.5 * (lo + hi);
+            if pair(mid) { lo = mid } else { hi = mid }
+        }
+        lo.max(1e-6)
+    };
+    for _ in 0..moving.len().max(1) {
+        let mut changed = false;
+        for (m, &k) in moving.iter().enumerate() {
+            let before = m.checked_sub(1).map(|j| moving[j]);
+            let s = slowest_fit(&w, k, before, true);
+            changed |= s < w[k];
+            w[k] = s;
+        }
+        for (m, &k) in moving.iter().enumerate().rev() {
+            let after = moving.get(m + 1).copied();
+            let s = slowest_fit(&w, k, after, false);
+            changed |= s < w[k];
+            w[k] = s;
+        }
+        if !changed {
+            break;
+        }
+    }
+    let mut t = vec![0.0];
+    for k in 0..n {
+        // Strictly increasing times even where the arm does not move.
+        let dt = if ds[k] > 0.0 { ds[k] / w[k] } else { 1e-3 };
+        t.push(t[k] + dt.max(1e-3));
     }
     t
 }
@@ -77,11 +137,44 @@ mod tests {
                 assert!(acc <= a[0] * 1.05, "acceleration {acc} for a {len} rad path");
             }
             // Starts and ends slowly: the first and last pieces are the slowest.
-            assert!(speed[0].1 < 0.2 * peak && speed.last().unwrap().1 < 0.2 * peak);
+            assert!(
+                speed[0].1 < 0.2 * peak && speed.last().unwrap().1 < 0.2 * peak,
+                "len {len} scale {scale}: {:?} .. {:?} peak {peak}",
+                speed[0],
+                speed.last()
+            );
             // Long enough paths cruise at the scaled limit; short ones do not reach it.
-            let a_s = (0..6).map(|i| a[i] / (scale * v[i])).fold(f64::INFINITY, f64::min);
+            // Joint 0 leads (joint 1 moves half as far at the same limits).
+            let a_s = a[0] / (scale * v[0]);
             let cruise = len / (scale * v[0]) > 1.0 / a_s;
             assert_eq!(peak > 0.99 * scale * v[0], cruise, "len {len}: peak {peak}");
+        }
+    }
+
+    /// A joint that reverses at a corner slows down to turn: the finite-difference
+    /// acceleration of every joint stays within its limit through the bend.
+    #[test]
+    fn a_bend_is_taken_within_the_acceleration_limits() {
+        let v = [3.14, 3.14, 3.14, 6.28, 6.28, 6.28];
+        let a = [2.0; 6];
+        let out = (0..=100).map(|k| [0.0, 0.0, 0.0, 0.0, 0.0, 0.8 * k as f64 / 100.0]);
+        let back =
+            (1..=100).map(|k| [0.0, 0.0, 0.0, 0.4 * k as f64 / 100.0, 0.0, 0.8 - 0.8 * k as f64 / 100.0]);
+        let q: Vec<Joints> = out.chain(back).collect();
+        let t = time_path(&q, &v, &a, 0.5);
+        let vel: Vec<(f64, Joints)> = q
+            .windows(2)
+            .zip(t.windows(2))
+            .map(|(w, tt)| {
+                let dt = tt[1] - tt[0];
+                (0.5 * (tt[0] + tt[1]), std::array::from_fn(|i| (w[1][i] - w[0][i]) / dt))
+            })
+            .collect();
+        for w in vel.windows(2) {
+            for i in 0..6 {
+                let acc = (w[1].1[i] - w[0].1[i]).abs() / (w[1].0 - w[0].0);
+                assert!(acc <= a[i] * 1.05, "joint {i}: {acc} rad/s² at t = {:.2}", w[0].0);
+            }
         }
     }
 }

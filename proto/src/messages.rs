@@ -7,7 +7,7 @@ use crate::Pose;
 
 /// The protocol version; a request of another version gets
 /// [`PlanError::VersionMismatch`].
-pub const PROTOCOL_VERSION: u16 = 2;
+pub const PROTOCOL_VERSION: u16 = 3;
 
 /// Which adjustments the planner may use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -32,11 +32,22 @@ pub struct PlanOptions {
     pub max_researches: u32,
     /// Also draw the storyboard and the graph figure (SVG).
     pub pictures: bool,
+    /// Replay the plan in the server's independent physics check (`repose-verify`,
+    /// nominal figures) before answering; a plan that fails it is re-searched
+    /// around its failing edge within `max_researches`, else `MotionFailed`.
+    pub verify: bool,
 }
 
 impl Default for PlanOptions {
     fn default() -> Self {
-        PlanOptions { lift: true, strict_roll: false, motion: true, max_researches: 200, pictures: false }
+        PlanOptions {
+            lift: true,
+            strict_roll: false,
+            motion: true,
+            max_researches: 200,
+            pictures: false,
+            verify: false,
+        }
     }
 }
 
@@ -100,6 +111,10 @@ pub struct PlanStats {
     pub motion_ms: f64,
     pub total_ms: f64,
     pub researches: u32,
+    /// Whether the plan passed the physics check before it was sent (and the time
+    /// the checks took, failed tries included).
+    pub verified: bool,
+    pub verify_ms: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -361,3 +361,33 @@ fn random_duckboard_tasks_pass_every_check() {
     eprintln!("duck-board: {planned} of 8 random tasks planned");
     assert!(planned >= 2, "{planned} of 8 planned");
 }
+
+/// A trajectory check (the service's physics replay) that fails a plan sends the
+/// search around the failing edge: the answer avoids that edge, and counts the
+/// re-search. The check here fails the first plan's first droop frame.
+#[test]
+fn a_failed_check_re_searches_around_its_edge() {
+    let scenario = Scenario::load("stick-one-transition").unwrap();
+    let b = repose_tests::built(&scenario.object);
+    let world = b.world();
+    let (start, goal) = scenario.poses(&b.cell, &b.graph.settings).unwrap();
+    let query = scenario.query(&b.graph, &world, &start, &goal);
+    let mut failed_edge = None;
+    let mut calls = 0;
+    let mut check = |t: &Trajectory| {
+        calls += 1;
+        if failed_edge.is_some() {
+            return Ok(());
+        }
+        let frame = t.points.iter().position(|p| p.motion == Motion::Droop).expect("a droop");
+        failed_edge = t.edge_at(frame);
+        Err((frame, "synthetic failure".to_string()))
+    };
+    let settings = MotionSettings::default();
+    let (_, t, researches) =
+        motion::solve_checked(&query, &world, scenario.mode.into(), &settings, 200, &mut check).unwrap();
+    let blocked = failed_edge.expect("the first plan failed at a graph edge");
+    // Checked once failing, once passing (segment failures in between are not checked).
+    assert!(calls >= 2 && researches >= 1, "{calls} checks, {researches} re-searches");
+    assert!(t.edges.iter().all(|(_, e)| *e != blocked), "the answer avoids {blocked:?}");
+}

@@ -1,5 +1,6 @@
 //! The planning service over real Zenoh sessions on loopback, against separate
-//! `repose-server` processes: plan round trips of the paper's scenarios; typed errors for
+//! `repose-server` processes: plan round trips of the paper's scenarios, one verified by
+//! the physics replay before the answer; typed errors for
 //! malformed bytes, NaN poses, an unknown object and an off-table start, a scenario
 //! named by file path, each followed by a served query; 32 concurrent clients × 20
 //! queries; a restart served from the disk cache; a second server fetching the graph
@@ -124,6 +125,15 @@ fn the_service_over_zenoh() {
             let replay: serde_json::Value = serde_json::from_str(&p.replay_json).unwrap();
             assert_eq!(replay["frames"].as_array().unwrap().len(), p.points as usize);
         }
+
+        // Verified before answering: the server says so, and the replay it sent
+        // passes the physics check here too.
+        let mut r = PlanRequest::scenario("stick-one-transition");
+        r.options.verify = true;
+        let p = c.plan(&r).await.unwrap();
+        assert!(p.stats.verified && p.stats.verify_ms > 0.0, "{:?}", p.stats);
+        let replay = repose_verify::Replay::parse(&p.replay_json).unwrap();
+        assert!(repose_verify::simulate(&replay, &repose_verify::Model::default()).unwrap().passed());
 
         // Bad input: typed errors, and the next query is served.
         let good = {

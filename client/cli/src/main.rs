@@ -55,6 +55,9 @@ enum Command {
         /// any roll is accepted: the same physical state).
         #[arg(long)]
         strict_roll: bool,
+        /// Have the server replay the plan in its physics check before answering.
+        #[arg(long)]
+        verify: bool,
         /// Task level only (no motion, no files).
         #[arg(long)]
         task_only: bool,
@@ -173,6 +176,7 @@ async fn run(cli: Cli) -> Result<()> {
             mode: m,
             no_lift,
             strict_roll,
+            verify,
             task_only,
             deadline_ms,
             replay,
@@ -186,6 +190,7 @@ async fn run(cli: Cli) -> Result<()> {
             };
             request.options.lift = !no_lift;
             request.options.strict_roll = strict_roll;
+            request.options.verify = verify;
             request.options.motion = !task_only;
             request.deadline_ms = deadline_ms;
             request.options.pictures = pictures.is_some();
@@ -217,6 +222,12 @@ async fn run(cli: Cli) -> Result<()> {
                     "  {} points, {:.1} s of motion; planned in {:.1} ms on the server ({} re-searches), {rtt:.1} ms round trip",
                     plan.points, plan.duration_s, plan.stats.total_ms, plan.stats.researches
                 );
+                if plan.stats.verified {
+                    println!(
+                        "  passed the server's physics replay ({:.0} ms of checks)",
+                        plan.stats.verify_ms
+                    );
+                }
             }
             if let Some(path) = replay {
                 std::fs::write(&path, &plan.replay_json).with_context(|| path.display().to_string())?;

@@ -79,6 +79,10 @@ enum Command {
         /// Objects to prepare (default: all of the cell).
         #[arg(long = "object")]
         objects: Vec<String>,
+        /// Replay every plan in the independent physics check before answering;
+        /// a failing plan is re-searched around its failing edge, else `MotionFailed`.
+        #[arg(long)]
+        verify: bool,
     },
     /// IK and collision status of top grasps on an object, grasp databases and
     /// placements of every object, the stick's graph and scenarios in process.
@@ -182,14 +186,25 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Verify(args) => return verify::run(&args),
         Command::Demo { out } => runtime().and_then(|rt| rt.block_on(mainjob::run(&out))),
-        Command::Serve { cell, zenoh_config, listen, peers, cache, workers, queue, objects } => (|| {
-            let cell = match cell {
-                Some(p) => repose_planner::Cell::load(&p)?,
-                None => repose_planner::Cell::builtin(),
-            };
-            let s = serve::ServeSettings { zenoh_config, listen, peers, cache, workers, queue, objects };
-            runtime()?.block_on(serve::run(cell, &s))
-        })(),
+        Command::Serve { cell, zenoh_config, listen, peers, cache, workers, queue, objects, verify } => {
+            (|| {
+                let cell = match cell {
+                    Some(p) => repose_planner::Cell::load(&p)?,
+                    None => repose_planner::Cell::builtin(),
+                };
+                let s = serve::ServeSettings {
+                    zenoh_config,
+                    listen,
+                    peers,
+                    cache,
+                    workers,
+                    queue,
+                    objects,
+                    verify,
+                };
+                runtime()?.block_on(serve::run(cell, &s))
+            })()
+        }
         Command::Report { target: Target { cell, object, out } } => demo::run(cell.as_deref(), &object, &out),
         Command::Bench => bench::run(),
         Command::Capability {

@@ -34,6 +34,8 @@ pub struct ServeSettings {
     pub queue: usize,
     /// Objects to prepare at start (default: every object of the cell).
     pub objects: Vec<String>,
+    /// Replay every plan in the physics check before answering it.
+    pub verify: bool,
 }
 
 impl Default for ServeSettings {
@@ -46,6 +48,7 @@ impl Default for ServeSettings {
             workers: 2,
             queue: 64,
             objects: Vec::new(),
+            verify: false,
         }
     }
 }
@@ -97,7 +100,9 @@ impl Server {
     /// progress published), and declares the queryables.
     pub async fn start(cell: repose_planner::Cell, s: &ServeSettings) -> Result<Server> {
         let session = zenoh::open(zenoh_config(s)?).await.map_err(|e| anyhow::anyhow!("zenoh: {e}"))?;
-        let cell = Arc::new(CellState::new(cell, &s.cache)?);
+        let mut cell = CellState::new(cell, &s.cache)?;
+        cell.verify_all = s.verify;
+        let cell = Arc::new(cell);
         let name = cell.name().to_string();
         let id = format!("{name}-{}", std::process::id());
         // Serve graphs (ours, from the cache) before preparing, so peers starting

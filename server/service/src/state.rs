@@ -28,6 +28,9 @@ pub struct CellState {
     pub collision: CollisionModel,
     pub cache: PathBuf,
     pub objects: RwLock<BTreeMap<String, Arc<ObjectState>>>,
+    /// Verify every plan before answering (`serve --verify`), as if each request
+    /// asked for it.
+    pub verify_all: bool,
 }
 
 /// One object's grasp database and graph.
@@ -65,6 +68,7 @@ impl CellState {
             collision,
             cache: cache.to_owned(),
             objects: RwLock::new(BTreeMap::new()),
+            verify_all: false,
         })
     }
 
@@ -368,9 +372,21 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
         }
     };
     let t_search = Instant::now();
+    let verify = r.options.motion && (r.options.verify || cell.verify_all);
+    let mut verify_ms = 0.0;
     let (plan, trajectory, researches) = if r.options.motion {
         let settings = MotionSettings::default();
-        let out = motion::solve(&q, &world, mode, &settings, r.options.max_researches as usize);
+        let mut check = |tr: &motion::Trajectory| {
+            if !verify {
+                return Ok(());
+            }
+            let t = Instant::now();
+            let verdict = physics_check(&cell.cell, &r.object, tr);
+            verify_ms += t.elapsed().as_secs_f64() * 1e3;
+            verdict
+        };
+        let out =
+            motion::solve_checked(&q, &world, mode, &settings, r.options.max_researches as usize, &mut check);
         match out {
             Ok((p, tr, researches)) => (p, Some(tr), researches as u32),
             Err(MotionError::Search(e)) => return Err(search_error(e)),
@@ -436,6 +452,23 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
             motion_ms: 0.0,
             total_ms: queued_ms + t.elapsed().as_secs_f64() * 1e3,
             researches,
+            verified: verify,
+            verify_ms,
         },
     })
+}
+
+/// The plan's replay through `repose-verify` at its nominal figures: the first
+/// failing frame and why.
+fn physics_check(cell: &Cell, object: &str, tr: &motion::Trajectory) -> Result<(), (usize, String)> {
+    let internal = |e: String| (0, format!("cannot verify: {e}"));
+    let replay = Replay::new(cell, object, tr).map_err(|e| internal(e.to_string()))?;
+    let json = serde_json::to_string(&replay).map_err(|e| internal(e.to_string()))?;
+    let replay = repose_verify::Replay::parse(&json).map_err(|e| internal(e.to_string()))?;
+    let outcome = repose_verify::simulate(&replay, &repose_verify::Model::default())
+        .map_err(|e| internal(e.to_string()))?;
+    match outcome.failure {
+        None => Ok(()),
+        Some(f) => Err((f.frame, format!("physics replay: {f}"))),
+    }
 }

@@ -182,12 +182,23 @@ pub enum MotionError {
     Search(#[from] SearchError),
     #[error("still no feasible motion after {0} re-searches; the last: {1}")]
     GaveUp(usize, Box<MotionError>),
+    /// A check of the finished trajectory (a physics replay) failed at `frame`.
+    #[error("the trajectory fails its check at frame {frame}: {reason}")]
+    Checked {
+        frame: usize,
+        /// The search edge whose motion holds that frame: block it and re-search.
+        edge: Option<(u32, u32)>,
+        reason: String,
+    },
 }
 
 /// The motion of a whole plan, and what planning it cost.
 #[derive(Debug, Clone)]
 pub struct Trajectory {
     pub points: Vec<Waypoint>,
+    /// Per plan step with a graph edge: the index one past its last waypoint, and
+    /// the edge (the motion of a step ends where the next one's begins).
+    pub edges: Vec<(usize, (u32, u32))>,
     /// Seconds spent planning, per segment kind (Cartesian, transit), and counts.
     pub cartesian_seconds: Vec<f64>,
     pub transit_seconds: Vec<f64>,
@@ -196,6 +207,11 @@ pub struct Trajectory {
 impl Trajectory {
     pub fn duration(&self) -> f64 {
         self.points.last().map_or(0.0, |p| p.t)
+    }
+
+    /// The graph edge whose motion passes waypoint `index`.
+    pub fn edge_at(&self, index: usize) -> Option<(u32, u32)> {
+        self.edges.iter().find(|(end, _)| index < *end).map(|(_, edge)| *edge)
     }
 }
 
@@ -304,8 +320,12 @@ pub fn plan_motion(world: &World, plan: &Plan, settings: &MotionSettings) -> Res
         holding: None,
     };
     let steps = &plan.steps;
+    let mut edges = Vec::new();
     let mut k = 1;
     while k < steps.len() {
+        if k > 1 {
+            edges.push((b.points.len(), (steps[k - 2].vertex, steps[k - 1].vertex)));
+        }
         let (prev, cur) = (&steps[k - 1], &steps[k]);
         let primitive = cur.primitive.expect("every step after the first has a primitive");
         let edge = Some((prev.vertex, cur.vertex));
@@ -360,6 +380,9 @@ pub fn plan_motion(world: &World, plan: &Plan, settings: &MotionSettings) -> Res
         }
         k += 1;
     }
+    if steps.len() > 1 {
+        edges.push((b.points.len(), (steps[steps.len() - 2].vertex, steps[steps.len() - 1].vertex)));
+    }
     // A goal resting stably on the table is let go; a tilted one is held there.
     let end = steps.last().expect("non-empty");
     if let Some(g) = end.grasp
@@ -374,6 +397,7 @@ pub fn plan_motion(world: &World, plan: &Plan, settings: &MotionSettings) -> Res
     }
     Ok(Trajectory {
         points: b.points,
+        edges,
         cartesian_seconds: b.cartesian_seconds,
         transit_seconds: b.transit_seconds,
     })
@@ -550,13 +574,35 @@ pub fn solve(
     settings: &MotionSettings,
     max_researches: usize,
 ) -> Result<(Plan, Trajectory, usize), MotionError> {
+    solve_checked(query, world, mode, settings, max_researches, &mut |_| Ok(()))
+}
+
+/// [`solve`], with `check` judging each finished trajectory (the service passes
+/// the physics replay of `repose-verify`): a failure at a waypoint blocks the edge
+/// whose motion holds it, and the search goes on, within the same re-search budget.
+pub fn solve_checked(
+    query: &Query,
+    world: &World,
+    mode: Mode,
+    settings: &MotionSettings,
+    max_researches: usize,
+    check: &mut dyn FnMut(&Trajectory) -> Result<(), (usize, String)>,
+) -> Result<(Plan, Trajectory, usize), MotionError> {
     let mut blocked = HashSet::new();
     let mut last = None;
     for researches in 0..=max_researches {
         let plan = query.search(mode, &blocked)?;
-        match plan_motion(world, &plan, settings) {
+        let checked = plan_motion(world, &plan, settings).and_then(|t| match check(&t) {
+            Ok(()) => Ok(t),
+            Err((frame, reason)) => Err(MotionError::Checked { frame, edge: t.edge_at(frame), reason }),
+        });
+        match checked {
             Ok(t) => return Ok((plan, t, researches)),
-            Err(e @ MotionError::Segment { edge: Some(edge), .. }) => {
+            Err(e @ MotionError::Checked { edge: None, .. }) => return Err(e),
+            Err(
+                e @ (MotionError::Segment { edge: Some(edge), .. }
+                | MotionError::Checked { edge: Some(edge), .. }),
+            ) => {
                 if std::env::var_os("REPOSE_DEBUG_MOTION").is_some() {
                     eprintln!("motion: {e}; blocking {edge:?}, re-searching");
                 }

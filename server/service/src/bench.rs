@@ -95,6 +95,7 @@ pub fn run() -> Result<()> {
         });
         annotation.push((name, count, ns));
     }
+    let verification = verify_workload()?;
     println!("{:<22} {:>12} {:>12}", "workload", "median", "target");
     for (name, target, ns) in rows {
         let target = if target.is_nan() { "-".to_owned() } else { format!("≤ {:.2} µs", target / 1e3) };
@@ -108,5 +109,48 @@ pub fn run() -> Result<()> {
             settings.contact_samples
         );
     }
+    let (frames, seconds, nominal, sweep) = verification;
+    println!(
+        "verify (physics)       {:>9.1} ms  ({frames} frames, {seconds:.1} s of motion: target ≤ 2000 ms for 700 frames)",
+        nominal / 1e6
+    );
+    println!("verify --sweep         {:>9.1} ms  (32 corners on the machine's cores)", sweep / 1e6);
     Ok(())
+}
+
+/// The physics replay of `stick-slide-regrasp-droop` (planned here, in process):
+/// its frames, seconds of motion, and the median nominal and swept verification
+/// times, ns.
+fn verify_workload() -> Result<(usize, f64, f64, f64)> {
+    use repose_planner::graph::GraphSettings;
+    let cell = repose_planner::Cell::builtin();
+    let scenario = repose_planner::scenario::Scenario::builtin("stick-slide-regrasp-droop")?;
+    let section = cell.object(&scenario.object).expect("builtin object");
+    let settings = GraphSettings::for_object(section);
+    let (db, graph, _) = crate::graph::build_graph(&cell, &scenario.object, &settings)?;
+    let robot = repose_planner::RobotModel::from_cell(&cell)?;
+    let collision = repose_planner::CollisionModel::new(&cell, &robot, Default::default())?;
+    let world = repose_planner::graph::build::World::new(
+        &cell,
+        &robot,
+        &collision,
+        &scenario.object,
+        &db.grasps,
+        settings.home,
+    )?;
+    let (start, goal) = scenario.poses(&cell, &settings)?;
+    let query = scenario.query(&graph, &world, &start, &goal);
+    let motion = repose_planner::motion::MotionSettings::default();
+    let (_, trajectory, _) =
+        repose_planner::motion::solve(&query, &world, scenario.mode.into(), &motion, 200)?;
+    let replay = repose_planner::export::replay::Replay::new(&cell, &scenario.object, &trajectory)?;
+    let replay = repose_verify::Replay::parse(&serde_json::to_string(&replay)?)?;
+    let model = repose_verify::Model::default();
+    let nominal = median_ns(5, 1, |_| {
+        black_box(repose_verify::simulate(&replay, &model).expect("simulates"));
+    });
+    let sweep = median_ns(3, 1, |_| {
+        black_box(repose_verify::sweep(&replay, &model).expect("simulates"));
+    });
+    Ok((replay.frames.len(), replay.duration(), nominal, sweep))
 }

@@ -332,6 +332,18 @@ fn verify_tasks(
                     if kept { format!(" ({})", path.display()) } else { String::new() }
                 );
             }
+            if let (None, Some(sweep)) = (&report.nominal.failure, &report.sweep)
+                && !sweep.robust()
+            {
+                let worst = sweep.worst();
+                let why = worst.outcome.failure.as_ref().map(ToString::to_string).unwrap_or_default();
+                eprintln!(
+                    "    {object} task {k}: {} of {} corners fail, worst ({}) at {why}",
+                    sweep.failed(),
+                    sweep.corners.len(),
+                    worst.corner
+                );
+            }
             counts[1] += report.nominal.passed() as usize;
             counts[2] += report.passed() as usize;
         }

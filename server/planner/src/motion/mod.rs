@@ -25,16 +25,17 @@
 //! [`timing`], within the arm's velocity and acceleration limits.
 
 pub mod cartesian;
+mod solve;
 pub mod timing;
 pub mod transit;
 
-use std::collections::HashSet;
+pub use solve::{solve, solve_checked};
 
 use serde::{Deserialize, Serialize};
 
 use crate::collision::{Held, Scratch};
 use crate::graph::build::World;
-use crate::graph::{Mode, Plan, Primitive, Query, SearchError};
+use crate::graph::{Plan, Primitive, SearchError};
 use crate::grasp::Grasp;
 use crate::math::{Iso, Vec3, iso_from_wire};
 use crate::robot::Joints;
@@ -562,57 +563,6 @@ fn transfer(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(
     b.append(Motion::Transfer, dense, scale);
     b.append(Motion::Transfer, lower_rev.into_iter().rev().collect(), scale);
     Ok(())
-}
-
-/// Task level and motion level together: search, plan the motion, and when a
-/// segment of a graph edge fails, block that edge and search again (lazily);
-/// also returns how many re-searches it took.
-pub fn solve(
-    query: &Query,
-    world: &World,
-    mode: Mode,
-    settings: &MotionSettings,
-    max_researches: usize,
-) -> Result<(Plan, Trajectory, usize), MotionError> {
-    solve_checked(query, world, mode, settings, max_researches, &mut |_| Ok(()))
-}
-
-/// [`solve`], with `check` judging each finished trajectory (the service passes
-/// the physics replay of `repose-verify`): a failure at a waypoint blocks the edge
-/// whose motion holds it, and the search goes on, within the same re-search budget.
-pub fn solve_checked(
-    query: &Query,
-    world: &World,
-    mode: Mode,
-    settings: &MotionSettings,
-    max_researches: usize,
-    check: &mut dyn FnMut(&Trajectory) -> Result<(), (usize, String)>,
-) -> Result<(Plan, Trajectory, usize), MotionError> {
-    let mut blocked = HashSet::new();
-    let mut last = None;
-    for researches in 0..=max_researches {
-        let plan = query.search(mode, &blocked)?;
-        let checked = plan_motion(world, &plan, settings).and_then(|t| match check(&t) {
-            Ok(()) => Ok(t),
-            Err((frame, reason)) => Err(MotionError::Checked { frame, edge: t.edge_at(frame), reason }),
-        });
-        match checked {
-            Ok(t) => return Ok((plan, t, researches)),
-            Err(e @ MotionError::Checked { edge: None, .. }) => return Err(e),
-            Err(
-                e @ (MotionError::Segment { edge: Some(edge), .. }
-                | MotionError::Checked { edge: Some(edge), .. }),
-            ) => {
-                if std::env::var_os("REPOSE_DEBUG_MOTION").is_some() {
-                    eprintln!("motion: {e}; blocking {edge:?}, re-searching");
-                }
-                blocked.insert(edge);
-                last = Some(e);
-            }
-            Err(e) => return Err(e),
-        }
-    }
-    Err(MotionError::GaveUp(max_researches, Box::new(last.expect("a failure before giving up"))))
 }
 
 /// Whether the object at `pose` rests on one of its stable placements: the facet

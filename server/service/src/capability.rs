@@ -320,28 +320,17 @@ fn verify_tasks(
         let report = repose_verify::Replay::parse(&json)
             .and_then(|r| repose_verify::Report::make(&r, &repose_verify::Model::default(), true));
         if let Ok(report) = report {
-            if let Some(f) = &report.nominal.failure {
+            if !report.passed() {
                 // Keep the failing replay for `repose-server verify` and a viewer.
                 let mode = if lifts { "lifts" } else { "no-lifts" };
                 let path =
                     std::path::PathBuf::from(format!("out/capability/{object}-{mode}-task{k}.replay.json"));
                 let kept = repose_planner::codec::write_atomic(&path, json.as_bytes()).is_ok();
                 eprintln!(
-                    "    {object} ({mode}) task {k}: physics fails at {f}: {}{}",
+                    "    {object} ({mode}) task {k}, {}: {}{}",
                     t.describe,
+                    report.verdict(),
                     if kept { format!(" ({})", path.display()) } else { String::new() }
-                );
-            }
-            if let (None, Some(sweep)) = (&report.nominal.failure, &report.sweep)
-                && !sweep.robust()
-            {
-                let worst = sweep.worst();
-                let why = worst.outcome.failure.as_ref().map(ToString::to_string).unwrap_or_default();
-                eprintln!(
-                    "    {object} task {k}: {} of {} corners fail, worst ({}) at {why}",
-                    sweep.failed(),
-                    sweep.corners.len(),
-                    worst.corner
                 );
             }
             counts[1] += report.nominal.passed() as usize;

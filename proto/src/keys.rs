@@ -4,7 +4,10 @@
 //!
 //! | key | kind | payload |
 //! | --- | --- | --- |
-//! | `repose/<cell>/plan` | queryable | [`crate::PlanRequest`] → [`crate::PlanReply`] |
+//! | `repose/<cell>/plan` | queryable, *complete* | [`crate::PlanRequest`] → [`crate::PlanReply`]: any one server (the nearest) |
+//! | `repose/<cell>/servers/<id>/plan` | queryable | the same, on that server only (clients pick one by load) |
+//! | `repose/<cell>/servers/<id>/load` | publication | [`crate::ServerStatus`] whenever its load changes |
+//! | `repose/<cell>/servers/<id>/status` | queryable | → [`crate::ServerStatus`] |
 //! | `repose/<cell>/objects` | queryable | → [`crate::ObjectList`] |
 //! | `repose/<cell>/precompute` | queryable | [`crate::PrecomputeRequest`] → [`crate::PrecomputeReply`] |
 //! | `repose/<cell>/progress` | publication | [`crate::Progress`] |
@@ -17,6 +20,30 @@ pub const ROOT: &str = "repose";
 
 pub fn plan(cell: &str) -> String {
     format!("{ROOT}/{cell}/plan")
+}
+
+/// One server's own plan queryable.
+pub fn server_plan(cell: &str, id: &str) -> String {
+    format!("{ROOT}/{cell}/servers/{id}/plan")
+}
+
+/// Where one server publishes its load.
+pub fn server_load(cell: &str, id: &str) -> String {
+    format!("{ROOT}/{cell}/servers/{id}/load")
+}
+
+/// Every server's load publications for `cell`.
+pub fn all_loads(cell: &str) -> String {
+    format!("{ROOT}/{cell}/servers/*/load")
+}
+
+pub fn server_status(cell: &str, id: &str) -> String {
+    format!("{ROOT}/{cell}/servers/{id}/status")
+}
+
+/// Every server's status queryable for `cell`.
+pub fn all_statuses(cell: &str) -> String {
+    format!("{ROOT}/{cell}/servers/*/status")
 }
 
 pub fn objects(cell: &str) -> String {

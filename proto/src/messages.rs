@@ -276,3 +276,19 @@ pub struct GraspResource {
     /// The database file (empty for put/delete acknowledgements).
     pub bytes: Vec<u8>,
 }
+
+/// A server's load and what it has served: published on
+/// `repose/<cell>/servers/<id>/load` when it changes, answered on `…/status`.
+/// Clients pick a server per plan query from these (power of two choices).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ServerStatus {
+    pub id: String,
+    pub cell: String,
+    pub workers: u32,
+    /// Plans being computed now.
+    pub in_flight: u32,
+    /// Plans waiting for a worker.
+    pub queued: u32,
+    /// Plan queries answered since the server started (typed errors included).
+    pub served: u64,
+}

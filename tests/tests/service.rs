@@ -8,80 +8,14 @@
 //! reports; a server killed (SIGKILL) while building, and a corrupt cache file, both
 //! repaired at the next start; grasp database get / put / delete and invalidation.
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::mpsc;
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use repose_client::{Client, ClientError};
 use repose_planner::grasp::db::GraspDb;
 use repose_proto::{Mode, PlanError, PlanRequest, Pose};
-
-struct Server {
-    child: Child,
-    endpoint: String,
-    lines: mpsc::Receiver<String>,
-}
-
-impl Server {
-    /// Starts a server and waits until it serves; returns it and its start-up lines.
-    fn start(cache: &Path, objects: &[&str], peers: &[&str]) -> (Server, Vec<String>) {
-        let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-        let endpoint = format!("tcp/127.0.0.1:{port}");
-        let mut cmd = Command::new(repose_tests::server_binary());
-        cmd.args(["serve", "--listen", &endpoint, "--cache"]).arg(cache);
-        for o in objects {
-            cmd.args(["--object", o]);
-        }
-        for p in peers {
-            cmd.args(["--peer", p]);
-        }
-        let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::null()).spawn().unwrap();
-        let stdout = child.stdout.take().unwrap();
-        let (tx, lines) = mpsc::channel();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-                if tx.send(line).is_err() {
-                    break;
-                }
-            }
-        });
-        let mut server = Server { child, endpoint, lines };
-        let startup = server.wait_for("serving cell");
-        (server, startup)
-    }
-
-    fn wait_for(&mut self, what: &str) -> Vec<String> {
-        let mut seen = Vec::new();
-        loop {
-            match self.lines.recv_timeout(Duration::from_secs(300)) {
-                Ok(l) => {
-                    let done = l.contains(what);
-                    seen.push(l);
-                    if done {
-                        return seen;
-                    }
-                }
-                Err(e) => panic!("server never printed `{what}` ({e}); saw {seen:?}"),
-            }
-        }
-    }
-
-    fn stop(mut self) {
-        // SIGTERM: a graceful shutdown.
-        Command::new("kill").arg(self.child.id().to_string()).status().unwrap();
-        let status = self.child.wait().unwrap();
-        assert!(status.success(), "graceful shutdown exits 0, got {status}");
-    }
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
+use repose_tests::server::Server;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("repose-service-{}-{name}", std::process::id()));

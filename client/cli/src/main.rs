@@ -335,8 +335,15 @@ async fn run(cli: Cli) -> Result<()> {
             }
         },
         Command::Servers => {
-            for s in client.servers().await? {
-                println!("{s}");
+            let status = client.server_status().await?;
+            for id in client.servers().await? {
+                match status.iter().find(|s| s.id == id) {
+                    Some(s) => println!(
+                        "{id}  workers {}  in flight {}  queued {}  served {}",
+                        s.workers, s.in_flight, s.queued, s.served
+                    ),
+                    None => println!("{id}  (another cell)"),
+                }
             }
         }
         Command::Bench { scenario, queries, clients, task_only } => {
@@ -345,6 +352,7 @@ async fn run(cli: Cli) -> Result<()> {
             request.options.motion = !task_only;
             client.plan(&request).await?;
             let per = queries.div_ceil(clients);
+            let before = client.server_status().await?;
             let t = Instant::now();
             let mut tasks = Vec::new();
             for _ in 0..clients {
@@ -374,6 +382,16 @@ async fn run(cli: Cli) -> Result<()> {
                 percentile(&times, 0.99),
                 times.len() as f64 / wall
             );
+            // Who computed them: each query once, shared by load.
+            let after = client.server_status().await?;
+            let split: Vec<String> = after
+                .iter()
+                .map(|s| {
+                    let was = before.iter().find(|b| b.id == s.id).map_or(0, |b| b.served);
+                    format!("{} {}", s.id, s.served - was)
+                })
+                .collect();
+            println!("served by: {}", split.join(", "));
         }
     }
     client.close().await?;

@@ -12,7 +12,10 @@
 //! # Ok(()) }
 //! ```
 
-use std::time::Duration;
+pub mod balance;
+
+use std::collections::HashSet;
+use std::time::{Duration, Instant};
 
 /// The zenoh crate this client is built with, for programs that make their own
 /// configuration (TLS, a router, access control: see `deploy/`).
@@ -20,7 +23,7 @@ pub use zenoh;
 
 use repose_proto::{
     GraspReply, GraspResource, ObjectList, PlanError, PlanReply, PlanRequest, PlanResult, PrecomputeReply,
-    PrecomputeRequest, Precomputed, Progress, codec, keys,
+    PrecomputeRequest, Precomputed, Progress, ServerStatus, codec, keys,
 };
 
 /// Why a call failed.
@@ -54,11 +57,21 @@ pub fn client_config(endpoint: &str) -> Result<zenoh::Config, ClientError> {
 }
 
 /// An async client bound to one cell.
+///
+/// Plan queries go to one server at a time, chosen by load ([`balance`]); a try
+/// that gets no answer within `per_try` (a server killed, a link lost) is sent to
+/// another, within the request's deadline; with no server known yet, the shared
+/// key takes it (Zenoh's nearest complete queryable).
 pub struct Client {
     session: zenoh::Session,
     cell: String,
     /// How long to wait for a reply beyond the request's own deadline.
     pub timeout: Duration,
+    /// How long one server may take to answer before the query goes to another.
+    pub per_try: Duration,
+    registry: balance::Registry,
+    _loads: zenoh::pubsub::Subscriber<()>,
+    _alive: zenoh::pubsub::Subscriber<()>,
 }
 
 impl Client {
@@ -78,7 +91,42 @@ impl Client {
     /// Opens a session from any Zenoh configuration (e.g. a router with TLS).
     pub async fn with_config(config: zenoh::Config, cell: &str) -> Result<Client, ClientError> {
         let session = zenoh::open(config).await.map_err(zenoh_error)?;
-        Ok(Client { session, cell: cell.into(), timeout: Duration::from_secs(120) })
+        let registry = balance::Registry::default();
+        let r = registry.clone();
+        let loads = session
+            .declare_subscriber(keys::all_loads(cell))
+            .callback(move |sample| {
+                if let Ok(s) = codec::decode::<ServerStatus>(&sample.payload().to_bytes()) {
+                    r.heard(s);
+                }
+            })
+            .await
+            .map_err(zenoh_error)?;
+        let r = registry.clone();
+        let alive = session
+            .liveliness()
+            .declare_subscriber(keys::ALL_SERVERS)
+            .callback(move |sample| {
+                if sample.kind() == zenoh::sample::SampleKind::Delete {
+                    r.gone(sample.key_expr().as_str().trim_start_matches("repose/servers/"));
+                }
+            })
+            .await
+            .map_err(zenoh_error)?;
+        let client = Client {
+            session,
+            cell: cell.into(),
+            timeout: Duration::from_secs(120),
+            per_try: Duration::from_secs(5),
+            registry,
+            _loads: loads,
+            _alive: alive,
+        };
+        // What the servers carry now (publications come only with a change).
+        for s in client.server_status().await.unwrap_or_default() {
+            client.registry.heard(s);
+        }
+        Ok(client)
     }
 
     pub fn cell(&self) -> &str {
@@ -109,12 +157,63 @@ impl Client {
         }
     }
 
-    /// Plans on the server; a typed [`PlanError`] comes back as [`ClientError::Plan`].
+    /// Plans on one server, chosen by load; a typed [`PlanError`] comes back as
+    /// [`ClientError::Plan`]. A server that does not answer within `per_try`, or
+    /// is busy, passes the query to another, until the deadline.
     pub async fn plan(&self, request: &PlanRequest) -> Result<PlanResult, ClientError> {
-        let timeout = Duration::from_millis(request.deadline_ms as u64) + self.timeout;
-        let bytes = self.get(&keys::plan(&self.cell), Some(codec::encode(request)), timeout).await?;
-        let reply: PlanReply = codec::decode(&bytes)?;
-        Ok(reply?)
+        let until = Instant::now() + Duration::from_millis(request.deadline_ms as u64) + self.timeout;
+        let payload = codec::encode(request);
+        let mut tried = HashSet::new();
+        loop {
+            let left = until.saturating_duration_since(Instant::now());
+            let server = self.registry.pick(&tried);
+            let (key, wait) = match &server {
+                Some(id) => (keys::server_plan(&self.cell, id), left.min(self.per_try)),
+                // No server known, or every one tried: the shared key, any server.
+                None => (keys::plan(&self.cell), left),
+            };
+            if let Some(id) = &server {
+                self.registry.outstanding(id, 1);
+            }
+            let answer = self.get(&key, Some(payload.clone()), wait).await;
+            if let Some(id) = &server {
+                self.registry.outstanding(id, -1);
+            }
+            let retry = match &answer {
+                Err(ClientError::NoReply(..) | ClientError::Zenoh(_)) => true,
+                Ok(bytes) => matches!(codec::decode::<PlanReply>(bytes), Ok(Err(PlanError::ServerBusy(_)))),
+                Err(_) => false,
+            };
+            match server {
+                Some(id) if retry && !left.is_zero() => {
+                    tried.insert(id);
+                }
+                _ => {
+                    let reply: PlanReply = codec::decode(&answer?)?;
+                    return Ok(reply?);
+                }
+            }
+        }
+    }
+
+    /// Every server's load and served count for this cell.
+    pub async fn server_status(&self) -> Result<Vec<ServerStatus>, ClientError> {
+        let replies = self
+            .session
+            .get(keys::all_statuses(&self.cell))
+            .timeout(Duration::from_secs(2))
+            .await
+            .map_err(zenoh_error)?;
+        let mut out = Vec::new();
+        while let Ok(r) = replies.recv_async().await {
+            if let Ok(sample) = r.result()
+                && let Ok(s) = codec::decode::<ServerStatus>(&sample.payload().to_bytes())
+            {
+                out.push(s);
+            }
+        }
+        out.sort_by(|a, b| a.id.cmp(&b.id));
+        Ok(out)
     }
 
     /// Sends raw bytes as a plan request (for fault tests: malformed input).

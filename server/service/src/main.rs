@@ -10,6 +10,7 @@ mod capability;
 mod demo;
 mod graph;
 mod grasps;
+mod load;
 mod mainjob;
 mod plan;
 mod serve;

@@ -8,6 +8,7 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
 use std::time::{Duration, Instant};
 
@@ -18,6 +19,7 @@ use repose_proto::{
 };
 use tokio::sync::oneshot;
 
+use crate::load::Load;
 use crate::state::{CellState, Source};
 
 /// Server settings (the `serve` command's flags).
@@ -77,6 +79,38 @@ struct Job {
     reply: oneshot::Sender<PlanReply>,
 }
 
+/// Answers plan queries from `plans` through the workers' queue; counts each
+/// answer in `load.served`.
+fn serve_plans(
+    plans: zenoh::query::Queryable<zenoh::handlers::FifoChannelHandler<zenoh::query::Query>>,
+    jobs: SyncSender<Job>,
+    queue: usize,
+    load: Arc<Load>,
+) {
+    tokio::spawn(async move {
+        while let Ok(q) = plans.recv_async().await {
+            let (jobs, load) = (jobs.clone(), load.clone());
+            tokio::spawn(async move {
+                let bytes = q.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
+                let reply: PlanReply = match codec::decode::<PlanRequest>(&bytes) {
+                    Err(e) => Err(PlanError::InvalidRequest(e.to_string())),
+                    Ok(request) => {
+                        let (reply, rx) = oneshot::channel();
+                        match queued(&jobs, Job { request, received: Instant::now(), reply }, queue, &load) {
+                            Err(r) => r,
+                            Ok(()) => {
+                                rx.await.unwrap_or_else(|_| Err(PlanError::Internal("worker lost".into())))
+                            }
+                        }
+                    }
+                };
+                load.served.fetch_add(1, Ordering::Relaxed);
+                let _ = q.reply(q.key_expr().clone(), codec::encode(&reply)).await;
+            });
+        }
+    });
+}
+
 /// A running server.
 pub struct Server {
     pub cell: Arc<CellState>,
@@ -87,8 +121,14 @@ pub struct Server {
     workers: Vec<std::thread::JoinHandle<()>>,
 }
 
-fn queued(tx: &SyncSender<Job>, job: Job, queue: usize) -> Result<(), PlanReply> {
-    match tx.try_send(job) {
+fn queued(tx: &SyncSender<Job>, job: Job, queue: usize, load: &Load) -> Result<(), PlanReply> {
+    // Counted before the send: a worker may take the job at once.
+    load.queued.fetch_add(1, Ordering::Relaxed);
+    let sent = tx.try_send(job);
+    if sent.is_err() {
+        load.queued.fetch_sub(1, Ordering::Relaxed);
+    }
+    match sent {
         Ok(()) => Ok(()),
         Err(TrySendError::Full(_)) => Err(Err(PlanError::ServerBusy(queue as u32))),
         Err(TrySendError::Disconnected(_)) => Err(Err(PlanError::Internal("shutting down".into()))),
@@ -104,7 +144,9 @@ impl Server {
         cell.verify_all = s.verify;
         let cell = Arc::new(cell);
         let name = cell.name().to_string();
-        let id = format!("{name}-{}", std::process::id());
+        // Unique across machines: the Zenoh session's id.
+        let id = format!("{name}-{}", session.zid());
+        let load = Arc::new(crate::load::Load::default());
         // Serve graphs (ours, from the cache) before preparing, so peers starting
         // at the same time can fetch from us.
         let graphs = session.declare_queryable(format!("{}/graphs/*", keys::ROOT)).await.map_err(anyhow_z)?;
@@ -132,13 +174,15 @@ impl Server {
         let rx = Arc::new(std::sync::Mutex::new(rx));
         let workers = (0..s.workers.max(1))
             .map(|i| {
-                let (rx, c) = (rx.clone(), cell.clone());
+                let (rx, c, load) = (rx.clone(), cell.clone(), load.clone());
                 std::thread::Builder::new()
                     .name(format!("repose-worker-{i}"))
                     .spawn(move || {
                         loop {
                             let job = rx.lock().expect("queue").recv();
                             let Ok(job) = job else { break };
+                            load.queued.fetch_sub(1, Ordering::Relaxed);
+                            load.in_flight.fetch_add(1, Ordering::Relaxed);
                             let waited = job.received.elapsed();
                             let deadline = Duration::from_millis(job.request.deadline_ms as u64);
                             let reply = if waited > deadline {
@@ -155,36 +199,21 @@ impl Server {
                                 }
                             };
                             let _ = job.reply.send(reply);
+                            load.in_flight.fetch_sub(1, Ordering::Relaxed);
                         }
                     })
                     .expect("spawn a worker")
             })
             .collect();
 
-        // Plan queries.
-        let plans = session.declare_queryable(keys::plan(&name)).await.map_err(anyhow_z)?;
-        let (jobs, queue) = (tx.clone(), s.queue);
-        tokio::spawn(async move {
-            while let Ok(q) = plans.recv_async().await {
-                let jobs = jobs.clone();
-                tokio::spawn(async move {
-                    let bytes = q.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
-                    let reply: PlanReply = match codec::decode::<PlanRequest>(&bytes) {
-                        Err(e) => Err(PlanError::InvalidRequest(e.to_string())),
-                        Ok(request) => {
-                            let (reply, rx) = oneshot::channel();
-                            match queued(&jobs, Job { request, received: Instant::now(), reply }, queue) {
-                                Err(r) => r,
-                                Ok(()) => rx
-                                    .await
-                                    .unwrap_or_else(|_| Err(PlanError::Internal("worker lost".into()))),
-                            }
-                        }
-                    };
-                    let _ = q.reply(q.key_expr().clone(), codec::encode(&reply)).await;
-                });
-            }
-        });
+        // Plan queries: on the shared key (complete: one server takes each) and on
+        // this server's own, which clients choose by load (see `crate::load`).
+        let shared = session.declare_queryable(keys::plan(&name)).complete(true).await.map_err(anyhow_z)?;
+        let own = session.declare_queryable(keys::server_plan(&name, &id)).await.map_err(anyhow_z)?;
+        for plans in [shared, own] {
+            serve_plans(plans, tx.clone(), s.queue, load.clone());
+        }
+        crate::load::announce(&session, load.clone(), &id, &name, s.workers.max(1)).await?;
 
         // Precompute: objects made ready on request, one request at a time.
         let precompute = session.declare_queryable(keys::precompute(&name)).await.map_err(anyhow_z)?;

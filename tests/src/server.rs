@@ -1,0 +1,92 @@
+//! A `repose-server serve` process for the tests, on a free loopback port, with
+//! its standard output read line by line.
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+pub struct Server {
+    pub child: Child,
+    pub endpoint: String,
+    lines: mpsc::Receiver<String>,
+}
+
+impl Server {
+    /// Starts a server and waits until it serves; returns it and its start-up lines.
+    pub fn start(cache: &Path, objects: &[&str], peers: &[&str]) -> (Server, Vec<String>) {
+        Self::start_with(cache, objects, peers, &[])
+    }
+
+    /// [`Server::start`] with more `serve` flags (`--workers 1`, `--verify`).
+    pub fn start_with(
+        cache: &Path,
+        objects: &[&str],
+        peers: &[&str],
+        flags: &[&str],
+    ) -> (Server, Vec<String>) {
+        let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let mut cmd = Command::new(crate::server_binary());
+        cmd.args(["serve", "--listen", &endpoint, "--cache"]).arg(cache);
+        for o in objects {
+            cmd.args(["--object", o]);
+        }
+        for p in peers {
+            cmd.args(["--peer", p]);
+        }
+        cmd.args(flags);
+        let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::null()).spawn().unwrap();
+        let stdout = child.stdout.take().unwrap();
+        let (tx, lines) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let mut server = Server { child, endpoint, lines };
+        let startup = server.wait_for("serving cell");
+        (server, startup)
+    }
+
+    pub fn wait_for(&mut self, what: &str) -> Vec<String> {
+        let mut seen = Vec::new();
+        loop {
+            match self.lines.recv_timeout(Duration::from_secs(300)) {
+                Ok(l) => {
+                    let done = l.contains(what);
+                    seen.push(l);
+                    if done {
+                        return seen;
+                    }
+                }
+                Err(e) => panic!("server never printed `{what}` ({e}); saw {seen:?}"),
+            }
+        }
+    }
+
+    pub fn stop(mut self) {
+        // SIGTERM: a graceful shutdown.
+        Command::new("kill").arg(self.child.id().to_string()).status().unwrap();
+        let status = self.child.wait().unwrap();
+        assert!(status.success(), "graceful shutdown exits 0, got {status}");
+    }
+}
+
+impl Server {
+    /// SIGKILL: no shutdown at all.
+    pub fn kill(mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}

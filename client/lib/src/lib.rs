@@ -383,6 +383,10 @@ pub mod blocking {
             self.runtime.block_on(self.inner.servers())
         }
 
+        pub fn server_status(&self) -> Result<Vec<ServerStatus>, ClientError> {
+            self.runtime.block_on(self.inner.server_status())
+        }
+
         pub fn inner(&self) -> &super::Client {
             &self.inner
         }

@@ -175,6 +175,8 @@ pub enum PlanError {
     NotReady(String),
     #[error("internal error: {0}")]
     Internal(String),
+    #[error("request of {bytes} bytes exceeds the server's limit of {limit}")]
+    TooLarge { bytes: u64, limit: u64 },
 }
 
 pub type PlanReply = Result<PlanResult, PlanError>;
@@ -261,6 +263,8 @@ pub enum GraspError {
     Unknown(String),
     #[error("invalid grasp database: {0}")]
     Invalid(String),
+    #[error("upload of {bytes} bytes exceeds the server's limit of {limit}")]
+    TooLarge { bytes: u64, limit: u64 },
     #[error("{0}")]
     Other(String),
 }

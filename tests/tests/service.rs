@@ -116,6 +116,8 @@ fn the_service_over_zenoh() {
                 r.version = 0;
                 c.plan_raw(repose_proto::codec::encode(&r)).await
             }),
+            // Beyond the server's 1 MB request limit: refused before decoding.
+            ("too large", c.plan_raw(vec![0u8; 2 << 20]).await),
             // A scenario is a built-in name: the server reads no file a client names.
             ("scenario file", {
                 let dir = repose_tests::workspace().join("assets/scenarios/stick-one-transition.toml");
@@ -130,6 +132,7 @@ fn the_service_over_zenoh() {
                 "scenario file" => matches!(&err, PlanError::InvalidRequest(m) if m.contains("built-in")),
                 "unknown object" => matches!(err, PlanError::UnknownObject(..)),
                 "off the table" => matches!(err, PlanError::StartNotOnTable(_)),
+                "too large" => matches!(err, PlanError::TooLarge { bytes, limit } if bytes == 2 << 20 && limit == 1 << 20),
                 "too steep" => matches!(&err, PlanError::GoalOutOfRange(m) if m.contains("80°")),
                 "out of reach" => {
                     matches!(&err, PlanError::StartUnreachable(m) if m.starts_with("start: 0 of") && m.contains("beyond the arm's reach"))
@@ -141,6 +144,20 @@ fn the_service_over_zenoh() {
             };
             assert!(ok, "{what}: {err:?}");
             assert!(c.plan(&good).await.is_ok(), "served after {what}");
+        }
+
+        // A deadline that passes mid-search or mid-motion is answered at once
+        // (the search reads the clock every 256 nodes, the motion level per
+        // segment), and the worker is free for the next query.
+        for deadline_ms in [1, 4, 8] {
+            let mut r = PlanRequest::scenario("stick-slide-regrasp-droop");
+            r.deadline_ms = deadline_ms;
+            let t = std::time::Instant::now();
+            let err = c.plan(&r).await.expect_err("the plan takes longer than its deadline");
+            let late = t.elapsed().as_secs_f64() * 1e3 - deadline_ms as f64;
+            assert!(matches!(err, ClientError::Plan(PlanError::DeadlineExceeded(d)) if d == deadline_ms), "{err:?}");
+            assert!(late <= 20.0, "answered {late:.1} ms past its {deadline_ms} ms deadline");
+            assert!(c.plan(&good).await.is_ok(), "served after a deadline");
         }
 
         // 32 concurrent clients × 20 queries, every answer right.

@@ -38,6 +38,33 @@ pub struct ServeSettings {
     pub objects: Vec<String>,
     /// Replay every plan in the physics check before answering it.
     pub verify: bool,
+    /// Caps on what a request may ask or send (see [`Limits`]).
+    pub limits: Limits,
+}
+
+/// What a request may ask of this server, and how big it may be: beyond them the
+/// answer is a typed error (`TooLarge`) or the request is held to the cap.
+#[derive(Debug, Clone, Copy)]
+pub struct Limits {
+    /// Plan and precompute requests, bytes (1 MB: a plan request is ~200 bytes).
+    pub request_bytes: usize,
+    /// Grasp database uploads, bytes (the stick's 4,268 grasps are ~0.6 MB).
+    pub upload_bytes: usize,
+    /// Re-searches one plan may take, whatever it asks.
+    pub max_researches: u32,
+    /// The longest deadline honoured, ms.
+    pub max_deadline_ms: u32,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            request_bytes: 1 << 20,
+            upload_bytes: 64 << 20,
+            max_researches: 200,
+            max_deadline_ms: 600_000,
+        }
+    }
 }
 
 impl Default for ServeSettings {
@@ -51,6 +78,7 @@ impl Default for ServeSettings {
             queue: 64,
             objects: Vec::new(),
             verify: false,
+            limits: Limits::default(),
         }
     }
 }
@@ -85,6 +113,7 @@ fn serve_plans(
     plans: zenoh::query::Queryable<zenoh::handlers::FifoChannelHandler<zenoh::query::Query>>,
     jobs: SyncSender<Job>,
     queue: usize,
+    limit: usize,
     load: Arc<Load>,
 ) {
     tokio::spawn(async move {
@@ -92,8 +121,13 @@ fn serve_plans(
             let (jobs, load) = (jobs.clone(), load.clone());
             tokio::spawn(async move {
                 let bytes = q.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
-                let reply: PlanReply = match codec::decode::<PlanRequest>(&bytes) {
-                    Err(e) => Err(PlanError::InvalidRequest(e.to_string())),
+                let decoded = if bytes.len() > limit {
+                    Err(PlanError::TooLarge { bytes: bytes.len() as u64, limit: limit as u64 })
+                } else {
+                    codec::decode::<PlanRequest>(&bytes).map_err(|e| PlanError::InvalidRequest(e.to_string()))
+                };
+                let reply: PlanReply = match decoded {
+                    Err(e) => Err(e),
                     Ok(request) => {
                         let (reply, rx) = oneshot::channel();
                         match queued(&jobs, Job { request, received: Instant::now(), reply }, queue, &load) {
@@ -142,6 +176,8 @@ impl Server {
         let session = zenoh::open(zenoh_config(s)?).await.map_err(|e| anyhow::anyhow!("zenoh: {e}"))?;
         let mut cell = CellState::new(cell, &s.cache)?;
         cell.verify_all = s.verify;
+        cell.max_researches = s.limits.max_researches;
+        cell.max_deadline_ms = s.limits.max_deadline_ms;
         let cell = Arc::new(cell);
         let name = cell.name().to_string();
         // Unique across machines: the Zenoh session's id.
@@ -211,20 +247,24 @@ impl Server {
         let shared = session.declare_queryable(keys::plan(&name)).complete(true).await.map_err(anyhow_z)?;
         let own = session.declare_queryable(keys::server_plan(&name, &id)).await.map_err(anyhow_z)?;
         for plans in [shared, own] {
-            serve_plans(plans, tx.clone(), s.queue, load.clone());
+            serve_plans(plans, tx.clone(), s.queue, s.limits.request_bytes, load.clone());
         }
         crate::load::announce(&session, load.clone(), &id, &name, s.workers.max(1)).await?;
 
         // Precompute: objects made ready on request, one request at a time.
         let precompute = session.declare_queryable(keys::precompute(&name)).await.map_err(anyhow_z)?;
-        let (c, sess, me) = (cell.clone(), session.clone(), id.clone());
+        let (c, sess, me, limit) = (cell.clone(), session.clone(), id.clone(), s.limits.request_bytes);
         tokio::spawn(async move {
             let lock = Arc::new(tokio::sync::Mutex::new(()));
             while let Ok(q) = precompute.recv_async().await {
                 let (c, sess, lock, me) = (c.clone(), sess.clone(), lock.clone(), me.clone());
                 tokio::spawn(async move {
                     let bytes = q.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
-                    let reply = precompute_reply(&c, &sess, &me, &lock, &bytes).await;
+                    let reply = if bytes.len() > limit {
+                        Err(PlanError::TooLarge { bytes: bytes.len() as u64, limit: limit as u64 })
+                    } else {
+                        precompute_reply(&c, &sess, &me, &lock, &bytes).await
+                    };
                     let _ = q.reply(q.key_expr().clone(), codec::encode(&reply)).await;
                 });
             }
@@ -240,6 +280,7 @@ impl Server {
             }
         });
 
+        let upload_limit = s.limits.upload_bytes;
         // Grasp databases: get, put, delete.
         let grasps = session
             .declare_queryable(format!("{}/grasps/{}/*", keys::ROOT, cell.gripper()))
@@ -252,10 +293,14 @@ impl Server {
                 let op = q.parameters().get("op").unwrap_or("get").to_string();
                 let payload = q.payload().map(|p| p.to_bytes().into_owned());
                 let (c, sess) = (c.clone(), sess.clone());
-                let reply: GraspReply =
+                let size = payload.as_ref().map_or(0, Vec::len);
+                let reply: GraspReply = if size > upload_limit {
+                    Err(GraspError::TooLarge { bytes: size as u64, limit: upload_limit as u64 })
+                } else {
                     tokio::task::spawn_blocking(move || grasp_op(&c, &sess, &object, &op, payload))
                         .await
-                        .unwrap_or_else(|e| Err(GraspError::Other(e.to_string())));
+                        .unwrap_or_else(|e| Err(GraspError::Other(e.to_string())))
+                };
                 let _ = q.reply(q.key_expr().clone(), codec::encode(&reply)).await;
             }
         });

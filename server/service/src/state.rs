@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, RwLock};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use repose_planner::export::replay::Replay;
@@ -31,6 +31,10 @@ pub struct CellState {
     /// Verify every plan before answering (`serve --verify`), as if each request
     /// asked for it.
     pub verify_all: bool,
+    /// The server's own caps on what a request may ask (`serve --max-researches`,
+    /// `--max-deadline-ms`).
+    pub max_researches: u32,
+    pub max_deadline_ms: u32,
 }
 
 /// One object's grasp database and graph.
@@ -69,6 +73,8 @@ impl CellState {
             cache: cache.to_owned(),
             objects: RwLock::new(BTreeMap::new()),
             verify_all: false,
+            max_researches: 200,
+            max_deadline_ms: 600_000,
         })
     }
 
@@ -360,7 +366,11 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
         lift: r.options.lift,
         strict_roll: r.options.strict_roll,
     };
-    let q = repose_planner::graph::Query::with_options(graph, &world, &start, &goal, options);
+    // The request's deadline, counted from its arrival, within the server's cap.
+    let allowed = Duration::from_millis(r.deadline_ms.min(cell.max_deadline_ms) as u64);
+    let deadline = t.checked_sub(Duration::from_secs_f64(queued_ms / 1e3)).unwrap_or(t) + allowed;
+    let q = repose_planner::graph::Query::with_options(graph, &world, &start, &goal, options)
+        .with_deadline(deadline);
     let connect_ms = t.elapsed().as_secs_f64() * 1e3;
     let mode = mode_of(r.mode);
     let search_error = |e: SearchError| {
@@ -369,13 +379,14 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
             SearchError::StartUnreachable => PlanError::StartUnreachable(why),
             SearchError::GoalUnreachable => PlanError::GoalUnreachable(why),
             SearchError::NoPath(m) => PlanError::NoPath(mode_to(m), why),
+            SearchError::DeadlineExceeded => PlanError::DeadlineExceeded(r.deadline_ms),
         }
     };
     let t_search = Instant::now();
     let verify = r.options.motion && (r.options.verify || cell.verify_all);
     let mut verify_ms = 0.0;
     let (plan, trajectory, researches) = if r.options.motion {
-        let settings = MotionSettings::default();
+        let settings = MotionSettings { deadline: Some(deadline), ..MotionSettings::default() };
         let mut check = |tr: &motion::Trajectory| {
             if !verify {
                 return Ok(());
@@ -385,11 +396,12 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
             verify_ms += t.elapsed().as_secs_f64() * 1e3;
             verdict
         };
-        let out =
-            motion::solve_checked(&q, &world, mode, &settings, r.options.max_researches as usize, &mut check);
+        let researches = r.options.max_researches.min(cell.max_researches) as usize;
+        let out = motion::solve_checked(&q, &world, mode, &settings, researches, &mut check);
         match out {
             Ok((p, tr, researches)) => (p, Some(tr), researches as u32),
             Err(MotionError::Search(e)) => return Err(search_error(e)),
+            Err(MotionError::DeadlineExceeded) => return Err(PlanError::DeadlineExceeded(r.deadline_ms)),
             Err(e) => return Err(PlanError::MotionFailed(e.to_string())),
         }
     } else {

@@ -159,6 +159,8 @@ pub struct Query<'g> {
     pub(super) informed: bool,
     /// The one mode this query was connected for ([`Query::for_mode`]).
     mode: Option<Mode>,
+    /// A search still running at this instant gives up ([`SearchError::DeadlineExceeded`]).
+    pub(super) deadline: Option<std::time::Instant>,
 }
 
 /// Which grasps can lead anywhere from (or into) a query pose whose graph
@@ -408,7 +410,14 @@ impl<'g> Query<'g> {
             allow_lift: lift,
             informed,
             mode,
+            deadline: None,
         }
+    }
+
+    /// Searches of this query give up at `deadline` (the request's).
+    pub fn with_deadline(mut self, deadline: std::time::Instant) -> Self {
+        self.deadline = Some(deadline);
+        self
     }
 
     /// Forbid lifted transfers: the object stays on the table throughout (the
@@ -447,6 +456,7 @@ impl<'g> Query<'g> {
         let pitch = |pose: &Iso| (pose.rotation * Vec3::x()).z.abs().asin().to_degrees();
         let goal = &self.goal_variants[0];
         match error {
+            SearchError::DeadlineExceeded => "the request's deadline passed while searching".into(),
             SearchError::StartUnreachable => format!("start: {}", world.diagnose(&self.start, s, true)),
             SearchError::GoalUnreachable => format!("goal: {}", world.diagnose(goal, s, self.goal_stable)),
             SearchError::NoPath(_) => {

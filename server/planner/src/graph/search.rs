@@ -35,6 +35,8 @@ pub enum SearchError {
     GoalUnreachable,
     #[error("no path from start to goal in mode {0:?}")]
     NoPath(Mode),
+    #[error("the deadline passed during the search")]
+    DeadlineExceeded,
 }
 
 /// One step of a plan: the primitive that leads to this state, and the state.
@@ -352,7 +354,15 @@ pub(super) fn search_query(
     let unblocked = blocked.is_empty();
     heap.push(Item { f: start_h, g: 0.0, node: source });
     let mut reached = None;
+    let mut pops = 0u32;
+    let mut late = false;
     while let Some(Item { g: cost, node, .. }) = heap.pop() {
+        // The clock is read every 256 pops (~70 µs of search).
+        pops = pops.wrapping_add(1);
+        if pops % 256 == 0 && query.deadline.is_some_and(|d| std::time::Instant::now() > d) {
+            late = true;
+            break;
+        }
         if cost > best[node as usize].cost {
             continue;
         }
@@ -401,6 +411,9 @@ pub(super) fn search_query(
     }
     let result = reached.map(|end| (end, unwind(query, end, best), best[end as usize].cost));
     SEARCH_BUFFERS.with(|b| b.replace(buffers));
+    if late {
+        return Err(SearchError::DeadlineExceeded);
+    }
     let (_, steps, cost) = result.ok_or(SearchError::NoPath(mode))?;
     Ok(Plan { mode, cost, steps })
 }

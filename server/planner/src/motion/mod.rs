@@ -127,6 +127,10 @@ pub struct MotionSettings {
     /// Where the arm starts (default: [`ready`]).
     pub start: Option<Joints>,
     pub transit: transit::TransitSettings,
+    /// Motion planning still running at this instant gives up between segments
+    /// ([`MotionError::DeadlineExceeded`]). Not part of a settings file.
+    #[serde(skip)]
+    pub deadline: Option<std::time::Instant>,
 }
 
 impl Default for MotionSettings {
@@ -143,6 +147,7 @@ impl Default for MotionSettings {
             gripper_seconds: 0.6,
             start: None,
             transit: transit::TransitSettings::default(),
+            deadline: None,
         }
     }
 }
@@ -183,6 +188,8 @@ pub enum MotionError {
     Search(#[from] SearchError),
     #[error("still no feasible motion after {0} re-searches; the last: {1}")]
     GaveUp(usize, Box<MotionError>),
+    #[error("the deadline passed during motion planning")]
+    DeadlineExceeded,
     /// A check of the finished trajectory (a physics replay) failed at `frame`.
     #[error("the trajectory fails its check at frame {frame}: {reason}")]
     Checked {
@@ -324,6 +331,9 @@ pub fn plan_motion(world: &World, plan: &Plan, settings: &MotionSettings) -> Res
     let mut edges = Vec::new();
     let mut k = 1;
     while k < steps.len() {
+        if settings.deadline.is_some_and(|d| std::time::Instant::now() > d) {
+            return Err(MotionError::DeadlineExceeded);
+        }
         if k > 1 {
             edges.push((b.points.len(), (steps[k - 2].vertex, steps[k - 1].vertex)));
         }

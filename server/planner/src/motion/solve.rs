@@ -34,6 +34,9 @@ pub fn solve_checked(
     let mut blocked = HashSet::new();
     let mut last = None;
     for researches in 0..=max_researches {
+        if settings.deadline.is_some_and(|d| std::time::Instant::now() > d) {
+            return Err(MotionError::DeadlineExceeded);
+        }
         let plan = query.search(mode, &blocked)?;
         let checked = plan_motion(world, &plan, settings).and_then(|t| match check(&t) {
             Ok(()) => Ok(t),

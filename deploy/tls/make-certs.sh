@@ -6,11 +6,12 @@
 #
 #   deploy/tls/make-certs.sh OUT_DIR
 #
-# OUT_DIR gets ca.pem, and for each of router, server, client, intruder a .pem
+# OUT_DIR gets ca.pem, and for each of router, server, client, admin, intruder a .pem
 # and a .key. The router's certificate names 127.0.0.1 and localhost (the host
 # part of `tls/127.0.0.1:PORT` is what a client verifies). The common names are
 # what the router's access control matches: `repose-server` may serve the cell,
-# `repose-client` may ask it, `repose-intruder` is a valid certificate the ACL
+# `repose-client` may ask it, `repose-admin` may also write grasp databases,
+# `repose-intruder` is a valid certificate the ACL
 # grants nothing (the tests use it).
 set -euo pipefail
 out=${1:?usage: make-certs.sh OUT_DIR}
@@ -30,5 +31,6 @@ leaf() { # name common-name extended-key-usage subject-alt-names
 leaf router repose-router serverAuth,clientAuth "IP:127.0.0.1,DNS:localhost"
 leaf server repose-server clientAuth,serverAuth "DNS:repose-server"
 leaf client repose-client clientAuth "DNS:repose-client"
+leaf admin repose-admin clientAuth "DNS:repose-admin"
 leaf intruder repose-intruder clientAuth "DNS:repose-intruder"
 echo "certificates in $out"

@@ -11,7 +11,8 @@
 //! | `repose/<cell>/objects` | queryable | → [`crate::ObjectList`] |
 //! | `repose/<cell>/precompute` | queryable | [`crate::PrecomputeRequest`] → [`crate::PrecomputeReply`] |
 //! | `repose/<cell>/progress` | publication | [`crate::Progress`] |
-//! | `repose/grasps/<gripper>/<object>` | queryable | → [`crate::GraspReply`]; `?op=put` with a grasp database, `?op=delete` |
+//! | `repose/grasps/<gripper>/<object>` | queryable | → [`crate::GraspReply`] with the database (reads) |
+//! | `repose/admin/grasps/<gripper>/<object>` | queryable | `?op=put` with a grasp database, `?op=delete` → [`crate::GraspReply`] (writes: their own key space, so an ACL can grant them to an admin certificate only) |
 //! | `repose/graphs/<digest>` | queryable | → the graph file (framed, digest-checked bytes) |
 //! | `repose/servers/<id>` | liveliness token | — (one per running server) |
 
@@ -60,6 +61,11 @@ pub fn progress(cell: &str) -> String {
 
 pub fn grasps(gripper: &str, object: &str) -> String {
     format!("{ROOT}/grasps/{gripper}/{object}")
+}
+
+/// Where grasp databases are written (put, delete).
+pub fn admin_grasps(gripper: &str, object: &str) -> String {
+    format!("{ROOT}/admin/grasps/{gripper}/{object}")
 }
 
 /// Every grasp database of every server (for listing).

@@ -3,8 +3,10 @@
 //! certificate common name), a `repose-server` process in client mode behind it
 //! with `deploy/server.json5`, and thin clients with `deploy/client.json5`. The
 //! certificates come from `deploy/tls/make-certs.sh`. A client with the client
-//! certificate plans; a client with another certificate of the same CA connects
-//! but gets no answer (the ACL); one without a certificate cannot connect (mTLS).
+//! certificate plans but cannot write a grasp database (the router refuses it and
+//! nothing changes); the admin certificate's write is validated and rebuilds the
+//! graph; a client with another certificate of the same CA connects but gets no
+//! answer (the ACL); one without a certificate cannot connect (mTLS).
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -95,6 +97,31 @@ fn router_with_tls_and_access_control() {
         assert_eq!(p.droop_runs, 1);
         assert_eq!(c.objects().await.unwrap().objects.len(), 2);
         assert_eq!(c.servers().await.unwrap().len(), 1);
+
+        // Writes: a robot's put of a grasp database is refused by the router and
+        // changes nothing; an admin's is validated and rebuilds the graph.
+        let digest = |list: repose_proto::ObjectList| {
+            list.objects.into_iter().find(|o| o.name == "stick").and_then(|o| o.graph).unwrap()
+        };
+        let before = digest(c.objects().await.unwrap());
+        let own = c.grasps("robotiq-2f85", "stick").await.unwrap();
+        let mut db =
+            repose_planner::grasp::db::GraspDb::from_bytes(&own.bytes, Path::new("got"), None).unwrap();
+        db.grasps.truncate(db.grasps.len() / 2);
+        let half = db.to_bytes().unwrap();
+        let mut robot = Client::with_config(client("client"), "ur3-2f85").await.unwrap();
+        robot.timeout = Duration::from_secs(3);
+        match robot.put_grasps("robotiq-2f85", "stick", half.clone()).await {
+            Err(ClientError::NoReply(..)) => {}
+            other => panic!("a robot's write got {other:?}"),
+        }
+        robot.close().await.unwrap();
+        assert_eq!(digest(c.objects().await.unwrap()), before, "the refused put changed nothing");
+        let admin = Client::with_config(client("admin"), "ur3-2f85").await.unwrap();
+        let put = admin.put_grasps("robotiq-2f85", "stick", half).await.unwrap();
+        assert_eq!(put.grasps as usize, db.grasps.len());
+        assert_ne!(digest(c.objects().await.unwrap()), before, "the admin's put rebuilt the graph");
+        admin.close().await.unwrap();
         c.close().await.unwrap();
 
         // Another certificate of the same CA: connected, but the ACL answers nothing.

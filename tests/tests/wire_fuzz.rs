@@ -60,7 +60,13 @@ fn ten_thousand_bad_payloads_get_typed_answers() {
             (keys::objects("ur3-2f85"), Vec::new(), |b| codec::decode::<ObjectList>(b).is_ok()),
             (keys::server_status("ur3-2f85", &id), Vec::new(), |b| codec::decode::<ServerStatus>(b).is_ok()),
             // Random uploads only: a mutated real database could pass validation and rebuild.
-            (format!("{grasps}?op=put"), Vec::new(), |b| codec::decode::<GraspReply>(b).is_ok()),
+            (format!("{}?op=put", keys::admin_grasps("robotiq-2f85", "stick")), Vec::new(), |b| {
+                codec::decode::<GraspReply>(b).is_ok()
+            }),
+            // A write on the read key: refused, typed.
+            (format!("{grasps}?op=put"), Vec::new(), |b| {
+                matches!(codec::decode::<GraspReply>(b), Ok(Err(repose_proto::GraspError::Other(m))) if m.contains("admin"))
+            }),
             (grasps.clone(), Vec::new(), |b| codec::decode::<GraspReply>(b).is_ok()),
         ];
         let mut rng = ChaCha8Rng::seed_from_u64(7);

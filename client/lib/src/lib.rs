@@ -300,7 +300,7 @@ impl Client {
         object: &str,
         file: Vec<u8>,
     ) -> Result<GraspResource, ClientError> {
-        let key = format!("{}?op=put", keys::grasps(gripper, object));
+        let key = format!("{}?op=put", keys::admin_grasps(gripper, object));
         let bytes = self.get(&key, Some(file), self.timeout).await?;
         let reply: GraspReply = codec::decode(&bytes)?;
         Ok(reply?)
@@ -308,7 +308,7 @@ impl Client {
 
     /// Deletes an uploaded grasp database: the server returns to its own annotation.
     pub async fn delete_grasps(&self, gripper: &str, object: &str) -> Result<GraspResource, ClientError> {
-        let key = format!("{}?op=delete", keys::grasps(gripper, object));
+        let key = format!("{}?op=delete", keys::admin_grasps(gripper, object));
         let bytes = self.get(&key, None, self.timeout).await?;
         let reply: GraspReply = codec::decode(&bytes)?;
         Ok(reply?)

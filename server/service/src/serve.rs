@@ -281,29 +281,43 @@ impl Server {
         });
 
         let upload_limit = s.limits.upload_bytes;
-        // Grasp databases: get, put, delete.
-        let grasps = session
-            .declare_queryable(format!("{}/grasps/{}/*", keys::ROOT, cell.gripper()))
-            .await
-            .map_err(anyhow_z)?;
-        let (c, sess) = (cell.clone(), session.clone());
-        tokio::spawn(async move {
-            while let Ok(q) = grasps.recv_async().await {
-                let object = q.key_expr().as_str().rsplit('/').next().unwrap_or("").to_string();
-                let op = q.parameters().get("op").unwrap_or("get").to_string();
-                let payload = q.payload().map(|p| p.to_bytes().into_owned());
-                let (c, sess) = (c.clone(), sess.clone());
-                let size = payload.as_ref().map_or(0, Vec::len);
-                let reply: GraspReply = if size > upload_limit {
-                    Err(GraspError::TooLarge { bytes: size as u64, limit: upload_limit as u64 })
-                } else {
-                    tokio::task::spawn_blocking(move || grasp_op(&c, &sess, &object, &op, payload))
-                        .await
-                        .unwrap_or_else(|e| Err(GraspError::Other(e.to_string())))
-                };
-                let _ = q.reply(q.key_expr().clone(), codec::encode(&reply)).await;
-            }
-        });
+        // Grasp databases: reads on `repose/grasps/…`, writes (put, delete) on
+        // `repose/admin/grasps/…`, so that an ACL can grant them apart.
+        for writes in [false, true] {
+            let key = if writes {
+                keys::admin_grasps(cell.gripper(), "*")
+            } else {
+                keys::grasps(cell.gripper(), "*")
+            };
+            let grasps = session.declare_queryable(key).await.map_err(anyhow_z)?;
+            let (c, sess) = (cell.clone(), session.clone());
+            tokio::spawn(async move {
+                while let Ok(q) = grasps.recv_async().await {
+                    let object = q.key_expr().as_str().rsplit('/').next().unwrap_or("").to_string();
+                    let op = q.parameters().get("op").unwrap_or(if writes { "" } else { "get" }).to_string();
+                    let payload = q.payload().map(|p| p.to_bytes().into_owned());
+                    let (c, sess) = (c.clone(), sess.clone());
+                    let size = payload.as_ref().map_or(0, Vec::len);
+                    let reply: GraspReply = if size > upload_limit {
+                        Err(GraspError::TooLarge { bytes: size as u64, limit: upload_limit as u64 })
+                    } else if writes == (op == "get") {
+                        Err(GraspError::Other(if writes {
+                            format!("`{op}` is not a write (put, delete); reads go to repose/grasps/…")
+                        } else {
+                            format!(
+                                "`{op}` is a write: it goes to {}",
+                                keys::admin_grasps(c.gripper(), &object)
+                            )
+                        }))
+                    } else {
+                        tokio::task::spawn_blocking(move || grasp_op(&c, &sess, &object, &op, payload))
+                            .await
+                            .unwrap_or_else(|e| Err(GraspError::Other(e.to_string())))
+                    };
+                    let _ = q.reply(q.key_expr().clone(), codec::encode(&reply)).await;
+                }
+            });
+        }
 
         let token = session.liveliness().declare_token(keys::server(&id)).await.map_err(anyhow_z)?;
         tracing::info!("{name}: serving as {id}");

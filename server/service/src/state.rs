@@ -35,6 +35,9 @@ pub struct CellState {
     /// `--max-deadline-ms`).
     pub max_researches: u32,
     pub max_deadline_ms: u32,
+    /// Held while an object's grasps or graph change (prepare, precompute, a grasp
+    /// put or delete): such changes are ordered and one build runs at a time.
+    builds: std::sync::Mutex<()>,
 }
 
 /// One object's grasp database and graph.
@@ -75,6 +78,7 @@ impl CellState {
             verify_all: false,
             max_researches: 200,
             max_deadline_ms: 600_000,
+            builds: std::sync::Mutex::new(()),
         })
     }
 
@@ -165,6 +169,16 @@ impl CellState {
 
     /// Loads (or builds) everything for `object` and makes it current.
     pub fn prepare(&self, object: &str, fetch: &dyn Fn(&str) -> Option<Vec<u8>>) -> Result<(Source, f64)> {
+        let _build = self.builds.lock().unwrap_or_else(|e| e.into_inner());
+        self.prepare_holding(object, fetch)
+    }
+
+    /// [`CellState::prepare`] with the build lock already held.
+    fn prepare_holding(
+        &self,
+        object: &str,
+        fetch: &dyn Fn(&str) -> Option<Vec<u8>>,
+    ) -> Result<(Source, f64)> {
         let t = Instant::now();
         let (db, uploaded) = self.grasp_db(object)?;
         let (graph, source) = self.graph(object, &db, fetch)?;
@@ -192,14 +206,16 @@ impl CellState {
         // of its own, so a changed database invalidates the cached graph.
         let content = repose_planner::codec::to_bytes(&db.grasps)?;
         db.digest = format!("upload-{}", repose_planner::codec::sha256_hex(&content));
+        let _build = self.builds.lock().unwrap_or_else(|e| e.into_inner());
         db.save(&self.grasp_path(object, true))?;
-        self.prepare(object, fetch)?;
+        self.prepare_holding(object, fetch)?;
         Ok(db)
     }
 
     pub fn delete_grasps(&self, object: &str, fetch: &dyn Fn(&str) -> Option<Vec<u8>>) -> Result<GraspDb> {
+        let _build = self.builds.lock().unwrap_or_else(|e| e.into_inner());
         std::fs::remove_file(self.grasp_path(object, true)).ok();
-        self.prepare(object, fetch)?;
+        self.prepare_holding(object, fetch)?;
         Ok(self.objects.read().expect("lock")[object].db.clone())
     }
 }

@@ -295,4 +295,6 @@ pub struct ServerStatus {
     pub queued: u32,
     /// Plan queries answered since the server started (typed errors included).
     pub served: u64,
+    /// The server process's resident memory, bytes (0 where the OS does not say).
+    pub rss_bytes: u64,
 }

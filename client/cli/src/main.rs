@@ -104,6 +104,10 @@ enum Command {
         /// Task level only (the graph search; what most queries of a robot program are).
         #[arg(long)]
         task_only: bool,
+        /// Instead of plans, send this many random and mutated request payloads to
+        /// the plan key and count the answers that are not a typed reply.
+        #[arg(long)]
+        fuzz: Option<usize>,
     },
 }
 
@@ -346,7 +350,8 @@ async fn run(cli: Cli) -> Result<()> {
                 }
             }
         }
-        Command::Bench { scenario, queries, clients, task_only } => {
+        Command::Bench { fuzz: Some(n), scenario, .. } => fuzz_bench(&client, &scenario, n).await?,
+        Command::Bench { scenario, queries, clients, task_only, fuzz: None } => {
             // Warm: one query first.
             let mut request = PlanRequest::scenario(&scenario);
             request.options.motion = !task_only;
@@ -392,9 +397,64 @@ async fn run(cli: Cli) -> Result<()> {
                 })
                 .collect();
             println!("served by: {}", split.join(", "));
+            // Memory before and after: a soak is this with a million queries.
+            for s in &after {
+                let was = before.iter().find(|b| b.id == s.id).map_or(0, |b| b.rss_bytes);
+                println!("  {} RSS {:.1} → {:.1} MB", s.id, was as f64 / 1e6, s.rss_bytes as f64 / 1e6);
+            }
         }
     }
     client.close().await?;
+    Ok(())
+}
+
+/// `repose bench --fuzz N`: N payloads (a third random bytes, the rest a valid
+/// request with one to five bytes flipped, inserted, removed or cut) to the plan
+/// key; every one must come back a typed reply, and the server must keep serving.
+async fn fuzz_bench(client: &Client, scenario: &str, n: usize) -> Result<()> {
+    let mut request = PlanRequest::scenario(scenario);
+    request.options.motion = false;
+    let valid = repose_proto::codec::encode(&request);
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let (t, mut untyped, mut errors) = (Instant::now(), 0usize, 0usize);
+    for _ in 0..n {
+        let mut bytes = valid.clone();
+        if next() % 3 == 0 {
+            bytes = (0..next() % 300).map(|_| next() as u8).collect();
+        } else {
+            for _ in 0..1 + next() % 5 {
+                if bytes.is_empty() {
+                    break;
+                }
+                let i = (next() as usize) % bytes.len();
+                match next() % 4 {
+                    0 => bytes[i] ^= (next() as u8) | 1,
+                    1 => bytes.insert(i, next() as u8),
+                    2 => {
+                        bytes.remove(i);
+                    }
+                    _ => bytes.truncate(i),
+                }
+            }
+        }
+        match client.plan_raw(bytes).await {
+            Ok(Ok(_)) => {}
+            Ok(Err(_)) => errors += 1,
+            Err(_) => untyped += 1,
+        }
+    }
+    client.plan(&request).await?;
+    println!(
+        "fuzz: {n} payloads in {:.1} s: {errors} typed errors, {} plans, {untyped} untyped or missing answers; a valid query answered after",
+        t.elapsed().as_secs_f64(),
+        n - errors - untyped
+    );
     Ok(())
 }
 

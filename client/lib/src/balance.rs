@@ -92,7 +92,15 @@ mod tests {
     use super::*;
 
     fn status(id: &str, in_flight: u32) -> ServerStatus {
-        ServerStatus { id: id.into(), cell: "c".into(), workers: 1, in_flight, queued: 0, served: 0 }
+        ServerStatus {
+            id: id.into(),
+            cell: "c".into(),
+            workers: 1,
+            in_flight,
+            queued: 0,
+            served: 0,
+            rss_bytes: 0,
+        }
     }
 
     /// With two servers, the loaded one is never chosen; with many, the busiest

@@ -33,8 +33,17 @@ impl Load {
             in_flight: self.in_flight.load(Ordering::Relaxed),
             queued: self.queued.load(Ordering::Relaxed),
             served: self.served.load(Ordering::Relaxed),
+            rss_bytes: rss_bytes(),
         }
     }
+}
+
+/// Resident set size from `/proc/self/statm` (pages × 4 KiB), 0 elsewhere.
+fn rss_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/statm")
+        .ok()
+        .and_then(|s| s.split_whitespace().nth(1).and_then(|p| p.parse::<u64>().ok()))
+        .map_or(0, |pages| pages * 4096)
 }
 
 /// How often the load is looked at for a change worth publishing.
@@ -68,7 +77,11 @@ pub async fn announce(
         loop {
             tick.tick().await;
             let s = load.status(&me, &c, workers);
-            if last.as_ref() != Some(&s) {
+            // The memory figure alone changing is no news worth a publication.
+            let same = last
+                .as_ref()
+                .is_some_and(|l: &ServerStatus| ServerStatus { rss_bytes: s.rss_bytes, ..l.clone() } == s);
+            if !same {
                 if publisher.put(codec::encode(&s)).await.is_err() {
                     break;
                 }

@@ -84,18 +84,8 @@ enum Command {
         /// a failing plan is re-searched around its failing edge, else `MotionFailed`.
         #[arg(long)]
         verify: bool,
-        /// Re-searches one plan may take, whatever the request asks.
-        #[arg(long, default_value_t = serve::Limits::default().max_researches)]
-        max_researches: u32,
-        /// The longest deadline honoured, ms.
-        #[arg(long, default_value_t = serve::Limits::default().max_deadline_ms)]
-        max_deadline_ms: u32,
-        /// Largest plan or precompute request, bytes (larger: `TooLarge`).
-        #[arg(long, default_value_t = serve::Limits::default().request_bytes)]
-        max_request_bytes: usize,
-        /// Largest grasp database upload, bytes.
-        #[arg(long, default_value_t = serve::Limits::default().upload_bytes)]
-        max_upload_bytes: usize,
+        #[command(flatten)]
+        limits: serve::Limits,
     },
     /// IK and collision status of top grasps on an object, grasp databases and
     /// placements of every object, the stick's graph and scenarios in process.
@@ -209,36 +199,25 @@ fn main() -> std::process::ExitCode {
             queue,
             objects,
             verify,
-            max_researches,
-            max_deadline_ms,
-            max_request_bytes,
-            max_upload_bytes,
-        } => {
-            let limits = serve::Limits {
-                request_bytes: max_request_bytes,
-                upload_bytes: max_upload_bytes,
-                max_researches,
-                max_deadline_ms,
+            limits,
+        } => (|| {
+            let cell = match cell {
+                Some(p) => repose_planner::Cell::load(&p)?,
+                None => repose_planner::Cell::builtin(),
             };
-            (|| {
-                let cell = match cell {
-                    Some(p) => repose_planner::Cell::load(&p)?,
-                    None => repose_planner::Cell::builtin(),
-                };
-                let s = serve::ServeSettings {
-                    zenoh_config,
-                    listen,
-                    peers,
-                    cache,
-                    workers,
-                    queue,
-                    objects,
-                    verify,
-                    limits,
-                };
-                runtime()?.block_on(serve::run(cell, &s))
-            })()
-        }
+            let s = serve::ServeSettings {
+                zenoh_config,
+                listen,
+                peers,
+                cache,
+                workers,
+                queue,
+                objects,
+                verify,
+                limits,
+            };
+            runtime()?.block_on(serve::run(cell, &s))
+        })(),
         Command::Report { target: Target { cell, object, out } } => demo::run(cell.as_deref(), &object, &out),
         Command::Bench => bench::run(),
         Command::Capability {

@@ -44,15 +44,20 @@ pub struct ServeSettings {
 
 /// What a request may ask of this server, and how big it may be: beyond them the
 /// answer is a typed error (`TooLarge`) or the request is held to the cap.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, clap::Args)]
 pub struct Limits {
-    /// Plan and precompute requests, bytes (1 MB: a plan request is ~200 bytes).
+    /// Largest plan or precompute request, bytes (1 MB: a plan request is ~200
+    /// bytes); larger gets `TooLarge`.
+    #[arg(long = "max-request-bytes", default_value_t = 1 << 20)]
     pub request_bytes: usize,
-    /// Grasp database uploads, bytes (the stick's 4,268 grasps are ~0.6 MB).
+    /// Largest grasp database upload, bytes (the stick's 4,268 grasps are ~0.6 MB).
+    #[arg(long = "max-upload-bytes", default_value_t = 64 << 20)]
     pub upload_bytes: usize,
-    /// Re-searches one plan may take, whatever it asks.
+    /// Re-searches one plan may take, whatever the request asks.
+    #[arg(long, default_value_t = 200)]
     pub max_researches: u32,
     /// The longest deadline honoured, ms.
+    #[arg(long, default_value_t = 600_000)]
     pub max_deadline_ms: u32,
 }
 

@@ -61,31 +61,8 @@ enum Command {
         /// Cell file (default: the built-in UR3 + 2F-85 cell).
         #[arg(long)]
         cell: Option<PathBuf>,
-        /// A zenoh JSON5 configuration (default: peer mode, listening on `--listen`).
-        #[arg(long)]
-        zenoh_config: Option<PathBuf>,
-        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
-        listen: String,
-        /// Peers to connect to (other servers sharing graphs, or a router).
-        #[arg(long = "peer")]
-        peers: Vec<String>,
-        /// Content-addressed cache of grasp databases and graphs.
-        #[arg(long, default_value = "out/cache")]
-        cache: PathBuf,
-        #[arg(long, default_value_t = 2)]
-        workers: usize,
-        /// Requests waiting beyond the workers; more get `ServerBusy`.
-        #[arg(long, default_value_t = 64)]
-        queue: usize,
-        /// Objects to prepare (default: all of the cell).
-        #[arg(long = "object")]
-        objects: Vec<String>,
-        /// Replay every plan in the independent physics check before answering;
-        /// a failing plan is re-searched around its failing edge, else `MotionFailed`.
-        #[arg(long)]
-        verify: bool,
         #[command(flatten)]
-        limits: serve::Limits,
+        settings: serve::ServeSettings,
     },
     /// IK and collision status of top grasps on an object, grasp databases and
     /// placements of every object, the stick's graph and scenarios in process.
@@ -189,34 +166,12 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Verify(args) => return verify::run(&args),
         Command::Demo { out } => runtime().and_then(|rt| rt.block_on(mainjob::run(&out))),
-        Command::Serve {
-            cell,
-            zenoh_config,
-            listen,
-            peers,
-            cache,
-            workers,
-            queue,
-            objects,
-            verify,
-            limits,
-        } => (|| {
+        Command::Serve { cell, settings } => (|| {
             let cell = match cell {
                 Some(p) => repose_planner::Cell::load(&p)?,
                 None => repose_planner::Cell::builtin(),
             };
-            let s = serve::ServeSettings {
-                zenoh_config,
-                listen,
-                peers,
-                cache,
-                workers,
-                queue,
-                objects,
-                verify,
-                limits,
-            };
-            runtime()?.block_on(serve::run(cell, &s))
+            runtime()?.block_on(serve::run(cell, &settings))
         })(),
         Command::Report { target: Target { cell, object, out } } => demo::run(cell.as_deref(), &object, &out),
         Command::Bench => bench::run(),

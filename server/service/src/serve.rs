@@ -22,23 +22,36 @@ use tokio::sync::oneshot;
 use crate::load::Load;
 use crate::state::{CellState, Source};
 
-/// Server settings (the `serve` command's flags).
-#[derive(Debug, Clone)]
+/// Server settings: the `serve` command's flags.
+#[derive(Debug, Clone, clap::Args)]
 pub struct ServeSettings {
-    /// A zenoh JSON5 configuration file; default: peer mode on loopback.
+    /// A zenoh JSON5 configuration (default: peer mode, listening on `--listen`).
+    #[arg(long)]
     pub zenoh_config: Option<PathBuf>,
     /// With the default configuration: the loopback endpoint to listen on.
+    #[arg(long, default_value = "tcp/127.0.0.1:7447")]
     pub listen: String,
-    /// With the default configuration: peers to connect to (other servers, a router).
+    /// With the default configuration: peers to connect to (other servers sharing
+    /// graphs, or a router).
+    #[arg(long = "peer")]
     pub peers: Vec<String>,
+    /// Content-addressed cache of grasp databases and graphs.
+    #[arg(long, default_value = "out/cache")]
     pub cache: PathBuf,
+    #[arg(long, default_value_t = 2)]
     pub workers: usize,
+    /// Requests waiting beyond the workers; more get `ServerBusy`.
+    #[arg(long, default_value_t = 64)]
     pub queue: usize,
     /// Objects to prepare at start (default: every object of the cell).
+    #[arg(long = "object")]
     pub objects: Vec<String>,
-    /// Replay every plan in the physics check before answering it.
+    /// Replay every plan in the independent physics check before answering; a
+    /// failing plan is re-searched around its failing edge, else `MotionFailed`.
+    #[arg(long)]
     pub verify: bool,
-    /// Caps on what a request may ask or send (see [`Limits`]).
+    /// Caps on what a request may ask or send.
+    #[command(flatten)]
     pub limits: Limits,
 }
 

@@ -17,9 +17,9 @@
 //!   at their half separation `d / 2`, `μ F d`.
 //!
 //! The hold is a rapier joint between the hand and the object: the normal axis is
-//! locked (the jaws squeeze), every other axis has a motor that holds its relative
-//! velocity at zero with at most the capacity above: the velocity-level form of dry
-//! friction. The axes are limited one by one (a box-shaped limit surface), which
+//! locked (the jaws squeeze), every other axis is a friction spring pulling with at
+//! most the capacity above towards an anchor that is dragged along when overloaded
+//! ([`drive`]; a velocity motor crept under load). The axes are limited one by one (a box-shaped limit surface), which
 //! overstates a combined load by up to √2 at the nominal figures; the sweep's low
 //! corners cover it.
 

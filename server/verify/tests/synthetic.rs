@@ -149,3 +149,22 @@ fn lift_far_from_the_com_at_full_force_passes() {
     let outcome = outcome(&pick_and_place(235.0, 0.3, Vec3::new(0.0, 0.05, 0.0)));
     assert!(outcome.passed(), "{outcome:?}");
 }
+
+/// The stick at rest, given a roll of 0.5 rad/s about its axis, comes to rest: the
+/// simulated prism loses energy rolling, as a real stick does (rapier's round
+/// cylinder on a box gained it, spinning up to 5 rad/s in 2 s).
+#[test]
+fn a_rolling_stick_comes_to_rest() {
+    let rest = stick_at(0.35, 0.0);
+    let mut plan = Synth::new();
+    plan.segment("transit", "open", (0.085, 0.085), 0.0, 2.0, |_| (above(rest.translation, 0.3), rest));
+    let replay = plan.replay();
+    let model = Model::default();
+    let mut scene = repose_verify::scene::Scene::build(&replay, &model).unwrap();
+    scene.world.bodies[scene.object].set_angvel(Vec3::new(0.5, 0.0, 0.0), true);
+    for _ in 0..1000 {
+        scene.world.step();
+    }
+    let spin = scene.world.bodies[scene.object].angvel().length();
+    assert!(spin < 0.1, "still turning at {spin} rad/s after 2 s");
+}

@@ -7,8 +7,10 @@
 #   deploy/tls/make-certs.sh OUT_DIR
 #
 # OUT_DIR gets ca.pem, and for each of router, server, client, admin, intruder a .pem
-# and a .key. The router's certificate names 127.0.0.1 and localhost (the host
-# part of `tls/127.0.0.1:PORT` is what a client verifies). The common names are
+# and a .key. The router's certificate names what ROUTER_SAN says, by default
+# 127.0.0.1 and localhost (the host part of `tls/HOST:PORT` is what a client
+# verifies): `ROUTER_SAN=IP:10.0.0.10,DNS:router.lab make-certs.sh out` for a
+# router on the network. The common names are
 # what the router's access control matches: `repose-server` may serve the cell,
 # `repose-client` may ask it, `repose-admin` may also write grasp databases,
 # `repose-intruder` is a valid certificate the ACL
@@ -28,7 +30,7 @@ leaf() { # name common-name extended-key-usage subject-alt-names
     -sha256 -extfile "$1.ext" 2>/dev/null
   rm -f "$1.csr" "$1.ext"
 }
-leaf router repose-router serverAuth,clientAuth "IP:127.0.0.1,DNS:localhost"
+leaf router repose-router serverAuth,clientAuth "${ROUTER_SAN:-IP:127.0.0.1,DNS:localhost}"
 leaf server repose-server clientAuth,serverAuth "DNS:repose-server"
 leaf client repose-client clientAuth "DNS:repose-client"
 leaf admin repose-admin clientAuth "DNS:repose-admin"

@@ -28,15 +28,33 @@ impl Server {
     ) -> (Server, Vec<String>) {
         let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
         let endpoint = format!("tcp/127.0.0.1:{port}");
+        let mut args = vec!["--listen".to_string(), endpoint.clone()];
+        for p in peers {
+            args.extend(["--peer".to_string(), p.to_string()]);
+        }
+        args.extend(flags.iter().map(|f| f.to_string()));
+        Self::spawn(cache, objects, &args, endpoint)
+    }
+
+    /// A server with a Zenoh configuration file (client mode behind a router,
+    /// `deploy/server.json5`); `endpoint` is the router's.
+    pub fn start_configured(
+        config: &Path,
+        cache: &Path,
+        objects: &[&str],
+        endpoint: &str,
+    ) -> (Server, Vec<String>) {
+        let args = ["--zenoh-config".to_string(), config.display().to_string()];
+        Self::spawn(cache, objects, &args, endpoint.to_string())
+    }
+
+    fn spawn(cache: &Path, objects: &[&str], args: &[String], endpoint: String) -> (Server, Vec<String>) {
         let mut cmd = Command::new(crate::server_binary());
-        cmd.args(["serve", "--listen", &endpoint, "--cache"]).arg(cache);
+        cmd.arg("serve").arg("--cache").arg(cache);
         for o in objects {
             cmd.args(["--object", o]);
         }
-        for p in peers {
-            cmd.args(["--peer", p]);
-        }
-        cmd.args(flags);
+        cmd.args(args);
         let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::null()).spawn().unwrap();
         let stdout = child.stdout.take().unwrap();
         let (tx, lines) = mpsc::channel();

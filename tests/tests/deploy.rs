@@ -1,20 +1,29 @@
-//! The deployment of `deploy/` on loopback, for real: a Zenoh router opened from
-//! `deploy/router.json5` (TLS with mutual authentication, access control by
-//! certificate common name), a `repose-server` process in client mode behind it
-//! with `deploy/server.json5`, and thin clients with `deploy/client.json5`. The
-//! certificates come from `deploy/tls/make-certs.sh`. A client with the client
-//! certificate plans but cannot write a grasp database (the router refuses it and
-//! nothing changes); the admin certificate's write is validated and rebuilds the
-//! graph; a client with another certificate of the same CA connects but gets no
-//! answer (the ACL); one without a certificate cannot connect (mTLS).
+//! The deployment of `deploy/` on loopback, for real: the `zenohd` router users
+//! run, started with `deploy/router.json5` (TLS with mutual authentication,
+//! access control by certificate common name); two `repose-server` processes in
+//! client mode behind it with `deploy/server.json5`; thin clients through it with
+//! `deploy/client.json5`. The certificates come from `deploy/tls/make-certs.sh`.
+//!
+//! Checked: the second server fetches its graph from the first through the
+//! router; plan queries are shared between the two and each computed once; a
+//! client with the client certificate plans but cannot write a grasp database
+//! (the router refuses it and nothing changes); the admin certificate's write is
+//! validated and rebuilds the graph on both servers; a client with another
+//! certificate of the same CA connects but gets no answer (the ACL); one without
+//! a certificate cannot connect (mTLS).
+//!
+//! `zenohd` is found through `REPOSE_ZENOHD`, then `PATH`, then `~/.cargo/bin`
+//! (`.ci/run` installs it). Without it the router is a zenoh session opened in
+//! this process from the same file, and a note says so, unless
+//! `REPOSE_REQUIRE_ZENOHD=1` (set by `.ci/run`), which makes its absence a failure.
 
-use std::io::{BufRead, BufReader};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use repose_client::{Client, ClientError, zenoh};
 use repose_proto::PlanRequest;
+use repose_tests::server::Server;
 
 /// A deploy/ configuration with its certificate paths pointed at `certs` and its
 /// endpoint at `port`.
@@ -31,19 +40,84 @@ fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
 
-/// A child process killed when dropped (a failed assertion must not leave a
-/// server running).
-struct Reaped(std::process::Child);
+/// The `zenohd` binary, if there is one.
+fn zenohd() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("REPOSE_ZENOHD") {
+        return Some(PathBuf::from(p));
+    }
+    let home = std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cargo/bin"));
+    std::env::var_os("PATH")
+        .map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
+        .unwrap_or_default()
+        .into_iter()
+        .chain(home)
+        .map(|d| d.join("zenohd"))
+        .find(|p| p.is_file())
+}
 
-impl Drop for Reaped {
+/// The router: a `zenohd` process (killed when dropped, so that a failed
+/// assertion leaves nothing running), or the in-process fallback.
+enum Router {
+    Zenohd(std::process::Child),
+    InProcess(zenoh::Session),
+}
+
+impl Router {
+    fn start(config: &Path, port: u16, rt: &tokio::runtime::Runtime) -> Router {
+        let Some(exe) = zenohd() else {
+            assert!(
+                std::env::var_os("REPOSE_REQUIRE_ZENOHD").is_none(),
+                "REPOSE_REQUIRE_ZENOHD is set but no zenohd was found (REPOSE_ZENOHD, PATH, ~/.cargo/bin)"
+            );
+            eprintln!("note: no zenohd found; the router is a zenoh session in the test process");
+            let c = zenoh::Config::from_file(config).unwrap();
+            return Router::InProcess(rt.block_on(async { zenoh::open(c).await }).unwrap());
+        };
+        let version = Command::new(&exe).arg("--version").output().unwrap();
+        let version = String::from_utf8_lossy(&version.stdout).to_string();
+        assert!(
+            version.contains(" v1.10") || version.contains(" 1.10"),
+            "zenohd matches the zenoh crate: {version}"
+        );
+        let child = Command::new(&exe)
+            .arg("-c")
+            .arg(config)
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let t = Instant::now();
+        while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(t.elapsed() < Duration::from_secs(30), "zenohd never listened on {port}");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Router::Zenohd(child)
+    }
+
+    /// A graceful stop (SIGTERM for zenohd).
+    fn stop(&mut self, rt: &tokio::runtime::Runtime) {
+        match self {
+            Router::Zenohd(child) => {
+                Command::new("kill").arg(child.id().to_string()).status().unwrap();
+                child.wait().unwrap();
+            }
+            Router::InProcess(s) => rt.block_on(async { s.close().await }).unwrap(),
+        }
+    }
+}
+
+impl Drop for Router {
     fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
+        if let Router::Zenohd(child) = self {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
     }
 }
 
 #[test]
-fn router_with_tls_and_access_control() {
+fn two_servers_behind_zenohd_with_tls_and_access_control() {
     let dir = std::env::temp_dir().join(format!("repose-deploy-{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
     let certs = dir.join("certs");
@@ -57,53 +131,52 @@ fn router_with_tls_and_access_control() {
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
 
     // The router, from deploy/router.json5 as it stands (paths and port aside).
-    let router_config =
-        zenoh::Config::from_json5(&config_text("router.json5", &certs, port, "client")).unwrap();
-    let router = rt.block_on(async { zenoh::open(router_config).await }).unwrap();
+    let router_config = dir.join("router.json5");
+    std::fs::write(&router_config, config_text("router.json5", &certs, port, "client")).unwrap();
+    let mut router = Router::start(&router_config, port, &rt);
 
-    // The server behind it, from deploy/server.json5.
+    // Two servers behind it, from deploy/server.json5; the second fetches the
+    // first's graph through the router instead of building it.
     let server_config = dir.join("server.json5");
     std::fs::write(&server_config, config_text("server.json5", &certs, port, "client")).unwrap();
-    let mut child = Reaped(
-        Command::new(repose_tests::server_binary())
-            .args(["serve", "--object", "stick", "--zenoh-config"])
-            .arg(&server_config)
-            .arg("--cache")
-            .arg(dir.join("cache"))
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
-    let mut lines = BufReader::new(child.0.stdout.take().unwrap()).lines();
-    let mut seen = Vec::new();
-    loop {
-        let line = lines.next().unwrap_or_else(|| panic!("server exited; saw {seen:?}")).unwrap();
-        let done = line.contains("serving cell");
-        seen.push(line);
-        if done {
-            break;
-        }
-    }
+    let endpoint = format!("tls/127.0.0.1:{port}");
+    let (a, _) = Server::start_configured(&server_config, &dir.join("cache-a"), &["stick"], &endpoint);
+    let (b, seen) = Server::start_configured(&server_config, &dir.join("cache-b"), &["stick"], &endpoint);
+    assert!(seen.iter().any(|l| l.contains("stick: graph fetched from a peer")), "{seen:?}");
 
     let client =
         |cert: &str| zenoh::Config::from_json5(&config_text("client.json5", &certs, port, cert)).unwrap();
     rt.block_on(async {
-        // The client certificate: plans, lists, sees the server's token.
+        // The client certificate: plans, lists, sees both servers' tokens.
         let c = Client::with_config(client("client"), "ur3-2f85").await.unwrap();
+        let t = Instant::now();
+        while c.server_status().await.unwrap().len() < 2 || c.servers().await.unwrap().len() < 2 {
+            assert!(t.elapsed() < Duration::from_secs(20), "the client never saw both servers");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
         let mut r = PlanRequest::scenario("stick-one-transition");
         r.options.motion = false;
-        let p = c.plan(&r).await.unwrap();
-        assert_eq!(p.droop_runs, 1);
+        let before = c.server_status().await.unwrap();
+        for _ in 0..60 {
+            assert_eq!(c.plan(&r).await.unwrap().droop_runs, 1);
+        }
+        let after = c.server_status().await.unwrap();
+        let served: Vec<u64> = after.iter().zip(&before).map(|(a, b)| a.served - b.served).collect();
+        assert_eq!(served.iter().sum::<u64>(), 60, "each query computed once: {served:?}");
+        assert!(served.iter().all(|&s| s > 0), "both servers take a share: {served:?}");
         assert_eq!(c.objects().await.unwrap().objects.len(), 2);
-        assert_eq!(c.servers().await.unwrap().len(), 1);
 
         // Writes: a robot's put of a grasp database is refused by the router and
-        // changes nothing; an admin's is validated and rebuilds the graph.
-        let digest = |list: repose_proto::ObjectList| {
-            list.objects.into_iter().find(|o| o.name == "stick").and_then(|o| o.graph).unwrap()
+        // changes nothing; an admin's is validated and rebuilds the graph on both.
+        let digests = |lists: Vec<repose_proto::ObjectList>| -> Vec<String> {
+            let d = lists
+                .into_iter()
+                .map(|l| l.objects.into_iter().find(|o| o.name == "stick").and_then(|o| o.graph).unwrap());
+            d.collect()
         };
-        let before = digest(c.objects().await.unwrap());
+        let before = digests(c.listings().await.unwrap());
+        assert_eq!(before.len(), 2, "both servers list");
+        assert_eq!(before[0], before[1], "the fetched graph is the built one");
         let own = c.grasps("robotiq-2f85", "stick").await.unwrap();
         let mut db =
             repose_planner::grasp::db::GraspDb::from_bytes(&own.bytes, Path::new("got"), None).unwrap();
@@ -116,11 +189,13 @@ fn router_with_tls_and_access_control() {
             other => panic!("a robot's write got {other:?}"),
         }
         robot.close().await.unwrap();
-        assert_eq!(digest(c.objects().await.unwrap()), before, "the refused put changed nothing");
+        assert_eq!(digests(c.listings().await.unwrap()), before, "the refused put changed nothing");
         let admin = Client::with_config(client("admin"), "ur3-2f85").await.unwrap();
         let put = admin.put_grasps("robotiq-2f85", "stick", half).await.unwrap();
         assert_eq!(put.grasps as usize, db.grasps.len());
-        assert_ne!(digest(c.objects().await.unwrap()), before, "the admin's put rebuilt the graph");
+        let rebuilt = digests(c.listings().await.unwrap());
+        assert_eq!(rebuilt.len(), 2);
+        assert!(rebuilt.iter().all(|d| !before.contains(d)), "the admin's put rebuilt both: {rebuilt:?}");
         admin.close().await.unwrap();
         c.close().await.unwrap();
 
@@ -144,8 +219,8 @@ fn router_with_tls_and_access_control() {
         assert!(Client::with_config(bare, "ur3-2f85").await.is_err(), "connected without a certificate");
     });
 
-    Command::new("kill").arg(child.0.id().to_string()).status().unwrap();
-    assert!(child.0.wait().unwrap().success(), "graceful shutdown");
-    rt.block_on(async { router.close().await }).unwrap();
+    a.stop();
+    b.stop();
+    router.stop(&rt);
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -292,8 +292,10 @@ impl Client {
         Ok(reply?)
     }
 
-    /// Replaces the grasp database of (`gripper`, `object`) with `file` (the
-    /// server validates it and rebuilds the dependent graph).
+    /// Replaces the grasp database of (`gripper`, `object`) with `file`. Every
+    /// server of the cell validates it and rebuilds the dependent graph; the call
+    /// returns when all have answered, with the first server's acknowledgement,
+    /// or the first typed error any of them gave.
     pub async fn put_grasps(
         &self,
         gripper: &str,
@@ -301,17 +303,65 @@ impl Client {
         file: Vec<u8>,
     ) -> Result<GraspResource, ClientError> {
         let key = format!("{}?op=put", keys::admin_grasps(gripper, object));
-        let bytes = self.get(&key, Some(file), self.timeout).await?;
-        let reply: GraspReply = codec::decode(&bytes)?;
-        Ok(reply?)
+        self.grasp_write(&key, Some(file)).await
     }
 
-    /// Deletes an uploaded grasp database: the server returns to its own annotation.
+    /// Deletes an uploaded grasp database: every server returns to its own
+    /// annotation (answers as [`Client::put_grasps`]).
     pub async fn delete_grasps(&self, gripper: &str, object: &str) -> Result<GraspResource, ClientError> {
         let key = format!("{}?op=delete", keys::admin_grasps(gripper, object));
-        let bytes = self.get(&key, None, self.timeout).await?;
-        let reply: GraspReply = codec::decode(&bytes)?;
-        Ok(reply?)
+        self.grasp_write(&key, None).await
+    }
+
+    async fn grasp_write(&self, key: &str, payload: Option<Vec<u8>>) -> Result<GraspResource, ClientError> {
+        let answers = self.get_all(key, payload, self.timeout).await?;
+        let mut first = None;
+        for bytes in answers {
+            let reply: GraspReply = codec::decode(&bytes)?;
+            let resource = reply?;
+            first.get_or_insert(resource);
+        }
+        first.ok_or_else(|| ClientError::NoReply(key.into(), self.timeout))
+    }
+
+    /// Every server's listing of the cell's objects (one per server; a graph
+    /// rebuilt on one and not yet on another shows as different digests).
+    pub async fn listings(&self) -> Result<Vec<ObjectList>, ClientError> {
+        let key = keys::objects(&self.cell);
+        let answers = self.get_all(&key, None, self.timeout).await?;
+        answers.iter().map(|b| Ok(codec::decode(b)?)).collect()
+    }
+
+    /// One query answered by every matching server: all replies' bytes (none
+    /// is an error: [`ClientError::NoReply`]).
+    async fn get_all(
+        &self,
+        key: &str,
+        payload: Option<Vec<u8>>,
+        timeout: Duration,
+    ) -> Result<Vec<Vec<u8>>, ClientError> {
+        let mut q =
+            self.session.get(key).consolidation(zenoh::query::ConsolidationMode::None).timeout(timeout);
+        if let Some(p) = payload {
+            q = q.payload(p);
+        }
+        let replies = q.await.map_err(zenoh_error)?;
+        let mut out = Vec::new();
+        while let Ok(reply) = replies.recv_async().await {
+            match reply.result() {
+                Ok(sample) => out.push(sample.payload().to_bytes().into_owned()),
+                Err(e) => {
+                    return Err(ClientError::Zenoh(format!(
+                        "error reply: {}",
+                        String::from_utf8_lossy(&e.payload().to_bytes())
+                    )));
+                }
+            }
+        }
+        if out.is_empty() {
+            return Err(ClientError::NoReply(key.into(), timeout));
+        }
+        Ok(out)
     }
 
     /// The ids of the running servers (their liveliness tokens).

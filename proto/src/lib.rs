@@ -2,20 +2,22 @@
 //!
 //! This crate owns the *shape* of data that crosses a process boundary (Zenoh
 //! messages, cell files, replay files), the Zenoh key expressions ([`keys`]) and
-//! the bincode codec ([`codec`]). It has no geometry code: converting to and
+//! the codecs ([`codec`]: bincode, and JSON whose contract [`schema`] generates). It has no geometry code: converting to and
 //! from the planner's nalgebra types happens in `repose-planner::math`.
 
 pub mod codec;
 pub mod keys;
 mod messages;
+pub mod schema;
 
 pub use messages::*;
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// A rigid pose as written on the wire and in files: position in metres and a unit
 /// quaternion, scalar first (`[w, x, y, z]`), as in `repose-replay/1`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Pose {
     /// Position `[x, y, z]` in metres.

@@ -1,23 +1,27 @@
 //! Plan requests and replies, and the typed errors a robot program matches on (in
 //! the spirit of MoveIt's error codes).
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::Pose;
 
 /// The protocol version; a request of another version gets
 /// [`PlanError::VersionMismatch`].
-pub const PROTOCOL_VERSION: u16 = 3;
+pub const PROTOCOL_VERSION: u16 = 4;
 
 /// Which adjustments the planner may use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, JsonSchema)]
 pub enum Mode {
     RegraspOnly,
     DroopOnly,
+    #[default]
     Combined,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Every field has a default (a JSON request may leave any out).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default)]
 pub struct PlanOptions {
     /// Lifted transfers allowed.
     pub lift: bool,
@@ -52,20 +56,34 @@ impl Default for PlanOptions {
 }
 
 /// Move `object` resting at `start` to `goal` (world poses of the object frame).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Only `version` is required in JSON: the rest has defaults (no scenario, mode
+/// `Combined`, default options, a 10 s deadline).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanRequest {
+    /// [`PROTOCOL_VERSION`].
     pub version: u16,
     /// A scenario the server knows by name: its object, poses, mode and options
     /// replace the request's own.
+    #[serde(default)]
     pub scenario: Option<String>,
+    #[serde(default)]
     pub object: String,
+    #[serde(default)]
     pub start: Pose,
+    #[serde(default)]
     pub goal: Pose,
+    #[serde(default)]
     pub mode: Mode,
+    #[serde(default)]
     pub options: PlanOptions,
     /// The reply must come within this many milliseconds of the server receiving
     /// the request, or it is [`PlanError::DeadlineExceeded`].
+    #[serde(default = "default_deadline_ms")]
     pub deadline_ms: u32,
+}
+
+fn default_deadline_ms() -> u32 {
+    10_000
 }
 
 impl PlanRequest {
@@ -78,7 +96,7 @@ impl PlanRequest {
             goal,
             mode,
             options: PlanOptions::default(),
-            deadline_ms: 10_000,
+            deadline_ms: default_deadline_ms(),
         }
     }
 }
@@ -94,7 +112,7 @@ impl PlanRequest {
 }
 
 /// One critical pose: the primitive that leads to it, the grasp, the object pose.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct CriticalPose {
     /// `start`, `regrasp`, `slide`, `droop`, `release`, `lift`, `place`.
     pub primitive: String,
@@ -103,7 +121,7 @@ pub struct CriticalPose {
 }
 
 /// What planning cost, milliseconds.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct PlanStats {
     pub queued_ms: f64,
     pub connect_ms: f64,
@@ -117,7 +135,7 @@ pub struct PlanStats {
     pub verify_ms: f64,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanResult {
     /// The scenario's name, or `request`.
     pub name: String,
@@ -139,11 +157,69 @@ pub struct PlanResult {
     /// The storyboard and the graph figure, SVG (empty unless asked for).
     pub storyboard_svg: String,
     pub graph_svg: String,
+    /// The arm's trajectory as ROS 2 `trajectory_msgs/JointTrajectory` (`None`
+    /// without motion): what a ROS 2 bridge or a joint trajectory controller takes.
+    /// The jaws' commands are in the replay and the URScript.
+    pub joint_trajectory: Option<JointTrajectory>,
     pub stats: PlanStats,
 }
 
+/// `trajectory_msgs/msg/JointTrajectory`, field for field.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct JointTrajectory {
+    pub header: Header,
+    /// The URDF joint names (`shoulder_pan_joint`, …).
+    pub joint_names: Vec<String>,
+    pub points: Vec<JointTrajectoryPoint>,
+}
+
+/// `std_msgs/msg/Header`: a zero stamp (start when received) and the robot's base
+/// frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Header {
+    pub stamp: RosTime,
+    pub frame_id: String,
+}
+
+/// `trajectory_msgs/msg/JointTrajectoryPoint`. Accelerations and efforts are
+/// left empty (ROS: unspecified).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct JointTrajectoryPoint {
+    /// Radians, in `joint_names` order.
+    pub positions: Vec<f64>,
+    /// Radians per second.
+    pub velocities: Vec<f64>,
+    pub accelerations: Vec<f64>,
+    pub effort: Vec<f64>,
+    pub time_from_start: RosTime,
+}
+
+/// `builtin_interfaces/msg/Duration` (and `Time`): whole seconds and nanoseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+pub struct RosTime {
+    pub sec: i32,
+    pub nanosec: u32,
+}
+
+impl RosTime {
+    pub fn from_secs(t: f64) -> RosTime {
+        let whole = t.floor();
+        let nanosec = ((t - whole) * 1e9).round() as u32;
+        // 0.9999999999 s rounds to a whole second.
+        if nanosec >= 1_000_000_000 {
+            RosTime { sec: whole as i32 + 1, nanosec: 0 }
+        } else {
+            RosTime { sec: whole as i32, nanosec }
+        }
+    }
+
+    pub fn as_secs(self) -> f64 {
+        self.sec as f64 + self.nanosec as f64 * 1e-9
+    }
+}
+
 /// Why there is no plan. The server keeps serving after every one of these.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema, thiserror::Error)]
 pub enum PlanError {
     #[error("invalid request: {0}")]
     InvalidRequest(String),
@@ -182,7 +258,7 @@ pub enum PlanError {
 pub type PlanReply = Result<PlanResult, PlanError>;
 
 /// The objects a cell's server plans for.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ObjectInfo {
     pub name: String,
     pub gripper: String,
@@ -193,7 +269,7 @@ pub struct ObjectInfo {
     pub uploaded_grasps: bool,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ObjectList {
     pub cell: String,
     pub objects: Vec<ObjectInfo>,
@@ -202,7 +278,7 @@ pub struct ObjectList {
 /// Have the grasp databases and graphs of `objects` (all of the cell's if empty)
 /// ready to plan with: kept if already current, else loaded from the cache,
 /// fetched from a peer or built. Progress goes out on `repose/<cell>/progress`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PrecomputeRequest {
     pub version: u16,
     pub objects: Vec<String>,
@@ -215,7 +291,7 @@ impl PrecomputeRequest {
 }
 
 /// One object made ready by a [`PrecomputeRequest`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Prepared {
     pub object: String,
     /// `already current`, `loaded from the cache`, `fetched from a peer`, `built`.
@@ -229,7 +305,7 @@ pub struct Prepared {
 
 /// One server's answer to a [`PrecomputeRequest`]: every server of the cell
 /// answers for itself.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Precomputed {
     /// The server's id (as in its liveliness token `repose/servers/<id>`).
     pub server: String,
@@ -239,7 +315,7 @@ pub struct Precomputed {
 pub type PrecomputeReply = Result<Precomputed, PlanError>;
 
 /// Progress of a long job (loading or building a grasp database or graph).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Progress {
     /// The reporting server's id.
     pub server: String,
@@ -257,7 +333,7 @@ pub struct Progress {
 
 /// A grasp database resource: the file bytes (framed and digest-checked as on
 /// disk), or why not.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema, thiserror::Error)]
 pub enum GraspError {
     #[error("no grasp database for `{0}`")]
     Unknown(String),
@@ -271,7 +347,7 @@ pub enum GraspError {
 
 pub type GraspReply = Result<GraspResource, GraspError>;
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct GraspResource {
     pub gripper: String,
     pub object: String,
@@ -284,7 +360,7 @@ pub struct GraspResource {
 /// A server's load and what it has served: published on
 /// `repose/<cell>/servers/<id>/load` when it changes, answered on `…/status`.
 /// Clients pick a server per plan query from these (power of two choices).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub struct ServerStatus {
     pub id: String,
     pub cell: String,

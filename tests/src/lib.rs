@@ -2,6 +2,7 @@
 //! descriptions live, and the project's default cell loaded once.
 
 pub mod clearance;
+pub mod json_schema;
 pub mod server;
 pub mod statics;
 

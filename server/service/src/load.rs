@@ -67,7 +67,7 @@ pub async fn announce(
         let key = keys::server_status(&c, &me);
         while let Ok(q) = status.recv_async().await {
             let s = l.status(&me, &c, workers);
-            let _ = q.reply(key.clone(), codec::encode(&s)).await;
+            crate::wire::reply(&q, key.clone(), crate::wire::format_of(&q), &s).await;
         }
     });
     let (me, c) = (id.to_string(), cell.to_string());

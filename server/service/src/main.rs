@@ -16,6 +16,7 @@ mod plan;
 mod serve;
 mod state;
 mod verify;
+mod wire;
 
 use std::path::PathBuf;
 

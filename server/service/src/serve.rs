@@ -21,6 +21,7 @@ use tokio::sync::oneshot;
 
 use crate::load::Load;
 use crate::state::{CellState, Source};
+use crate::wire;
 
 /// Server settings: the `serve` command's flags.
 #[derive(Debug, Clone, clap::Args)]
@@ -138,11 +139,12 @@ fn serve_plans(
         while let Ok(q) = plans.recv_async().await {
             let (jobs, load) = (jobs.clone(), load.clone());
             tokio::spawn(async move {
+                let format = wire::format_of(&q);
                 let bytes = q.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
                 let decoded = if bytes.len() > limit {
                     Err(PlanError::TooLarge { bytes: bytes.len() as u64, limit: limit as u64 })
                 } else {
-                    codec::decode::<PlanRequest>(&bytes).map_err(|e| PlanError::InvalidRequest(e.to_string()))
+                    format.decode::<PlanRequest>(&bytes).map_err(|e| PlanError::InvalidRequest(e.to_string()))
                 };
                 let reply: PlanReply = match decoded {
                     Err(e) => Err(e),
@@ -157,7 +159,7 @@ fn serve_plans(
                     }
                 };
                 load.served.fetch_add(1, Ordering::Relaxed);
-                let _ = q.reply(q.key_expr().clone(), codec::encode(&reply)).await;
+                wire::reply(&q, q.key_expr().clone(), format, &reply).await;
             });
         }
     });
@@ -277,13 +279,14 @@ impl Server {
             while let Ok(q) = precompute.recv_async().await {
                 let (c, sess, lock, me) = (c.clone(), sess.clone(), lock.clone(), me.clone());
                 tokio::spawn(async move {
+                    let format = wire::format_of(&q);
                     let bytes = q.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
                     let reply = if bytes.len() > limit {
                         Err(PlanError::TooLarge { bytes: bytes.len() as u64, limit: limit as u64 })
                     } else {
-                        precompute_reply(&c, &sess, &me, &lock, &bytes).await
+                        precompute_reply(&c, &sess, &me, &lock, format, &bytes).await
                     };
-                    let _ = q.reply(q.key_expr().clone(), codec::encode(&reply)).await;
+                    wire::reply(&q, q.key_expr().clone(), format, &reply).await;
                 });
             }
         });
@@ -294,7 +297,7 @@ impl Server {
         tokio::spawn(async move {
             while let Ok(q) = listing.recv_async().await {
                 let list = object_list(&c);
-                let _ = q.reply(q.key_expr().clone(), codec::encode(&list)).await;
+                wire::reply(&q, q.key_expr().clone(), wire::format_of(&q), &list).await;
             }
         });
 
@@ -332,7 +335,7 @@ impl Server {
                             .await
                             .unwrap_or_else(|e| Err(GraspError::Other(e.to_string())))
                     };
-                    let _ = q.reply(q.key_expr().clone(), codec::encode(&reply)).await;
+                    wire::reply(&q, q.key_expr().clone(), wire::format_of(&q), &reply).await;
                 }
             });
         }
@@ -362,10 +365,11 @@ async fn precompute_reply(
     session: &zenoh::Session,
     server: &str,
     lock: &tokio::sync::Mutex<()>,
+    format: repose_proto::codec::Format,
     bytes: &[u8],
 ) -> PrecomputeReply {
     let r =
-        codec::decode::<PrecomputeRequest>(bytes).map_err(|e| PlanError::InvalidRequest(e.to_string()))?;
+        format.decode::<PrecomputeRequest>(bytes).map_err(|e| PlanError::InvalidRequest(e.to_string()))?;
     if r.version != repose_proto::PROTOCOL_VERSION {
         return Err(PlanError::VersionMismatch {
             server: repose_proto::PROTOCOL_VERSION,

@@ -473,6 +473,9 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
         urscript,
         storyboard_svg,
         graph_svg,
+        joint_trajectory: trajectory
+            .as_ref()
+            .map(|tr| repose_planner::export::ros::joint_trajectory(&cell.cell, tr)),
         stats: PlanStats {
             queued_ms,
             connect_ms,

@@ -1,9 +1,10 @@
 //! Plan exports for other tools: the replay format `repose-replay/1`
 //! (`../shared/spec/replay-format.md`, for simulators, viewers and drivers) and
-//! URScript for a UR controller; pictures (storyboard and graph figure, SVG and PNG).
+//! URScript for a UR controller; ROS 2 `JointTrajectory` ([`ros`]); pictures (storyboard and graph figure, SVG and PNG).
 
 pub mod pictures;
 pub mod replay;
+pub mod ros;
 pub mod urscript;
 
 /// Why a plan could not be exported.

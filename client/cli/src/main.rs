@@ -153,13 +153,10 @@ fn mode(m: &str) -> Result<Mode> {
     })
 }
 
-/// An SVG the server drew, rasterised here (the client has no planner).
+/// An SVG the server drew, rasterised here (the client has no planner), with the
+/// bundled font.
 fn png(svg: &str) -> Result<Vec<u8>> {
-    let tree = resvg::usvg::Tree::from_str(svg, &resvg::usvg::Options::default())?;
-    let size = tree.size().to_int_size();
-    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).context("empty picture")?;
-    resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
-    Ok(pixmap.encode_png()?)
+    Ok(repose_raster::to_png(svg)?)
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {

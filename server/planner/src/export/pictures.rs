@@ -400,19 +400,10 @@ pub fn graph_figure(graph: &Graph, plan: &Plan, title: &str) -> String {
     s
 }
 
-/// Why an SVG could not be rasterised.
-#[derive(Debug, thiserror::Error)]
-#[error("rasterising: {0}")]
-pub struct RasterError(String);
+pub use repose_raster::RasterError;
 
-/// The SVG rasterised to PNG bytes (text is drawn with the system's fonts if any).
+/// The SVG rasterised to PNG bytes, its text in the bundled DejaVu Sans
+/// (`repose_raster`): the labels show on a machine without fonts.
 pub fn to_png(svg: &str) -> Result<Vec<u8>, RasterError> {
-    let mut options = resvg::usvg::Options::default();
-    options.fontdb_mut().load_system_fonts();
-    let tree = resvg::usvg::Tree::from_str(svg, &options).map_err(|e| RasterError(e.to_string()))?;
-    let size = tree.size().to_int_size();
-    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
-        .ok_or_else(|| RasterError("empty picture".into()))?;
-    resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
-    pixmap.encode_png().map_err(|e| RasterError(e.to_string()))
+    repose_raster::to_png(svg)
 }

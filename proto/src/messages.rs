@@ -40,6 +40,9 @@ pub struct PlanOptions {
     /// nominal figures) before answering; a plan that fails it is re-searched
     /// around its failing edge within `max_researches`, else `MotionFailed`.
     pub verify: bool,
+    /// Also write the plan's 3D viewer page (`PlanResult::viewer_html`: one
+    /// self-contained HTML file, about 1.5 MB).
+    pub viewer: bool,
 }
 
 impl Default for PlanOptions {
@@ -51,6 +54,7 @@ impl Default for PlanOptions {
             max_researches: 200,
             pictures: false,
             verify: false,
+            viewer: false,
         }
     }
 }
@@ -157,6 +161,8 @@ pub struct PlanResult {
     /// The storyboard and the graph figure, SVG (empty unless asked for).
     pub storyboard_svg: String,
     pub graph_svg: String,
+    /// The 3D viewer page, self-contained HTML (empty unless asked for).
+    pub viewer_html: String,
     /// The arm's trajectory as ROS 2 `trajectory_msgs/JointTrajectory` (`None`
     /// without motion): what a ROS 2 bridge or a joint trajectory controller takes.
     /// The jaws' commands are in the replay and the URScript.

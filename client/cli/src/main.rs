@@ -72,6 +72,9 @@ enum Command {
         /// Write the storyboard and the graph figure (SVG and PNG) into this directory.
         #[arg(long)]
         pictures: Option<PathBuf>,
+        /// Write the 3D viewer page (one self-contained HTML file, drawn by the server) here.
+        #[arg(long)]
+        html: Option<PathBuf>,
     },
     /// The cell's objects, their grasp counts and graph digests.
     Objects,
@@ -153,6 +156,15 @@ fn mode(m: &str) -> Result<Mode> {
     })
 }
 
+/// Writes `bytes` to `path` through a temporary file beside it and a rename, so
+/// that an interrupted write never leaves half a file.
+fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<()> {
+    let name = path.file_name().with_context(|| format!("{}: not a file path", path.display()))?;
+    let tmp = path.with_file_name(format!(".{}.{}.tmp", name.to_string_lossy(), std::process::id()));
+    std::fs::write(&tmp, bytes).with_context(|| tmp.display().to_string())?;
+    std::fs::rename(&tmp, path).with_context(|| path.display().to_string())
+}
+
 /// An SVG the server drew, rasterised here (the client has no planner), with the
 /// bundled font.
 fn png(svg: &str) -> Result<Vec<u8>> {
@@ -183,6 +195,7 @@ async fn run(cli: Cli) -> Result<()> {
             replay,
             urscript,
             pictures,
+            html,
         } => {
             let mut request = match (scenario, start, goal) {
                 (Some(name), _, _) => PlanRequest::scenario(&name),
@@ -195,6 +208,7 @@ async fn run(cli: Cli) -> Result<()> {
             request.options.motion = !task_only;
             request.deadline_ms = deadline_ms;
             request.options.pictures = pictures.is_some();
+            request.options.viewer = html.is_some();
             let t = Instant::now();
             let plan = client.plan(&request).await?;
             let rtt = t.elapsed().as_secs_f64() * 1e3;
@@ -202,6 +216,7 @@ async fn run(cli: Cli) -> Result<()> {
                 let mut v = serde_json::to_value(&plan)?;
                 v["replay_json"] = serde_json::Value::Null;
                 v["urscript"] = serde_json::Value::Null;
+                v["viewer_html"] = serde_json::Value::Null;
                 println!("{}", serde_json::to_string_pretty(&v)?);
             } else {
                 println!(
@@ -231,16 +246,23 @@ async fn run(cli: Cli) -> Result<()> {
                 }
             }
             if let Some(path) = replay {
-                std::fs::write(&path, &plan.replay_json).with_context(|| path.display().to_string())?;
+                write_atomic(&path, plan.replay_json.as_bytes())?;
             }
             if let Some(path) = urscript {
-                std::fs::write(&path, &plan.urscript).with_context(|| path.display().to_string())?;
+                write_atomic(&path, plan.urscript.as_bytes())?;
+            }
+            if let Some(path) = html {
+                write_atomic(&path, plan.viewer_html.as_bytes())?;
+                println!(
+                    "  wrote the 3D viewer page {} (open it in a browser; it works offline)",
+                    path.display()
+                );
             }
             if let Some(dir) = pictures {
                 std::fs::create_dir_all(&dir)?;
                 for (kind, svg) in [("storyboard", &plan.storyboard_svg), ("graph", &plan.graph_svg)] {
-                    std::fs::write(dir.join(format!("{}.{kind}.svg", plan.name)), svg)?;
-                    std::fs::write(dir.join(format!("{}.{kind}.png", plan.name)), png(svg)?)?;
+                    write_atomic(&dir.join(format!("{}.{kind}.svg", plan.name)), svg.as_bytes())?;
+                    write_atomic(&dir.join(format!("{}.{kind}.png", plan.name)), &png(svg)?)?;
                 }
                 println!("  wrote the storyboard and the graph figure to {}", dir.display());
             }
@@ -309,7 +331,7 @@ async fn run(cli: Cli) -> Result<()> {
         Command::Grasps { command } => match command {
             GraspsCommand::Get { object, file, gripper } => {
                 let r = client.grasps(&gripper, &object).await?;
-                std::fs::write(&file, &r.bytes)?;
+                write_atomic(&file, &r.bytes)?;
                 println!(
                     "{gripper}/{object}: {} grasps, digest {}; wrote {}",
                     r.grasps,

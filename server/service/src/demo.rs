@@ -185,15 +185,11 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
             let scenario = repose_planner::scenario::Scenario::load(name)?;
             println!("{}: {}", scenario.name, scenario.why);
             let dir = out.join("plans");
-            crate::plan::solve_and_write(
-                &scenario,
-                &graph,
-                &world,
-                scenario.mode.into(),
-                &dir.join(format!("{name}.replay.json")),
-                &dir.join(format!("{name}.script")),
-                Some(&dir),
-            )?;
+            let (replay, script) =
+                (dir.join(format!("{name}.replay.json")), dir.join(format!("{name}.script")));
+            let outputs =
+                crate::plan::Outputs { replay: &replay, script: &script, pictures: Some(&dir), html: None };
+            crate::plan::solve_and_write(&scenario, &graph, &world, scenario.mode.into(), &outputs)?;
         }
     }
     Ok(())

@@ -50,6 +50,7 @@ pub async fn run(out: &Path) -> Result<()> {
         let t = Instant::now();
         let mut request = PlanRequest::scenario(name);
         request.options.pictures = true;
+        request.options.viewer = true;
         match client.plan(&request).await {
             Ok(p) => {
                 let rtt = t.elapsed().as_secs_f64() * 1e3;
@@ -73,6 +74,10 @@ pub async fn run(out: &Path) -> Result<()> {
                     p.urscript.as_bytes(),
                 )?;
                 crate::plan::write_pictures(&dir, name, &p.storyboard_svg, &p.graph_svg)?;
+                repose_planner::codec::write_atomic(
+                    &dir.join(format!("{name}.html")),
+                    p.viewer_html.as_bytes(),
+                )?;
             }
             Err(e) => {
                 failures += 1;
@@ -93,7 +98,7 @@ pub async fn run(out: &Path) -> Result<()> {
     );
     println!();
     println!(
-        "wrote the replays, URScripts and pictures (storyboard, graph; SVG and PNG) to {}",
+        "wrote the replays, URScripts, 3D viewer pages (.html, open offline in a browser) and pictures (storyboard, graph; SVG and PNG) to {}",
         dir.display()
     );
     client.close().await?;

@@ -53,6 +53,9 @@ pub struct PlanArgs {
     /// Also draw the storyboard and the graph figure (SVG and PNG) into this directory.
     #[arg(long)]
     pictures: Option<PathBuf>,
+    /// Also write the 3D viewer page (one self-contained HTML file) here.
+    #[arg(long)]
+    html: Option<PathBuf>,
 }
 
 fn table_pose(text: &str, tilted_ok: bool) -> Result<TablePose> {
@@ -168,7 +171,13 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     let dir = args.out.join("plans");
     let replay = args.replay.clone().unwrap_or_else(|| dir.join(format!("{}.replay.json", scenario.name)));
     let script = args.urscript.clone().unwrap_or_else(|| dir.join(format!("{}.script", scenario.name)));
-    solve_and_write(&scenario, &graph, &world, mode, &replay, &script, args.pictures.as_deref())
+    let outputs = Outputs {
+        replay: &replay,
+        script: &script,
+        pictures: args.pictures.as_deref(),
+        html: args.html.as_deref(),
+    };
+    solve_and_write(&scenario, &graph, &world, mode, &outputs)
 }
 
 /// Writes `NAME.storyboard.{svg,png}` and `NAME.graph.{svg,png}` into `dir`.
@@ -184,17 +193,25 @@ pub fn write_pictures(dir: &std::path::Path, name: &str, storyboard: &str, graph
     Ok(())
 }
 
+/// Where a plan's files go: the replay and URScript always, the pictures (a
+/// directory) and the viewer page when given.
+pub struct Outputs<'a> {
+    pub replay: &'a std::path::Path,
+    pub script: &'a std::path::Path,
+    pub pictures: Option<&'a std::path::Path>,
+    pub html: Option<&'a std::path::Path>,
+}
+
 /// Task and motion level for `scenario` on `graph` (lazy re-search over rejected
-/// edges), the sequence and motion printed, the replay and URScript written.
+/// edges), the sequence and motion printed, the files of `out` written.
 pub fn solve_and_write(
     scenario: &Scenario,
     graph: &repose_planner::graph::Graph,
     world: &World,
     mode: Mode,
-    replay_path: &std::path::Path,
-    script_path: &std::path::Path,
-    pictures: Option<&std::path::Path>,
+    out: &Outputs,
 ) -> Result<()> {
+    let (replay_path, script_path, pictures) = (out.replay, out.script, out.pictures);
     let cell = world.cell;
     let (start, goal) = scenario.poses(cell, &graph.settings)?;
     graph.search_index();
@@ -205,7 +222,8 @@ pub fn solve_and_write(
     println!("{}", describe(&plan));
     println!("{}", describe_motion(&trajectory));
     println!("  planned in {:.1} ms (connect, search, motion)", t.elapsed().as_secs_f64() * 1e3);
-    Replay::new(cell, &scenario.object, &trajectory)?.write(cell, replay_path)?;
+    let replay = Replay::new(cell, &scenario.object, &trajectory)?;
+    replay.write(cell, replay_path)?;
     let script = urscript::program(
         cell,
         &trajectory,
@@ -227,6 +245,14 @@ pub fn solve_and_write(
         );
         write_pictures(dir, &scenario.name, &board, &pictures::graph_figure(graph, &plan, &scenario.name))?;
         println!("  wrote the storyboard and the graph figure to {}", dir.display());
+    }
+    if let Some(path) = out.html {
+        use repose_planner::export::viewer;
+        let critical = crate::state::critical_labels(&plan);
+        let page =
+            viewer::html(cell, world.robot, &replay, &critical, &scenario.name, &viewer::official_dir())?;
+        repose_planner::codec::write_atomic(path, page.as_bytes())?;
+        println!("  wrote the 3D viewer page {}", path.display());
     }
     Ok(())
 }

@@ -424,19 +424,33 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
         (q.search(mode, &Default::default()).map_err(search_error)?, None, 0)
     };
     let search_ms = t_search.elapsed().as_secs_f64() * 1e3;
-    let (replay_json, urscript, points, duration_s) = match &trajectory {
+    let name = r.scenario.clone().unwrap_or_else(|| "request".into());
+    let internal = |e: repose_planner::export::ExportError| PlanError::Internal(e.to_string());
+    let (replay_json, urscript, viewer_html, points, duration_s) = match &trajectory {
         Some(tr) => {
-            let replay =
-                Replay::new(&cell.cell, &r.object, tr).map_err(|e| PlanError::Internal(e.to_string()))?;
+            let replay = Replay::new(&cell.cell, &r.object, tr).map_err(internal)?;
             let json = serde_json::to_string(&replay).map_err(|e| PlanError::Internal(e.to_string()))?;
-            let name = r.scenario.clone().unwrap_or_else(|| "request".into());
             let script =
                 urscript::program(&cell.cell, tr, &format!("{name}: {} {:?}", r.object, plan.primitives()));
-            (json, script, tr.points.len() as u32, tr.duration())
+            let viewer = if r.options.viewer {
+                let critical = critical_labels(&plan);
+                let official = repose_planner::export::viewer::official_dir();
+                repose_planner::export::viewer::html(
+                    &cell.cell,
+                    &cell.robot,
+                    &replay,
+                    &critical,
+                    &name,
+                    &official,
+                )
+                .map_err(internal)?
+            } else {
+                String::new()
+            };
+            (json, script, viewer, tr.points.len() as u32, tr.duration())
         }
-        None => (String::new(), String::new(), 0, 0.0),
+        None => (String::new(), String::new(), String::new(), 0, 0.0),
     };
-    let name = r.scenario.clone().unwrap_or_else(|| "request".into());
     let (storyboard_svg, graph_svg) = if r.options.pictures {
         use repose_planner::export::pictures;
         let ready = motion::ready(&world);
@@ -473,6 +487,7 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
         urscript,
         storyboard_svg,
         graph_svg,
+        viewer_html,
         joint_trajectory: trajectory
             .as_ref()
             .map(|tr| repose_planner::export::ros::joint_trajectory(&cell.cell, tr)),
@@ -502,4 +517,16 @@ fn physics_check(cell: &Cell, object: &str, tr: &motion::Trajectory) -> Result<(
         None => Ok(()),
         Some(f) => Err((f.frame, format!("physics replay: {f}"))),
     }
+}
+
+/// The plan's critical poses as the viewer labels them: `(3) droop`.
+pub fn critical_labels(plan: &repose_planner::graph::Plan) -> Vec<(String, repose_proto::Pose)> {
+    plan.critical()
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let what = s.primitive.map(|p| format!("{p:?}").to_lowercase()).unwrap_or_else(|| "start".into());
+            (format!("({}) {what}", k + 1), s.object)
+        })
+        .collect()
 }

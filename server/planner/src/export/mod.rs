@@ -1,11 +1,12 @@
 //! Plan exports for other tools: the replay format `repose-replay/1`
 //! (`../shared/spec/replay-format.md`, for simulators, viewers and drivers) and
-//! URScript for a UR controller; ROS 2 `JointTrajectory` ([`ros`]); pictures (storyboard and graph figure, SVG and PNG).
+//! URScript for a UR controller; ROS 2 `JointTrajectory` ([`ros`]); a 3D viewer page ([`viewer`]); pictures (storyboard and graph figure, SVG and PNG).
 
 pub mod pictures;
 pub mod replay;
 pub mod ros;
 pub mod urscript;
+pub mod viewer;
 
 /// Why a plan could not be exported.
 #[derive(Debug, thiserror::Error)]
@@ -18,6 +19,8 @@ pub enum ExportError {
     Empty,
     #[error(transparent)]
     Json(#[from] serde_json::Error),
+    #[error("viewer: {path}: {message}")]
+    Viewer { path: String, message: String },
     #[error(transparent)]
     Write(#[from] crate::codec::CodecError),
 }

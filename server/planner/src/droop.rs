@@ -13,6 +13,45 @@ use crate::collision::ObjectGeometry;
 use crate::grasp::Grasp;
 use crate::math::{Iso, Pt3, Rot, Vec3, interpolate};
 
+/// Cells of a droop's in-hand angle range searched for the table contact.
+const CELLS: usize = 48;
+
+/// The root of `f` in `[a, c]`, where `f(a) = fa` and `f(c) = fc` differ in sign,
+/// by the Illinois variant of regula falsi: superlinear on the smooth lowest-point
+/// curve, and never leaving the bracket. To 1e-13 rad (well below the 1 µm the
+/// motion level works to at a 0.3 m lever).
+fn illinois(f: &impl Fn(f64) -> f64, mut a: f64, mut c: f64, mut fa: f64, mut fc: f64) -> f64 {
+    let mut side = 0;
+    for _ in 0..100 {
+        if (c - a).abs() < 1e-13 {
+            break;
+        }
+        let m = (a * fc - c * fa) / (fc - fa);
+        let m = if m.is_finite() && m > a.min(c) && m < a.max(c) { m } else { 0.5 * (a + c) };
+        let fm = f(m);
+        // A picometre from the table top is on it.
+        if fm.abs() < 1e-12 {
+            return m;
+        }
+        if fm.signum() == fa.signum() {
+            a = m;
+            fa = fm;
+            if side == -1 {
+                fc *= 0.5;
+            }
+            side = -1;
+        } else {
+            c = m;
+            fc = fm;
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    0.5 * (a + c)
+}
+
 /// A droop from object pose `a` held by grasp `ga` to `c` held by `gb` (the next
 /// grasp of `ga`'s rotation family, the TCP orientation the same at both ends).
 #[derive(Debug, Clone, Copy)]
@@ -49,6 +88,13 @@ impl DroopPath {
     /// The TCP and the object at `s ∈ [0, 1]` of the way: the TCP interpolated, the
     /// in-hand angle solved (nearest the linear guess) so that the object's lowest
     /// point touches the table top `table_top`. `None`: no such angle.
+    ///
+    /// The angle range is cut into [`CELLS`] cells; the cells are visited outward
+    /// from the guess's, each sampled at its ends once, and a cell whose ends
+    /// straddle the table is refined (Illinois regula falsi). The walk stops once
+    /// no unvisited cell can hold a root nearer the guess than the best found: the
+    /// motion level calls this at every step of a droop, and the root is nearly
+    /// always in the guess's own cell.
     pub fn at(&self, s: f64, object: &ObjectGeometry, table_top: f64) -> Option<(Iso, Iso)> {
         let tcp = interpolate(&self.tcp_a, &self.tcp_c, s);
         let j = self.jaw_point.coords;
@@ -62,34 +108,59 @@ impl DroopPath {
         let f = |phi: f64| object.geometry.placed(&pose(phi)).lowest_point().z - table_top;
         let guess = s * self.phi_end;
         let (lo, hi) = self.range;
-        let n = 48;
-        let xs: Vec<f64> = (0..=n).map(|k| lo + (hi - lo) * k as f64 / n as f64).collect();
-        let fs: Vec<f64> = xs.iter().map(|&x| f(x)).collect();
-        let mut best: Option<f64> = None;
-        let mut keep = |root: f64| {
-            if best.is_none_or(|r| (root - guess).abs() < (r - guess).abs()) {
-                best = Some(root);
+        let x = |k: usize| lo + (hi - lo) * k as f64 / CELLS as f64;
+        let mut fs = [f64::NAN; CELLS + 1];
+        let mut sample = |k: usize| {
+            if fs[k].is_nan() {
+                fs[k] = f(x(k));
+            }
+            fs[k]
+        };
+        let home = (((guess - lo) / (hi - lo) * CELLS as f64).floor().max(0.0) as usize).min(CELLS - 1);
+        let gap = |c: usize| {
+            let (a, b) = (x(c), x(c + 1));
+            if guess < a {
+                a - guess
+            } else if guess > b {
+                guess - b
+            } else {
+                0.0
             }
         };
-        // Touching without crossing (a flat object turned about a line on its own
-        // axis only goes deeper either way): a sample within 1 µm is a root.
-        for k in 0..=n {
-            if fs[k].abs() <= 1e-6 {
-                keep(xs[k]);
+        let mut best: Option<f64> = None;
+        let mut keep = |root: f64, best: &mut Option<f64>| {
+            if best.is_none_or(|r| (root - guess).abs() < (r - guess).abs()) {
+                *best = Some(root);
             }
-        }
-        for k in 0..n {
-            if fs[k].signum() != fs[k + 1].signum() {
-                let (mut a, mut c, fa) = (xs[k], xs[k + 1], fs[k]);
-                for _ in 0..50 {
-                    let m = 0.5 * (a + c);
-                    if f(m).signum() == fa.signum() {
-                        a = m;
-                    } else {
-                        c = m;
-                    }
+        };
+        let (mut left, mut right) = (home as isize, home + 1);
+        loop {
+            // The nearer of the next cells on either side.
+            let next = match (left >= 0, right < CELLS) {
+                (false, false) => break,
+                (true, false) => left as usize,
+                (false, true) => right,
+                (true, true) if gap(left as usize) <= gap(right) => left as usize,
+                _ => right,
+            };
+            if best.is_some_and(|r| gap(next) > (r - guess).abs()) {
+                break;
+            }
+            if next == right {
+                right += 1;
+            } else {
+                left -= 1;
+            }
+            let (fa_, fc_) = (sample(next), sample(next + 1));
+            // Touching without crossing (a flat object turned about a line on its
+            // own axis only goes deeper either way): an end within 1 µm is a root.
+            for (k, v) in [(next, fa_), (next + 1, fc_)] {
+                if v.abs() <= 1e-6 {
+                    keep(x(k), &mut best);
                 }
-                keep(0.5 * (a + c));
+            }
+            if fa_.signum() != fc_.signum() {
+                keep(illinois(&f, x(next), x(next + 1), fa_, fc_), &mut best);
             }
         }
         best.map(|phi| (tcp, pose(phi)))

@@ -128,7 +128,7 @@ impl DroopPath {
             }
         };
         let mut best: Option<f64> = None;
-        let mut keep = |root: f64, best: &mut Option<f64>| {
+        let keep = |root: f64, best: &mut Option<f64>| {
             if best.is_none_or(|r| (root - guess).abs() < (r - guess).abs()) {
                 *best = Some(root);
             }

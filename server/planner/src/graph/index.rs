@@ -63,6 +63,12 @@ pub struct SearchIndex {
     /// The least a path from a released node pays before anything holds the
     /// object again: its cheapest edge out to a holding node.
     pub take: f64,
+    /// The graph's yaw steps (a full turn).
+    pub yaws: u16,
+    /// No edge turns the object by `k` yaw steps and changes the bouquet pitch by
+    /// `j` steps for less than `yaw_rate · k + pitch_step · j` (derived from the
+    /// edges, with `pitch_step` the search's pitch bound per step).
+    pub yaw_rate: f64,
 }
 
 /// One node's search record ([`SearchIndex::keys`]).
@@ -73,6 +79,8 @@ struct NodeKey {
     position: [f32; 3],
     class: u32,
     pitch: u16,
+    /// The pose's yaw step (`u16::MAX` for lifted hubs).
+    yaw: u16,
 }
 
 /// More than the f32 rounding of a [`NodeKey::position`] within the reach of an
@@ -137,13 +145,31 @@ impl SearchIndex {
             bits
         });
         let (grasp_class, class, class_change, take) = grasp_classes(graph);
-        let keys = positions
+        let yaw = graph.nodes.iter().map(|n| match n {
+            Node::Held { pose, .. } | Node::Released { pose } => graph.poses[*pose as usize].yaw,
+            Node::Lifted { .. } => u16::MAX,
+        });
+        let keys: Vec<NodeKey> = positions
             .iter()
             .zip(pitch)
             .zip(class)
-            .map(|((p, pitch), class)| NodeKey { position: p.map(|x| x as f32), class, pitch })
+            .zip(yaw)
+            .map(|(((p, pitch), class), yaw)| NodeKey { position: p.map(|x| x as f32), class, pitch, yaw })
             .collect();
-        SearchIndex { components, keys, rate, lifted_hub, allowed, grasp_class, class_change, take }
+        let yaws = s.yaw_steps.max(1) as u16;
+        let yaw_rate = yaw_rate(graph, &keys, yaws, pitch_step(&s.costs));
+        SearchIndex {
+            components,
+            keys,
+            rate,
+            lifted_hub,
+            allowed,
+            grasp_class,
+            class_change,
+            take,
+            yaws,
+            yaw_rate,
+        }
     }
 
     /// The world position of node `v`'s object frame (to f32 precision); `None`
@@ -159,6 +185,19 @@ impl SearchIndex {
     #[inline]
     pub fn pitch(&self, v: u32) -> u16 {
         self.keys[v as usize].pitch
+    }
+
+    /// Yaw step of node `v`'s pose (`u16::MAX` for a lifted hub).
+    #[inline]
+    pub fn yaw(&self, v: u32) -> u16 {
+        self.keys[v as usize].yaw
+    }
+
+    /// The yaw steps between `a` and `b`, either way round.
+    #[inline]
+    pub fn yaw_steps(&self, a: u16, b: u16) -> u16 {
+        let d = a.abs_diff(b) % self.yaws;
+        d.min(self.yaws - d)
     }
 
     /// The grasp class of node `v` when it holds the object (held nodes, lifted
@@ -185,6 +224,37 @@ impl SearchIndex {
     pub fn component(&self, filter: EdgeFilter, node: u32) -> u32 {
         self.components[filter.slot()][node as usize]
     }
+}
+
+/// The least a droop or pivot costs per pitch step (the search's pitch bound),
+/// with float slack.
+pub fn pitch_step(c: &super::Costs) -> f64 {
+    c.droop.min(c.pivot) * (1.0 - 1e-6)
+}
+
+/// [`SearchIndex::yaw_rate`]: over every edge between two poses that turns the
+/// object, what its cost leaves per yaw step after the pitch bound's share.
+/// Starts from a slide's fixed cost (a lower bound when no edge turns at all).
+fn yaw_rate(graph: &Graph, keys: &[NodeKey], yaws: u16, pitch_step: f64) -> f64 {
+    let mut rate = graph.settings.costs.slide;
+    for n in 0..graph.nodes.len() as u32 {
+        let a = keys[n as usize];
+        if a.yaw == u16::MAX {
+            continue;
+        }
+        for e in graph.out_edges(n) {
+            let b = keys[e.to as usize];
+            if b.yaw == u16::MAX || b.yaw == a.yaw {
+                continue;
+            }
+            let d = a.yaw.abs_diff(b.yaw) % yaws;
+            let turn = d.min(yaws - d) as f64;
+            let pitch = pitch_step * a.pitch.abs_diff(b.pitch) as f64;
+            rate = rate.min(((e.cost as f64 - pitch) / turn).max(0.0));
+        }
+    }
+    // Float slack: the bound must never overestimate.
+    rate * (1.0 - 1e-6)
 }
 
 /// The pitch step of a pose kind (flat: 0).

@@ -296,7 +296,7 @@ pub(super) fn search_query(
     // or a pivot (edges change the pitch by one step at most; lifts are capped
     // below). The goal's pitch is that of the graph poses it slides from; a goal
     // variant with none is reached only by a place or a direct slide: no bound.
-    let step = (c.droop.min(c.pivot)) * (1.0 - 1e-6);
+    let step = super::index::pitch_step(c);
     // An end off the pitch grid joins poses of two neighbouring pitches: all count.
     let pitches_of_near = |near: &[(u32, f64)]| -> Vec<f64> {
         near.iter().map(|&(p, _)| super::index::pitch_of(graph.poses[p as usize].kind) as f64).collect()
@@ -310,7 +310,26 @@ pub(super) fn search_query(
     let pitch_bound =
         |p: f64| goal_pitches.iter().map(|g| step * (p - g).abs()).fold(f64::INFINITY, f64::min);
     let pitch_bound = |p: f64| if goal_pitches.is_empty() { 0.0 } else { pitch_bound(p) };
-    let start_pitch = pitches_of_near(near_start).into_iter().map(pitch_bound).fold(f64::INFINITY, f64::min);
+    // A fourth, added to it: every yaw step between a pose and the goal's takes a
+    // turning slide, and the index's `yaw_rate` is what such an edge costs per
+    // step beyond its pitch share (goal yaws as the goal pitches above).
+    let goal_yaws: Vec<u16> = if goal_pitches.is_empty() {
+        Vec::new()
+    } else {
+        near_goal.iter().flatten().map(|&(p, _)| graph.poses[p as usize].yaw).collect()
+    };
+    let yaw_bound = |y: u16| {
+        let steps = goal_yaws.iter().map(|&g| index.yaw_steps(y, g)).min();
+        steps.map_or(0.0, |k| index.yaw_rate * k as f64)
+    };
+    let shape_bound = |pitch: u16, yaw: u16| pitch_bound(pitch as f64) + yaw_bound(yaw);
+    let start_pitch = near_start
+        .iter()
+        .map(|&(p, _)| {
+            let pose = &graph.poses[p as usize];
+            shape_bound(super::index::pitch_of(pose.kind), pose.yaw)
+        })
+        .fold(f64::INFINITY, f64::min);
     let start_pitch = if start_pitch.is_finite() { start_pitch } else { 0.0 };
     let start_h = (index.rate * to_goal(&start.translation.vector)).max(start_pitch).min(cap);
     // A third bound: a node whose grasp class holds no goal grasp must change
@@ -336,7 +355,7 @@ pub(super) fn search_query(
                 f64::INFINITY
             } else if let Some(p) = index.position(v) {
                 let d = (to_goal(&Vec3::from(p)) - super::index::POSITION_SLACK).max(0.0);
-                (index.rate * d).max(pitch_bound(index.pitch(v) as f64)).min(cap).max(class_bound(v))
+                (index.rate * d).max(shape_bound(index.pitch(v), index.yaw(v))).min(cap).max(class_bound(v))
             } else {
                 (c.transfer / 2.0).min(cap).max(class_bound(v))
             }

@@ -4,7 +4,8 @@
 //! the A* bounds read: the least cost per metre of object motion, each node's
 //! pitch step and grasp class, and the least cost of changing class.
 
-use super::{Graph, Mode, Node, Primitive, search};
+use super::mode::{self, Mode};
+use super::{Graph, Node, Primitive};
 
 /// Which edges a search may use: its mode and whether lifted transfers are allowed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -15,10 +16,10 @@ pub struct EdgeFilter {
 
 impl EdgeFilter {
     pub fn allows(&self, graph: &Graph, from: u32, e: &super::Edge) -> bool {
-        search::edge_allowed(e.primitive, self.mode)
+        mode::edge_allowed(e.primitive, self.mode)
             && (self.lift || !matches!(e.primitive, Primitive::Lift | Primitive::Place))
-            && search::node_allowed(graph, from, self.mode)
-            && search::node_allowed(graph, e.to, self.mode)
+            && mode::node_allowed(graph, from, self.mode)
+            && mode::node_allowed(graph, e.to, self.mode)
     }
 
     fn slot(&self) -> usize {
@@ -138,7 +139,7 @@ impl SearchIndex {
         let allowed = [Mode::RegraspOnly, Mode::DroopOnly, Mode::Combined].map(|mode| {
             let mut bits = vec![0u64; graph.nodes.len().div_ceil(64)];
             for n in 0..graph.nodes.len() as u32 {
-                if search::node_allowed(graph, n, mode) {
+                if mode::node_allowed(graph, n, mode) {
                     bits[n as usize / 64] |= 1 << (n % 64);
                 }
             }
@@ -210,7 +211,7 @@ impl SearchIndex {
     }
 
     /// Whether a search in `mode` may visit graph node `node` (as
-    /// `search::node_allowed`, from the bits).
+    /// `mode::node_allowed`, from the bits).
     #[inline]
     pub fn allowed(&self, mode: Mode, node: u32) -> bool {
         let bits = &self.allowed[match mode {

@@ -29,8 +29,10 @@
 //!
 //! Costs favour few adjustments: a regrasp (release + regrasp) costs most.
 
+mod bounds;
 pub mod build;
 pub mod index;
+pub mod mode;
 pub mod poses;
 pub mod query;
 pub mod search;
@@ -39,9 +41,10 @@ pub mod world;
 use serde::{Deserialize, Serialize};
 
 pub use build::{GraphError, build};
+pub use mode::Mode;
 pub use poses::{ObjectPose, PoseKind};
 pub use query::{Query, QueryOptions};
-pub use search::{Mode, Plan, PlanStep, SearchError};
+pub use search::{Plan, PlanStep, SearchError};
 
 use crate::mechanics::MechanicsSettings;
 use crate::robot::Joints;

@@ -8,7 +8,7 @@ use std::collections::HashSet;
 
 use super::build::World;
 use super::index::EdgeFilter;
-use super::search::{Mode, Plan, SearchError, node_allowed};
+use super::mode::{Mode, node_allowed};
 use super::{Graph, GraphSettings, Node};
 use crate::collision::Scratch;
 use crate::math::{Iso, Vec3};
@@ -147,7 +147,7 @@ pub struct Query<'g> {
     /// Whether the start's (goal's) terminals are only a witness that some grasp
     /// reaches it: none of the grasps that do leads where the other end can be
     /// reached from.
-    stranded: [bool; 2],
+    pub(super) stranded: [bool; 2],
     /// Graph poses the start connects to, with each connection's cost.
     pub(super) near_start: Vec<(u32, f64)>,
     /// Goal poses accepted (the goal; the search takes any number of variants).
@@ -158,8 +158,8 @@ pub struct Query<'g> {
     /// A* with component rejection (default) or plain Dijkstra.
     pub(super) informed: bool,
     /// The one mode this query was connected for ([`Query::for_mode`]).
-    mode: Option<Mode>,
-    /// A search still running at this instant gives up ([`SearchError::DeadlineExceeded`]).
+    pub(super) mode: Option<Mode>,
+    /// A search still running at this instant gives up ([`super::SearchError::DeadlineExceeded`]).
     pub(super) deadline: Option<std::time::Instant>,
 }
 
@@ -445,67 +445,6 @@ impl<'g> Query<'g> {
             v
         };
         (grasps(&self.starts), grasps(&self.goals))
-    }
-
-    /// Why `error` (from this query's search in `mode`) happened, in words a
-    /// robot programmer can act on: the grasps at an unreachable end counted by
-    /// what rejects them, or for a missing path what each end reaches and what
-    /// the mode cannot do.
-    pub fn explain(&self, world: &World, mode: Mode, error: &SearchError) -> String {
-        let s = &self.graph.settings;
-        let pitch = |pose: &Iso| (pose.rotation * Vec3::x()).z.abs().asin().to_degrees();
-        let goal = &self.goal_variants[0];
-        match error {
-            SearchError::DeadlineExceeded => "the request's deadline passed while searching".into(),
-            SearchError::StartUnreachable => format!("start: {}", world.diagnose(&self.start, s, true)),
-            SearchError::GoalUnreachable => format!("goal: {}", world.diagnose(goal, s, self.goal_stable)),
-            SearchError::NoPath(_) => {
-                let (a, b) = self.terminal_grasps();
-                let mut why = match self.stranded {
-                    [true, _] | [_, true] => format!(
-                        "the {} is reachable, but by no grasp that leads into a part of the graph the {} \
-                         can be reached from in {mode:?}",
-                        if self.stranded[0] { "start" } else { "goal" },
-                        if self.stranded[0] { "goal" } else { "start" },
-                    ),
-                    _ => format!(
-                        "{} grasp(s) reach the start and {} the goal, but no chain of {mode:?} edges joins them",
-                        a.len(),
-                        b.len()
-                    ),
-                };
-                if mode == Mode::RegraspOnly && !self.goal_stable {
-                    why += &format!("; regrasp-only cannot end tilted (goal pitch {:.0}°)", pitch(goal));
-                }
-                if mode == Mode::DroopOnly {
-                    why += "; droop-only keeps its first grasp: the start's grasps must droop to the goal";
-                }
-                if !self.allow_lift {
-                    why += "; lifted transfers are off";
-                }
-                if self.near_goal.iter().all(|n| n.is_empty()) {
-                    why += &format!(
-                        "; the goal is within {:.2} m and half a yaw step of no graph pose \
-                         (bouquets every {}° up to {}°)",
-                        1.5 * s.grid_spacing,
-                        s.pitch_step_deg,
-                        s.max_pitch_deg
-                    );
-                }
-                why
-            }
-        }
-    }
-
-    /// Searches in `mode`, never using an edge in `blocked` (pairs of
-    /// [`super::PlanStep::vertex`] ids: graph nodes, or this query's start and goal states).
-    pub fn search(&self, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Result<Plan, SearchError> {
-        assert!(
-            self.mode.is_none_or(|m| m == mode),
-            "a query connected for {:?} searched in {mode:?}",
-            self.mode
-        );
-        super::search::search_query(self, mode, blocked)
     }
 }
 

@@ -8,23 +8,14 @@ use std::collections::{BinaryHeap, HashMap, HashSet};
 
 use serde::{Deserialize, Serialize};
 
+use super::bounds::Bounds;
 use super::build::World;
 use super::index::EdgeFilter;
+use super::mode::{Mode, edge_allowed};
 use super::query::{Query, Terminal, slides_to};
-use super::{Graph, Node, PoseKind, Primitive};
+use super::{Graph, Node, Primitive};
 use crate::math::{Iso, Vec3, iso_to_wire};
 use crate::robot::Joints;
-
-/// Which adjustments the search may use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Mode {
-    /// Stable placements only: slide, lifted transfer, release and regrasp.
-    RegraspOnly,
-    /// Bouquet poses only: one initial grasp, then slides (translations) and droops.
-    DroopOnly,
-    /// Everything.
-    Combined,
-}
 
 /// Why a search failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -125,28 +116,6 @@ impl PartialOrd for Item {
     }
 }
 
-pub(super) fn node_allowed(graph: &Graph, n: u32, mode: Mode) -> bool {
-    match (mode, graph.nodes[n as usize]) {
-        (Mode::Combined, _) => true,
-        (Mode::RegraspOnly, Node::Held { pose, .. }) => {
-            !matches!(graph.poses[pose as usize].kind, PoseKind::Bouquet { pitch, .. } if pitch > 0)
-        }
-        (Mode::RegraspOnly, _) => true,
-        (Mode::DroopOnly, Node::Held { pose, .. }) => {
-            matches!(graph.poses[pose as usize].kind, PoseKind::Bouquet { .. })
-        }
-        (Mode::DroopOnly, _) => false,
-    }
-}
-
-pub(super) fn edge_allowed(p: Primitive, mode: Mode) -> bool {
-    match mode {
-        Mode::Combined => true,
-        Mode::RegraspOnly => p != Primitive::Droop,
-        Mode::DroopOnly => matches!(p, Primitive::Slide | Primitive::Droop),
-    }
-}
-
 /// Plans from the object resting (not held) at `start` to the object at `goal`,
 /// never using an edge in `blocked` (pairs of graph node ids).
 pub fn plan(
@@ -160,218 +129,228 @@ pub fn plan(
     Query::new(graph, world, start, goal).search(mode, blocked)
 }
 
+/// What a connected query's search answers, and why it failed when it did.
+impl Query<'_> {
+    /// Why `error` (from this query's search in `mode`) happened, in words a
+    /// robot programmer can act on: the grasps at an unreachable end counted by
+    /// what rejects them, or for a missing path what each end reaches and what
+    /// the mode cannot do.
+    pub fn explain(&self, world: &World, mode: Mode, error: &SearchError) -> String {
+        let s = &self.graph.settings;
+        let pitch = |pose: &Iso| (pose.rotation * Vec3::x()).z.abs().asin().to_degrees();
+        let goal = &self.goal_variants[0];
+        match error {
+            SearchError::DeadlineExceeded => "the request's deadline passed while searching".into(),
+            SearchError::StartUnreachable => format!("start: {}", world.diagnose(&self.start, s, true)),
+            SearchError::GoalUnreachable => format!("goal: {}", world.diagnose(goal, s, self.goal_stable)),
+            SearchError::NoPath(_) => {
+                let (a, b) = self.terminal_grasps();
+                let mut why = match self.stranded {
+                    [true, _] | [_, true] => format!(
+                        "the {} is reachable, but by no grasp that leads into a part of the graph the {} \
+                         can be reached from in {mode:?}",
+                        if self.stranded[0] { "start" } else { "goal" },
+                        if self.stranded[0] { "goal" } else { "start" },
+                    ),
+                    _ => format!(
+                        "{} grasp(s) reach the start and {} the goal, but no chain of {mode:?} edges joins them",
+                        a.len(),
+                        b.len()
+                    ),
+                };
+                if mode == Mode::RegraspOnly && !self.goal_stable {
+                    why += &format!("; regrasp-only cannot end tilted (goal pitch {:.0}°)", pitch(goal));
+                }
+                if mode == Mode::DroopOnly {
+                    why += "; droop-only keeps its first grasp: the start's grasps must droop to the goal";
+                }
+                if !self.allow_lift {
+                    why += "; lifted transfers are off";
+                }
+                if self.near_goal.iter().all(|n| n.is_empty()) {
+                    why += &format!(
+                        "; the goal is within {:.2} m and half a yaw step of no graph pose \
+                         (bouquets every {}° up to {}°)",
+                        1.5 * s.grid_spacing,
+                        s.pitch_step_deg,
+                        s.max_pitch_deg
+                    );
+                }
+                why
+            }
+        }
+    }
+
+    /// Searches in `mode`, never using an edge in `blocked` (pairs of
+    /// [`super::PlanStep::vertex`] ids: graph nodes, or this query's start and goal states).
+    pub fn search(&self, mode: Mode, blocked: &HashSet<(u32, u32)>) -> Result<Plan, SearchError> {
+        assert!(
+            self.mode.is_none_or(|m| m == mode),
+            "a query connected for {:?} searched in {mode:?}",
+            self.mode
+        );
+        search_query(self, mode, blocked)
+    }
+}
+
+/// The search of `query` in `mode`, in the paper's order: the query's start and
+/// goal states joined to the graph ([`Ends`]), the goal's components and the
+/// heuristic ([`Bounds`]), then A* over graph and virtual states.
 pub(super) fn search_query(
     query: &Query,
     mode: Mode,
     blocked: &HashSet<(u32, u32)>,
 ) -> Result<Plan, SearchError> {
-    let graph = query.graph;
     // The regrasp component has stable placements only: it cannot end tilted.
     if mode == Mode::RegraspOnly && !query.goal_stable {
         return Err(SearchError::NoPath(mode));
     }
-    let start = &query.start;
-    let c = &graph.settings.costs;
-    let (starts, goals) = (&query.starts, &query.goals);
-    if starts.is_empty() {
+    if query.starts.is_empty() {
         return Err(SearchError::StartUnreachable);
     }
-    if goals.is_empty() {
+    if query.goals.is_empty() {
         return Err(SearchError::GoalUnreachable);
     }
     let lift = query.allow_lift && mode != Mode::DroopOnly;
     let filter = EdgeFilter { mode, lift };
-    let index = graph.search_index();
-    let n = graph.nodes.len() as u32;
-    // Virtual ids: n = start (object resting at start), n+1.. = start terminals,
-    // then goal terminals.
-    let source = n;
-    let s0 = n + 1;
-    let g0 = s0 + starts.len() as u32;
-    let total = g0 + goals.len() as u32;
-    // A terminal slides to the branch of each near pose nearest its own arm
-    // configuration, unless even that one is a branch flip away.
-    let flip = 2.0 * graph.settings.max_half_edge_joint_change;
-    let grasp_nodes = |t: &Terminal, near: &[(u32, f64)]| -> Vec<(u32, f64)> {
-        near.iter()
-            .filter_map(|&(p, d)| {
-                let held = |n: u32| match graph.nodes[n as usize] {
-                    Node::Held { joints, .. } => crate::robot::ur::max_joint_change(&joints, &t.joints),
-                    _ => f64::INFINITY,
-                };
-                graph
-                    .nodes_of(p, t.grasp)
-                    .map(|n| (n, held(n)))
-                    .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .filter(|&(_, change)| change <= flip)
-                    .map(|(n, _)| (n, d))
-            })
-            .collect()
-    };
-    let (near_start, near_goal) = (&query.near_start, &query.near_goal);
-    // Virtual adjacency.
-    let mut virtual_out: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
-    let slide = |d: f64| c.slide + c.slide_per_metre * d;
-    let lifted_hub = &index.lifted_hub;
-    for (k, t) in starts.iter().enumerate() {
-        let v = s0 + k as u32;
-        virtual_out.entry(source).or_default().push((v, c.regrasp / 2.0, Primitive::Regrasp));
-        let out = virtual_out.entry(v).or_default();
-        for (node, cost) in grasp_nodes(t, near_start) {
-            out.push((node, cost, Primitive::Slide));
-        }
-        if mode != Mode::DroopOnly {
-            if let Some(&hub) = lifted_hub.get(&t.grasp)
-                && lift
-            {
-                out.push((hub, c.transfer / 2.0, Primitive::Lift));
-            }
-            // Release again at the start and take another grasp.
-            out.push((source, c.regrasp / 2.0, Primitive::Release));
-        }
-        // Straight to a goal terminal with the same grasp (a short slide).
-        for (j, gt) in goals.iter().enumerate() {
-            let goal = &query.goal_variants[gt.variant as usize];
-            let d = (start.translation.vector - goal.translation.vector).norm();
-            if gt.grasp == t.grasp
-                && crate::robot::ur::max_joint_change(&gt.joints, &t.joints) <= flip
-                && slides_to(graph, start, goal)
-            {
-                out.push((g0 + j as u32, slide(d), Primitive::Slide));
-            }
-        }
-    }
-    let mut into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
-    for (j, t) in goals.iter().enumerate() {
-        let v = g0 + j as u32;
-        for (node, cost) in grasp_nodes(t, &near_goal[t.variant as usize]) {
-            into_goal.entry(node).or_default().push((v, cost, Primitive::Slide));
-        }
-        if lift && let Some(&hub) = lifted_hub.get(&t.grasp) {
-            into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
-        }
-    }
-
+    let ends = Ends::connect(query, mode, lift);
     // A graph node reaches the goal only inside a (weakly connected) component of
     // this search's edges that holds a goal entry: any other is never queued, and
     // a query none of whose start entries is in one needs no search (unless a
     // direct slide joins start and goal).
-    let mut goal_components: Vec<u32> =
-        into_goal.keys().filter(|&&k| index.allowed(mode, k)).map(|&k| index.component(filter, k)).collect();
-    goal_components.sort_unstable();
-    goal_components.dedup();
-    let leads_to_goal = |v: u32| goal_components.binary_search(&index.component(filter, v)).is_ok();
-    let direct = virtual_out.iter().any(|(&v, out)| v > source && out.iter().any(|&(to, ..)| to >= g0));
-    if !direct && query.informed {
-        let meets = virtual_out
-            .iter()
-            .filter(|&(&v, _)| v > source)
-            .flat_map(|(_, out)| out.iter().map(|&(to, ..)| to))
-            .any(|to| to < n && index.allowed(mode, to) && leads_to_goal(to));
-        if !meets {
-            return Err(SearchError::NoPath(mode));
-        }
+    let bounds = Bounds::new(query, mode, filter, (ends.source, ends.g0), ends.into_goal.keys().copied());
+    if !ends.direct() && query.informed && !ends.meets(query, mode, &bounds) {
+        return Err(SearchError::NoPath(mode));
     }
+    let (steps, cost) = astar(query, mode, lift, blocked, &ends, &bounds)?;
+    Ok(Plan { mode, cost, steps })
+}
 
-    // A*: the heuristic is the cheapest way to move the object frame to the goal
-    // at the graph's lowest cost per metre, capped by a lifted transfer where one
-    // is allowed (lift + place carry it anywhere). It never overestimates and
-    // obeys the triangle inequality on every edge, so the first goal popped is
-    // optimal, as with Dijkstra.
-    let mut targets: Vec<Vec3> = Vec::new();
-    for g in &query.goal_variants {
-        if targets.iter().all(|t| (t - g.translation.vector).norm() > 1e-9) {
-            targets.push(g.translation.vector);
-        }
-    }
-    let cap = if !query.informed {
-        0.0
-    } else if lift {
-        c.transfer
-    } else {
-        f64::INFINITY
-    };
-    let to_goal = |p: &Vec3| targets.iter().map(|t| (t - p).norm()).fold(f64::INFINITY, f64::min);
-    // A second bound: every pitch step between a pose and the goal's takes a droop
-    // or a pivot (edges change the pitch by one step at most; lifts are capped
-    // below). The goal's pitch is that of the graph poses it slides from; a goal
-    // variant with none is reached only by a place or a direct slide: no bound.
-    let step = super::index::pitch_step(c);
-    // An end off the pitch grid joins poses of two neighbouring pitches: all count.
-    let pitches_of_near = |near: &[(u32, f64)]| -> Vec<f64> {
-        near.iter().map(|&(p, _)| super::index::pitch_of(graph.poses[p as usize].kind) as f64).collect()
-    };
-    let goal_pitches: Option<Vec<f64>> = if near_goal.iter().any(|near| near.is_empty()) {
-        None
-    } else {
-        Some(near_goal.iter().flat_map(|near| pitches_of_near(near)).collect())
-    };
-    let goal_pitches = if query.informed { goal_pitches.unwrap_or_default() } else { Vec::new() };
-    let pitch_bound =
-        |p: f64| goal_pitches.iter().map(|g| step * (p - g).abs()).fold(f64::INFINITY, f64::min);
-    let pitch_bound = |p: f64| if goal_pitches.is_empty() { 0.0 } else { pitch_bound(p) };
-    // A fourth, added to it: every yaw step between a pose and the goal's takes a
-    // turning slide, and the index's `yaw_rate` is what such an edge costs per
-    // step beyond its pitch share (goal yaws as the goal pitches above).
-    let goal_yaws: Vec<u16> = if goal_pitches.is_empty() {
-        Vec::new()
-    } else {
-        near_goal.iter().flatten().map(|&(p, _)| graph.poses[p as usize].yaw).collect()
-    };
-    let yaw_bound = |y: u16| {
-        let steps = goal_yaws.iter().map(|&g| index.yaw_steps(y, g)).min();
-        steps.map_or(0.0, |k| index.yaw_rate * k as f64)
-    };
-    let shape_bound = |pitch: u16, yaw: u16| pitch_bound(pitch as f64) + yaw_bound(yaw);
-    let start_pitch = near_start
-        .iter()
-        .map(|&(p, _)| {
-            let pose = &graph.poses[p as usize];
-            shape_bound(super::index::pitch_of(pose.kind), pose.yaw)
-        })
-        .fold(f64::INFINITY, f64::min);
-    let start_pitch = if start_pitch.is_finite() { start_pitch } else { 0.0 };
-    let start_h = (index.rate * to_goal(&start.translation.vector)).max(start_pitch).min(cap);
-    // A third bound: a node whose grasp class holds no goal grasp must change
-    // class (a release and a regrasp) first; a released node must take a grasp.
-    let mut goal_classes: Vec<u32> =
-        goals.iter().filter_map(|t| index.grasp_class.get(t.grasp as usize).copied()).collect();
-    goal_classes.sort_unstable();
-    goal_classes.dedup();
-    let class_bound = |v: u32| match index.class(v) {
-        super::index::RELEASED => index.take,
-        c if goal_classes.binary_search(&c).is_ok() => 0.0,
-        _ => index.class_change,
-    };
-    let h = |v: u32| -> f64 {
-        if v >= g0 {
-            0.0
-        } else if v >= n {
-            start_h
-        } else {
-            if !query.informed {
-                0.0
-            } else if !leads_to_goal(v) {
-                f64::INFINITY
-            } else if let Some(p) = index.position(v) {
-                let d = (to_goal(&Vec3::from(p)) - super::index::POSITION_SLACK).max(0.0);
-                (index.rate * d).max(shape_bound(index.pitch(v), index.yaw(v))).min(cap).max(class_bound(v))
-            } else {
-                (c.transfer / 2.0).min(cap).max(class_bound(v))
+/// The query's own states and their edges: `source` (the object resting at the
+/// start, unheld), a start terminal per reachable start grasp from `source + 1`,
+/// a goal terminal per goal grasp from `g0`, up to `total`.
+struct Ends {
+    source: u32,
+    g0: u32,
+    total: u32,
+    /// Edges out of the virtual start states.
+    virtual_out: HashMap<u32, Vec<(u32, f64, Primitive)>>,
+    /// Edges from graph nodes into the goal terminals.
+    into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>>,
+}
+
+impl Ends {
+    fn connect(query: &Query, mode: Mode, lift: bool) -> Ends {
+        let graph = query.graph;
+        let (start, starts, goals) = (&query.start, &query.starts, &query.goals);
+        let c = &graph.settings.costs;
+        let n = graph.nodes.len() as u32;
+        let source = n;
+        let s0 = n + 1;
+        let g0 = s0 + starts.len() as u32;
+        let total = g0 + goals.len() as u32;
+        // A terminal slides to the branch of each near pose nearest its own arm
+        // configuration, unless even that one is a branch flip away.
+        let flip = 2.0 * graph.settings.max_half_edge_joint_change;
+        let grasp_nodes = |t: &Terminal, near: &[(u32, f64)]| -> Vec<(u32, f64)> {
+            near.iter()
+                .filter_map(|&(p, d)| {
+                    let held = |n: u32| match graph.nodes[n as usize] {
+                        Node::Held { joints, .. } => crate::robot::ur::max_joint_change(&joints, &t.joints),
+                        _ => f64::INFINITY,
+                    };
+                    graph
+                        .nodes_of(p, t.grasp)
+                        .map(|n| (n, held(n)))
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                        .filter(|&(_, change)| change <= flip)
+                        .map(|(n, _)| (n, d))
+                })
+                .collect()
+        };
+        let mut virtual_out: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
+        let slide = |d: f64| c.slide + c.slide_per_metre * d;
+        let lifted_hub = &graph.search_index().lifted_hub;
+        for (k, t) in starts.iter().enumerate() {
+            let v = s0 + k as u32;
+            virtual_out.entry(source).or_default().push((v, c.regrasp / 2.0, Primitive::Regrasp));
+            let out = virtual_out.entry(v).or_default();
+            for (node, cost) in grasp_nodes(t, &query.near_start) {
+                out.push((node, cost, Primitive::Slide));
+            }
+            if mode != Mode::DroopOnly {
+                if let Some(&hub) = lifted_hub.get(&t.grasp)
+                    && lift
+                {
+                    out.push((hub, c.transfer / 2.0, Primitive::Lift));
+                }
+                // Release again at the start and take another grasp.
+                out.push((source, c.regrasp / 2.0, Primitive::Release));
+            }
+            // Straight to a goal terminal with the same grasp (a short slide).
+            for (j, gt) in goals.iter().enumerate() {
+                let goal = &query.goal_variants[gt.variant as usize];
+                let d = (start.translation.vector - goal.translation.vector).norm();
+                if gt.grasp == t.grasp
+                    && crate::robot::ur::max_joint_change(&gt.joints, &t.joints) <= flip
+                    && slides_to(graph, start, goal)
+                {
+                    out.push((g0 + j as u32, slide(d), Primitive::Slide));
+                }
             }
         }
-    };
+        let mut into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
+        for (j, t) in goals.iter().enumerate() {
+            let v = g0 + j as u32;
+            for (node, cost) in grasp_nodes(t, &query.near_goal[t.variant as usize]) {
+                into_goal.entry(node).or_default().push((v, cost, Primitive::Slide));
+            }
+            if lift && let Some(&hub) = lifted_hub.get(&t.grasp) {
+                into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
+            }
+        }
+        Ends { source, g0, total, virtual_out, into_goal }
+    }
+
+    /// Whether a start terminal slides straight to a goal terminal.
+    fn direct(&self) -> bool {
+        self.virtual_out.iter().any(|(&v, out)| v > self.source && out.iter().any(|&(to, ..)| to >= self.g0))
+    }
+
+    /// Whether some start terminal enters a graph node that can lead to the goal.
+    fn meets(&self, query: &Query, mode: Mode, bounds: &Bounds) -> bool {
+        let index = query.graph.search_index();
+        self.virtual_out
+            .iter()
+            .filter(|&(&v, _)| v > self.source)
+            .flat_map(|(_, out)| out.iter().map(|&(to, ..)| to))
+            .any(|to| to < self.source && index.allowed(mode, to) && bounds.leads_to_goal(to))
+    }
+}
+
+/// A* from `ends.source` to the first goal terminal popped: its steps and cost.
+fn astar(
+    query: &Query,
+    mode: Mode,
+    lift: bool,
+    blocked: &HashSet<(u32, u32)>,
+    ends: &Ends,
+    bounds: &Bounds,
+) -> Result<(Vec<PlanStep>, f64), SearchError> {
+    let graph = query.graph;
+    let index = graph.search_index();
+    let (n, source, g0) = (ends.source, ends.source, ends.g0);
     // Costs and back-pointers in per-thread buffers reused across queries: a
     // search touches a small part of a graph of half a million nodes, and
     // clearing two node-sized arrays per query cost more than the search.
     let mut buffers = SEARCH_BUFFERS.with(|b| b.take());
-    buffers.reset(total as usize);
+    buffers.reset(ends.total as usize);
     let SearchBuffers { best, touched } = &mut buffers;
     let mut heap = BinaryHeap::new();
     best[source as usize].cost = 0.0;
     touched.push(source);
     let unblocked = blocked.is_empty();
-    heap.push(Item { f: start_h, g: 0.0, node: source });
+    heap.push(Item { f: bounds.start, g: 0.0, node: source });
     let mut reached = None;
     let mut pops = 0u32;
     let mut late = false;
@@ -397,7 +376,7 @@ pub(super) fn search_query(
                     touched.push(to);
                 }
                 *b = Best { cost: nc, from: Some((node, p)) };
-                let f = nc + h(to);
+                let f = nc + bounds.h(to);
                 if f.is_finite() {
                     heap.push(Item { f, g: nc, node: to });
                 }
@@ -413,14 +392,14 @@ pub(super) fn search_query(
                     relax(e.to, e.cost as f64, e.primitive, &mut heap);
                 }
             }
-            if let Some(list) = into_goal.get(&node) {
+            if let Some(list) = ends.into_goal.get(&node) {
                 for &(to, w, p) in list {
                     if !blocked.contains(&(node, to)) {
                         relax(to, w, p, &mut heap);
                     }
                 }
             }
-        } else if let Some(list) = virtual_out.get(&node) {
+        } else if let Some(list) = ends.virtual_out.get(&node) {
             for &(to, w, p) in list {
                 if (to >= n || index.allowed(mode, to)) && !blocked.contains(&(node, to)) {
                     relax(to, w, p, &mut heap);
@@ -428,13 +407,12 @@ pub(super) fn search_query(
             }
         }
     }
-    let result = reached.map(|end| (end, unwind(query, end, best), best[end as usize].cost));
+    let result = reached.map(|end| (unwind(query, end, best), best[end as usize].cost));
     SEARCH_BUFFERS.with(|b| b.replace(buffers));
     if late {
         return Err(SearchError::DeadlineExceeded);
     }
-    let (_, steps, cost) = result.ok_or(SearchError::NoPath(mode))?;
-    Ok(Plan { mode, cost, steps })
+    result.ok_or(SearchError::NoPath(mode))
 }
 
 /// Per-thread search buffers, `reset` only where the last search wrote.

@@ -1,0 +1,169 @@
+//! The A* heuristic of a query's search: lower bounds on the cost from a vertex
+//! to the goal, each derived from what every edge must pay, combined so that the
+//! whole never overestimates and obeys the triangle inequality on every edge (the
+//! first goal popped is optimal, as with Dijkstra).
+//!
+//! * **distance**: moving the object frame costs at least the graph's lowest
+//!   cost per metre ([`super::index::SearchIndex::rate`]);
+//! * **shape**: every pitch step between a pose and the goal's takes a droop or
+//!   a pivot, and every yaw step a turning slide (the two edge sets are apart, so
+//!   the bounds add);
+//! * **grasp class**: a node whose class holds no goal grasp must release and
+//!   regrasp first, a released node must take a grasp;
+//! * **lift cap**: where lifts are allowed, lift + place carry the object
+//!   anywhere, so no bound exceeds a transfer;
+//! * **components**: a node outside every component that holds a goal entry never
+//!   reaches the goal (infinite).
+
+use super::index::{self, EdgeFilter, SearchIndex};
+use super::mode::Mode;
+use super::query::Query;
+use crate::math::Vec3;
+
+pub(super) struct Bounds<'q> {
+    query: &'q Query<'q>,
+    index: &'q SearchIndex,
+    filter: EdgeFilter,
+    /// Graph nodes are below `n`; virtual start states from `n`; goal states from `g0`.
+    n: u32,
+    g0: u32,
+    targets: Vec<Vec3>,
+    cap: f64,
+    step: f64,
+    goal_pitches: Vec<f64>,
+    goal_yaws: Vec<u16>,
+    goal_classes: Vec<u32>,
+    goal_components: Vec<u32>,
+    /// The bound of every virtual start state.
+    pub start: f64,
+}
+
+impl<'q> Bounds<'q> {
+    /// The bounds of `query`'s search in `mode` (lifts as `filter` says), whose
+    /// goal entries are the graph nodes `entries`.
+    pub fn new(
+        query: &'q Query<'q>,
+        mode: Mode,
+        filter: EdgeFilter,
+        (n, g0): (u32, u32),
+        entries: impl Iterator<Item = u32>,
+    ) -> Bounds<'q> {
+        let graph = query.graph;
+        let index = graph.search_index();
+        let mut goal_components: Vec<u32> =
+            entries.filter(|&k| index.allowed(mode, k)).map(|k| index.component(filter, k)).collect();
+        goal_components.sort_unstable();
+        goal_components.dedup();
+        let mut targets: Vec<Vec3> = Vec::new();
+        for g in &query.goal_variants {
+            if targets.iter().all(|t| (t - g.translation.vector).norm() > 1e-9) {
+                targets.push(g.translation.vector);
+            }
+        }
+        let cap = if !query.informed {
+            0.0
+        } else if filter.lift {
+            graph.settings.costs.transfer
+        } else {
+            f64::INFINITY
+        };
+        // The goal's pitch is that of the graph poses it slides from (an end off
+        // the pitch grid joins poses of two neighbouring pitches: all count); a
+        // goal variant with none is reached only by a place or a direct slide:
+        // no shape bound.
+        let near_goal = &query.near_goal;
+        let shaped = query.informed && !near_goal.iter().any(|near| near.is_empty());
+        let goal_pitches: Vec<f64> = if shaped {
+            near_goal
+                .iter()
+                .flatten()
+                .map(|&(p, _)| index::pitch_of(graph.poses[p as usize].kind) as f64)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let goal_yaws: Vec<u16> = if shaped {
+            near_goal.iter().flatten().map(|&(p, _)| graph.poses[p as usize].yaw).collect()
+        } else {
+            Vec::new()
+        };
+        let mut goal_classes: Vec<u32> =
+            query.goals.iter().filter_map(|t| index.grasp_class.get(t.grasp as usize).copied()).collect();
+        goal_classes.sort_unstable();
+        goal_classes.dedup();
+        let mut b = Bounds {
+            query,
+            index,
+            filter,
+            n,
+            g0,
+            targets,
+            cap,
+            step: index::pitch_step(&graph.settings.costs),
+            goal_pitches,
+            goal_yaws,
+            goal_classes,
+            goal_components,
+            start: 0.0,
+        };
+        let start_shape = query
+            .near_start
+            .iter()
+            .map(|&(p, _)| {
+                let pose = &graph.poses[p as usize];
+                b.shape(index::pitch_of(pose.kind), pose.yaw)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let start_shape = if start_shape.is_finite() { start_shape } else { 0.0 };
+        b.start = (index.rate * b.to_goal(&query.start.translation.vector)).max(start_shape).min(cap);
+        b
+    }
+
+    /// Whether graph node `v` is in a component that holds a goal entry.
+    #[inline]
+    pub fn leads_to_goal(&self, v: u32) -> bool {
+        self.goal_components.binary_search(&self.index.component(self.filter, v)).is_ok()
+    }
+
+    fn to_goal(&self, p: &Vec3) -> f64 {
+        self.targets.iter().map(|t| (t - p).norm()).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Pitch steps (droops, pivots) plus yaw steps (turning slides) to the goal.
+    fn shape(&self, pitch: u16, yaw: u16) -> f64 {
+        if self.goal_pitches.is_empty() {
+            return 0.0;
+        }
+        let p = pitch as f64;
+        let pitch = self.goal_pitches.iter().map(|g| self.step * (p - g).abs()).fold(f64::INFINITY, f64::min);
+        let steps = self.goal_yaws.iter().map(|&g| self.index.yaw_steps(yaw, g)).min();
+        pitch + steps.map_or(0.0, |k| self.index.yaw_rate * k as f64)
+    }
+
+    fn class(&self, v: u32) -> f64 {
+        match self.index.class(v) {
+            index::RELEASED => self.index.take,
+            c if self.goal_classes.binary_search(&c).is_ok() => 0.0,
+            _ => self.index.class_change,
+        }
+    }
+
+    /// The lower bound of vertex `v` (graph node or virtual state).
+    pub fn h(&self, v: u32) -> f64 {
+        let index = self.index;
+        if v >= self.g0 {
+            0.0
+        } else if v >= self.n {
+            self.start
+        } else if !self.query.informed {
+            0.0
+        } else if !self.leads_to_goal(v) {
+            f64::INFINITY
+        } else if let Some(p) = index.position(v) {
+            let d = (self.to_goal(&Vec3::from(p)) - index::POSITION_SLACK).max(0.0);
+            (index.rate * d).max(self.shape(index.pitch(v), index.yaw(v))).min(self.cap).max(self.class(v))
+        } else {
+            (self.query.graph.settings.costs.transfer / 2.0).min(self.cap).max(self.class(v))
+        }
+    }
+}

@@ -6,6 +6,7 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
+pub use super::GraphError;
 use super::poses::{ObjectPose, PoseKind, object_poses};
 pub use super::world::{PAD_CLEARANCE, World};
 use super::{Edge, Graph, GraphSettings, Node, Primitive};
@@ -16,23 +17,6 @@ use crate::math::{Iso, Pt3, Rot, Vec3};
 use crate::mechanics::{DroopSample, Mechanics};
 use crate::placement::{PlacementSettings, stable_placements};
 use crate::robot::{Joints, RobotModel};
-
-/// Why a graph could not be built.
-#[derive(Debug, thiserror::Error)]
-pub enum GraphError {
-    #[error("no object `{0}` in the cell")]
-    UnknownObject(String),
-    #[error("the grasp database is for `{found}`, not `{expected}`")]
-    WrongDatabase { found: String, expected: String },
-    #[error("graph settings: {0}")]
-    Settings(String),
-    #[error(transparent)]
-    Placement(#[from] crate::placement::PlacementError),
-    #[error(transparent)]
-    Collision(#[from] crate::collision::CollisionError),
-    #[error(transparent)]
-    Codec(#[from] crate::codec::CodecError),
-}
 
 /// Builds the graph of `db`'s object in `cell`.
 pub fn build(

@@ -40,7 +40,7 @@ pub mod world;
 
 use serde::{Deserialize, Serialize};
 
-pub use build::{GraphError, build};
+pub use build::build;
 pub use mode::Mode;
 pub use poses::{ObjectPose, PoseKind};
 pub use query::{Query, QueryOptions};
@@ -278,4 +278,21 @@ impl Graph {
     pub fn load(path: &std::path::Path) -> Result<Graph, crate::codec::CodecError> {
         crate::codec::read_framed(&FORMAT, path)
     }
+}
+
+/// Why a graph could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum GraphError {
+    #[error("no object `{0}` in the cell")]
+    UnknownObject(String),
+    #[error("the grasp database is for `{found}`, not `{expected}`")]
+    WrongDatabase { found: String, expected: String },
+    #[error("graph settings: {0}")]
+    Settings(String),
+    #[error(transparent)]
+    Placement(#[from] crate::placement::PlacementError),
+    #[error(transparent)]
+    Collision(#[from] crate::collision::CollisionError),
+    #[error(transparent)]
+    Codec(#[from] crate::codec::CodecError),
 }

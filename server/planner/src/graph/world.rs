@@ -3,8 +3,7 @@
 //! back-out and jaws clear of a resting object, midway edge checks, the mechanics
 //! of sliding at a pose, and why no grasp reaches a pose.
 
-use super::GraphSettings;
-use super::build::GraphError;
+use super::{GraphError, GraphSettings};
 use crate::cell::Cell;
 use crate::collision::{CollisionModel, Geometry, Held, ObjectGeometry, Resting, Scratch};
 use crate::grasp::Grasp;

@@ -1,6 +1,7 @@
 //! The paper's four experiments as named scenarios (`assets/scenarios/`), each
-//! solved with the kind of sequence the paper reports, and physically valid: every
-//! droop edge satisfies the mechanics, every lifted transfer holds.
+//! solved with the kind of sequence the paper reports, at Dijkstra's cost on the
+//! full default graph, and physically valid: every droop edge satisfies the
+//! mechanics, every lifted transfer holds.
 
 use std::collections::HashSet;
 
@@ -19,6 +20,20 @@ fn solve(name: &str) {
     let (start, goal) = scenario.poses(cell, &settings).unwrap();
     let query = scenario.query(&graph, &world, &start, &goal);
     let plan = query.search(scenario.mode.into(), &HashSet::new()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    // Optimal on the full default graph: A* with every bound gives the cost of
+    // plain Dijkstra over the same connected query (these plans regrasp, droop and
+    // slide across yaws, so every bound is at work).
+    let dijkstra = scenario
+        .query(&graph, &world, &start, &goal)
+        .uninformed(&world)
+        .search(scenario.mode.into(), &HashSet::new())
+        .unwrap_or_else(|e| panic!("{name}: Dijkstra: {e}"));
+    assert!(
+        (plan.cost - dijkstra.cost).abs() < 1e-6,
+        "{name}: A* {} vs Dijkstra {}",
+        plan.cost,
+        dijkstra.cost
+    );
     let e = scenario.expect;
     assert_eq!(plan.droop_runs(), e.droop_runs, "{name}: {:?}", plan.primitives());
     assert_eq!(plan.regrasps(), e.releases, "{name}: {:?}", plan.primitives());

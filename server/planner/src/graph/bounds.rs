@@ -9,7 +9,10 @@
 //!   a pivot, and every yaw step a turning slide (the two edge sets are apart, so
 //!   the bounds add);
 //! * **grasp class**: a node whose class holds no goal grasp must release and
-//!   regrasp first, a released node must take a grasp;
+//!   regrasp first, a released node must take a grasp. Releases and takes
+//!   neither move the object nor turn it, and every other edge keeps the class,
+//!   so this bound adds to the others (a lift keeps the class too: the cap
+//!   applies to the rest);
 //! * **lift cap**: where lifts are allowed, lift + place carry the object
 //!   anywhere, so no bound exceeds a transfer;
 //! * **components**: a node outside every component that holds a goal entry never
@@ -161,9 +164,9 @@ impl<'q> Bounds<'q> {
             f64::INFINITY
         } else if let Some(p) = index.position(v) {
             let d = (self.to_goal(&Vec3::from(p)) - index::POSITION_SLACK).max(0.0);
-            (index.rate * d).max(self.shape(index.pitch(v), index.yaw(v))).min(self.cap).max(self.class(v))
+            (index.rate * d).max(self.shape(index.pitch(v), index.yaw(v))).min(self.cap) + self.class(v)
         } else {
-            (self.query.graph.settings.costs.transfer / 2.0).min(self.cap).max(self.class(v))
+            (self.query.graph.settings.costs.transfer / 2.0).min(self.cap) + self.class(v)
         }
     }
 }

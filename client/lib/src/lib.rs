@@ -159,9 +159,12 @@ impl Client {
 
     /// Plans on one server, chosen by load; a typed [`PlanError`] comes back as
     /// [`ClientError::Plan`]. A server that does not answer within `per_try`, or
-    /// is busy, passes the query to another, until the deadline.
+    /// is busy, passes the query to another, until the deadline. While no server's
+    /// plan queryable is known at all (servers still being discovered through a
+    /// router), it asks again every 50 ms until the request's deadline.
     pub async fn plan(&self, request: &PlanRequest) -> Result<PlanResult, ClientError> {
-        let until = Instant::now() + Duration::from_millis(request.deadline_ms as u64) + self.timeout;
+        let deadline = Instant::now() + Duration::from_millis(request.deadline_ms as u64);
+        let until = deadline + self.timeout;
         let payload = codec::encode(request);
         let mut tried = HashSet::new();
         loop {
@@ -187,6 +190,15 @@ impl Client {
             match server {
                 Some(id) if retry && !left.is_zero() => {
                     tried.insert(id);
+                }
+                // No queryable matched at all (servers and their declarations
+                // still propagating through a router: discovery is eventually
+                // consistent): try everything again shortly, within the deadline.
+                None if matches!(answer, Err(ClientError::NoReply(..)))
+                    && deadline.saturating_duration_since(Instant::now()) > Duration::from_millis(100) =>
+                {
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                    tried.clear();
                 }
                 _ => {
                     let reply: PlanReply = codec::decode(&answer?)?;

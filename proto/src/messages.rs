@@ -261,6 +261,30 @@ pub enum PlanError {
     TooLarge { bytes: u64, limit: u64 },
 }
 
+impl PlanError {
+    /// The variant's name, as a robot program's log or a bench groups answers by.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            PlanError::InvalidRequest(_) => "InvalidRequest",
+            PlanError::VersionMismatch { .. } => "VersionMismatch",
+            PlanError::UnknownCell(_) => "UnknownCell",
+            PlanError::UnknownObject(..) => "UnknownObject",
+            PlanError::StartNotOnTable(_) => "StartNotOnTable",
+            PlanError::GoalNotOnTable(_) => "GoalNotOnTable",
+            PlanError::GoalOutOfRange(_) => "GoalOutOfRange",
+            PlanError::StartUnreachable(_) => "StartUnreachable",
+            PlanError::GoalUnreachable(_) => "GoalUnreachable",
+            PlanError::NoPath(..) => "NoPath",
+            PlanError::MotionFailed(_) => "MotionFailed",
+            PlanError::DeadlineExceeded(_) => "DeadlineExceeded",
+            PlanError::ServerBusy(_) => "ServerBusy",
+            PlanError::NotReady(_) => "NotReady",
+            PlanError::Internal(_) => "Internal",
+            PlanError::TooLarge { .. } => "TooLarge",
+        }
+    }
+}
+
 pub type PlanReply = Result<PlanResult, PlanError>;
 
 /// The objects a cell's server plans for.

@@ -69,6 +69,23 @@ fn the_service_over_zenoh() {
         let replay = repose_verify::Replay::parse(&p.replay_json).unwrap();
         assert!(repose_verify::simulate(&replay, &repose_verify::Model::default()).unwrap().passed());
 
+        // A plan that takes longer than the client's per-try patience is not a
+        // lost one: the live server computing it is not asked again (it was, and
+        // computed every long plan twice). The server's own count says so.
+        {
+            let mut patient = Client::connect(&a.endpoint, "ur3-2f85").await.unwrap();
+            patient.per_try = std::time::Duration::from_millis(1);
+            let served = |s: Vec<repose_proto::ServerStatus>| s.iter().map(|s| s.served).sum::<u64>();
+            let before = served(c.server_status().await.unwrap());
+            let t = std::time::Instant::now();
+            patient.plan(&r).await.unwrap();
+            let took = t.elapsed();
+            let after = served(c.server_status().await.unwrap());
+            assert!(took > std::time::Duration::from_millis(20), "a verified plan takes a while: {took:?}");
+            assert_eq!(after - before, 1, "one plan in {took:?}, served {} times", after - before);
+            patient.close().await.unwrap();
+        }
+
         // Bad input: typed errors, and the next query is served.
         let good = {
             let mut r = PlanRequest::scenario("stick-one-transition");

@@ -111,6 +111,12 @@ enum Command {
         /// the plan key and count the answers that are not a typed reply.
         #[arg(long)]
         fuzz: Option<usize>,
+        /// Instead of one scenario, cycle through the plan requests of this JSON
+        /// file (an array of `PlanRequest`; `repose-server capability
+        /// --export-requests FILE` writes seeded random tasks): any pose, not a
+        /// scenario's.
+        #[arg(long)]
+        requests: Option<PathBuf>,
     },
 }
 
@@ -370,7 +376,20 @@ async fn run(cli: Cli) -> Result<()> {
             }
         }
         Command::Bench { fuzz: Some(n), scenario, .. } => fuzz_bench(&client, &scenario, n).await?,
-        Command::Bench { scenario, queries, clients, task_only, fuzz: None } => {
+        Command::Bench { requests: Some(file), queries, clients, task_only, fuzz: None, .. } => {
+            let text =
+                std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))?;
+            let mut requests: Vec<PlanRequest> = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a JSON array of PlanRequest", file.display()))?;
+            if requests.is_empty() {
+                bail!("{}: no requests", file.display());
+            }
+            for r in &mut requests {
+                r.options.motion = !task_only;
+            }
+            requests_bench(&client, &cli.connect, &cli.cell, requests, queries, clients, task_only).await?;
+        }
+        Command::Bench { scenario, queries, clients, task_only, fuzz: None, requests: None } => {
             // Warm: one query first.
             let mut request = PlanRequest::scenario(&scenario);
             request.options.motion = !task_only;
@@ -424,6 +443,90 @@ async fn run(cli: Cli) -> Result<()> {
         }
     }
     client.close().await?;
+    Ok(())
+}
+
+/// `repose bench --requests FILE`: every client cycles through the requests (client
+/// `k` starting at the `k`-th), each request once per pass. A typed answer such as
+/// `NoPath` is an answer too: the percentiles are given over all answers and over
+/// the plans alone, and the errors are counted by kind.
+async fn requests_bench(
+    client: &Client,
+    endpoint: &str,
+    cell: &str,
+    requests: Vec<PlanRequest>,
+    queries: usize,
+    clients: usize,
+    task_only: bool,
+) -> Result<()> {
+    // Warm: every request once (the first connection of each object's graph).
+    for r in &requests {
+        let _ = client.plan(r).await;
+    }
+    let requests = std::sync::Arc::new(requests);
+    let per = queries.div_ceil(clients);
+    let t = Instant::now();
+    let mut tasks = Vec::new();
+    for k in 0..clients {
+        let (endpoint, cell, requests) = (endpoint.to_string(), cell.to_string(), requests.clone());
+        tasks.push(tokio::spawn(async move {
+            let c = Client::connect(&endpoint, &cell).await?;
+            let mut out = Vec::new();
+            for i in 0..per {
+                let request = &requests[(k + i * clients) % requests.len()];
+                let t = Instant::now();
+                let (answer, stats) = match c.plan(request).await {
+                    Ok(plan) => (None, Some(plan.stats)),
+                    Err(ClientError::Plan(e)) => (Some(e.kind()), None),
+                    Err(e) => return Err(e),
+                };
+                out.push((t.elapsed().as_secs_f64() * 1e3, answer, stats));
+            }
+            Ok::<_, ClientError>(out)
+        }));
+    }
+    let mut answers = Vec::new();
+    for task in tasks {
+        answers.extend(task.await??);
+    }
+    let wall = t.elapsed().as_secs_f64();
+    let mut all: Vec<f64> = answers.iter().map(|a| a.0).collect();
+    let mut planned: Vec<f64> = answers.iter().filter(|a| a.1.is_none()).map(|a| a.0).collect();
+    all.sort_by(f64::total_cmp);
+    planned.sort_by(f64::total_cmp);
+    let mut kinds = std::collections::BTreeMap::<&str, usize>::new();
+    for (_, kind, _) in &answers {
+        *kinds.entry(kind.unwrap_or("planned")).or_default() += 1;
+    }
+    println!(
+        "{} requests ({}): {} queries from {clients} clients: p50 {:.2} ms, p99 {:.2} ms, {:.0} answers/s",
+        requests.len(),
+        if task_only { "task level" } else { "task + motion" },
+        all.len(),
+        percentile(&all, 0.5),
+        percentile(&all, 0.99),
+        all.len() as f64 / wall
+    );
+    if !planned.is_empty() {
+        // Where a plan's time went, by the server's own clock.
+        let median = |f: fn(&repose_proto::PlanStats) -> f64| {
+            let mut v: Vec<f64> = answers.iter().filter_map(|a| a.2.as_ref().map(f)).collect();
+            v.sort_by(f64::total_cmp);
+            percentile(&v, 0.5)
+        };
+        println!(
+            "  planned {} of {}: p50 {:.2} ms, p99 {:.2} ms; server medians: connect {:.2}, search {:.2}, motion {:.2} ms",
+            planned.len(),
+            all.len(),
+            percentile(&planned, 0.5),
+            percentile(&planned, 0.99),
+            median(|s| s.connect_ms),
+            median(|s| s.search_ms),
+            median(|s| s.motion_ms),
+        );
+    }
+    let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
+    println!("  answers: {}", kinds.join(", "));
     Ok(())
 }
 

@@ -28,6 +28,9 @@ struct Known {
 #[derive(Debug, Clone, Default)]
 pub struct Registry {
     inner: Arc<Mutex<HashMap<String, Known>>>,
+    /// Counts departures, so that a query waiting on a server learns at once
+    /// that it is gone ([`Registry::departed`]).
+    departures: Arc<tokio::sync::watch::Sender<u64>>,
 }
 
 impl Registry {
@@ -41,6 +44,19 @@ impl Registry {
     /// A liveliness token gone: the server stopped (or died).
     pub fn gone(&self, id: &str) {
         self.inner.lock().expect("registry").remove(id);
+        self.departures.send_modify(|n| *n += 1);
+    }
+
+    /// Resolves once `id` is no longer a live server (its liveliness token gone);
+    /// never while it is.
+    pub async fn departed(&self, id: &str) {
+        let mut departures = self.departures.subscribe();
+        while self.inner.lock().expect("registry").contains_key(id) {
+            // The sender lives as long as `self`: `changed` cannot fail here.
+            if departures.changed().await.is_err() {
+                std::future::pending::<()>().await;
+            }
+        }
     }
 
     pub fn ids(&self) -> Vec<String> {

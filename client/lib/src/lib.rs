@@ -58,16 +58,20 @@ pub fn client_config(endpoint: &str) -> Result<zenoh::Config, ClientError> {
 
 /// An async client bound to one cell.
 ///
-/// Plan queries go to one server at a time, chosen by load ([`balance`]); a try
-/// that gets no answer within `per_try` (a server killed, a link lost) is sent to
-/// another, within the request's deadline; with no server known yet, the shared
-/// key takes it (Zenoh's nearest complete queryable).
+/// Plan queries go to one server at a time, chosen by load ([`balance`]). A try
+/// moves to another server, within the request's deadline, when its server's
+/// liveliness token goes (killed, or its link lost), or when it has not answered
+/// `per_try` past the request's deadline (which a server enforces itself). A
+/// server still computing is never asked twice: a long plan is not a lost one.
+/// With no server known yet, the shared key takes it (Zenoh's nearest complete
+/// queryable).
 pub struct Client {
     session: zenoh::Session,
     cell: String,
     /// How long to wait for a reply beyond the request's own deadline.
     pub timeout: Duration,
-    /// How long one server may take to answer before the query goes to another.
+    /// How long past the request's deadline one live server may take to answer
+    /// before the query goes to another.
     pub per_try: Duration,
     registry: balance::Registry,
     _loads: zenoh::pubsub::Subscriber<()>,
@@ -158,8 +162,8 @@ impl Client {
     }
 
     /// Plans on one server, chosen by load; a typed [`PlanError`] comes back as
-    /// [`ClientError::Plan`]. A server that does not answer within `per_try`, or
-    /// is busy, passes the query to another, until the deadline. While no server's
+    /// [`ClientError::Plan`]. A server that is gone, busy, or silent `per_try`
+    /// past the deadline passes the query to another, until the deadline. While no server's
     /// plan queryable is known at all (servers still being discovered through a
     /// router), it asks again every 50 ms until the request's deadline.
     pub async fn plan(&self, request: &PlanRequest) -> Result<PlanResult, ClientError> {
@@ -171,17 +175,25 @@ impl Client {
             let left = until.saturating_duration_since(Instant::now());
             let server = self.registry.pick(&tried);
             let (key, wait) = match &server {
-                Some(id) => (keys::server_plan(&self.cell, id), left.min(self.per_try)),
+                Some(id) => (
+                    keys::server_plan(&self.cell, id),
+                    left.min(deadline.saturating_duration_since(Instant::now()) + self.per_try),
+                ),
                 // No server known, or every one tried: the shared key, any server.
                 None => (keys::plan(&self.cell), left),
             };
-            if let Some(id) = &server {
-                self.registry.outstanding(id, 1);
-            }
-            let answer = self.get(&key, Some(payload.clone()), wait).await;
-            if let Some(id) = &server {
-                self.registry.outstanding(id, -1);
-            }
+            let answer = match &server {
+                Some(id) => {
+                    self.registry.outstanding(id, 1);
+                    let answer = tokio::select! {
+                        answer = self.get(&key, Some(payload.clone()), wait) => answer,
+                        () = self.registry.departed(id) => Err(ClientError::NoReply(key.clone(), wait)),
+                    };
+                    self.registry.outstanding(id, -1);
+                    answer
+                }
+                None => self.get(&key, Some(payload.clone()), wait).await,
+            };
             let retry = match &answer {
                 Err(ClientError::NoReply(..) | ClientError::Zenoh(_)) => true,
                 Ok(bytes) => matches!(codec::decode::<PlanReply>(bytes), Ok(Err(PlanError::ServerBusy(_)))),

@@ -98,6 +98,44 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64, near: Option<f64>)
     out
 }
 
+/// `capability --export-requests FILE`: the same seeded tasks as plan requests
+/// (object, start, goal; combined mode, default options), interleaved object by
+/// object, written atomically as one JSON array.
+pub fn export_requests(
+    objects: &[String],
+    n: usize,
+    seed: u64,
+    near: Option<f64>,
+    file: &std::path::Path,
+) -> Result<()> {
+    let cell = Cell::builtin();
+    let mut per_object = Vec::new();
+    for object in objects {
+        let section =
+            cell.object(object).ok_or_else(|| anyhow::anyhow!("no object `{object}` in the cell"))?;
+        let (_, graph, _) = crate::graph::build_graph(&cell, object, &GraphSettings::for_object(section))?;
+        let wire = repose_planner::math::iso_to_wire;
+        per_object.push(
+            tasks(&cell, &graph, n, seed, near)
+                .iter()
+                .map(|t| {
+                    repose_proto::PlanRequest::new(
+                        object,
+                        wire(&t.start),
+                        wire(&t.goal),
+                        repose_proto::Mode::Combined,
+                    )
+                })
+                .collect::<Vec<_>>(),
+        );
+    }
+    let requests: Vec<_> = (0..n).flat_map(|i| per_object.iter().map(move |r| r[i].clone())).collect();
+    let json = serde_json::to_string_pretty(&requests)?;
+    repose_planner::codec::write_atomic(file, json.as_bytes())?;
+    println!("{} plan requests ({n} per object, seed {seed}) written to {}", requests.len(), file.display());
+    Ok(())
+}
+
 /// A filter for `--find`: plans in `mode` with at least `droop_runs` droop runs
 /// and exactly `releases` regrasps (any if `None`).
 pub struct Find {

@@ -117,6 +117,10 @@ enum Command {
         /// plan through `repose-server verify --sweep`: the verified and robust fractions.
         #[arg(long, default_value_t = 0)]
         verify: usize,
+        /// Instead of solving them, write the tasks as a JSON array of plan requests
+        /// (`PlanRequest`, combined mode) for `repose bench --requests FILE`.
+        #[arg(long)]
+        export_requests: Option<PathBuf>,
     },
     /// Replay plans (`repose-replay/1`) in rapier3d, independently of the planner, and
     /// judge them: exit 0 pass, 1 fail, 2 unreadable.
@@ -176,6 +180,9 @@ fn main() -> std::process::ExitCode {
         })(),
         Command::Report { target: Target { cell, object, out } } => demo::run(cell.as_deref(), &object, &out),
         Command::Bench => bench::run(),
+        Command::Capability { objects, tasks, seed, near, export_requests: Some(file), .. } => {
+            capability::export_requests(&objects, tasks, seed, near, &file)
+        }
         Command::Capability {
             objects,
             tasks,
@@ -188,6 +195,7 @@ fn main() -> std::process::ExitCode {
             no_lift,
             motion,
             verify,
+            export_requests: None,
         } => capability::run(
             &objects,
             tasks,

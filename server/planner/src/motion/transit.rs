@@ -120,7 +120,14 @@ pub(super) fn connect(
     let mut a = Tree { q: vec![*from], parent: vec![0] };
     let mut c = Tree { q: vec![*to], parent: vec![0] };
     let mut a_is_start = true;
-    for _ in 0..s.max_iterations {
+    let deadline = b.settings.deadline;
+    for k in 0..s.max_iterations {
+        // A failing transit runs all its iterations (hundreds of milliseconds on the
+        // duck-board): past the request's deadline it gives up, and the re-search
+        // loop answers `DeadlineExceeded`.
+        if k % 32 == 0 && deadline.is_some_and(|d| std::time::Instant::now() > d) {
+            return Err(SegmentFailure::NoTransit);
+        }
         let sample: Joints = std::array::from_fn(|i| rng.random_range(lo[i]..=hi[i]));
         let new = match a.extend(b, free, &sample) {
             Extend::Trapped => None,

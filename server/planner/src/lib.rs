@@ -32,6 +32,7 @@ pub mod mechanics;
 pub mod mesh;
 pub mod motion;
 pub mod placement;
+pub mod planner;
 pub mod robot;
 pub mod scenario;
 pub mod surface;
@@ -40,4 +41,5 @@ pub use cell::Cell;
 pub use collision::{
     CollisionModel, CollisionReport, CollisionSettings, Held, ObjectGeometry, Resting, Scratch,
 };
+pub use planner::{PlanOutcome, PlanQuery, Planner, Prepared};
 pub use robot::{Joints, RobotModel};

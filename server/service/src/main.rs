@@ -5,6 +5,7 @@
 //! run the planner in process: `report`, `graph`, `grasps`, `plan`, `capability`,
 //! `bench`, `fit-capsules`; `verify` replays a plan in an independent physics check.
 
+mod answer;
 mod bench;
 mod capability;
 mod demo;

@@ -248,7 +248,7 @@ pub fn solve_and_write(
     }
     if let Some(path) = out.html {
         use repose_planner::export::viewer;
-        let critical = crate::state::critical_labels(&plan);
+        let critical = repose_planner::export::viewer::critical_labels(&plan);
         let page =
             viewer::html(cell, world.robot, &replay, &critical, &scenario.name, &viewer::official_dir())?;
         repose_planner::codec::write_atomic(path, page.as_bytes())?;

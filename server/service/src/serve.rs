@@ -219,7 +219,7 @@ impl Server {
             }
         });
         let objects: Vec<String> = if s.objects.is_empty() {
-            cell.cell.spec.objects.iter().map(|o| o.name.clone()).collect()
+            cell.cell().spec.objects.iter().map(|o| o.name.clone()).collect()
         } else {
             s.objects.clone()
         };
@@ -245,7 +245,7 @@ impl Server {
                                 Err(PlanError::DeadlineExceeded(job.request.deadline_ms))
                             } else {
                                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                                    crate::state::plan(&c, &job.request, waited.as_secs_f64() * 1e3)
+                                    crate::answer::plan(&c, &job.request, waited.as_secs_f64() * 1e3)
                                 }))
                                 .unwrap_or_else(|_| Err(PlanError::Internal("the planner panicked".into())));
                                 if job.received.elapsed() > deadline {
@@ -376,7 +376,7 @@ async fn precompute_reply(
             request: r.version,
         });
     }
-    let known: Vec<String> = cell.cell.spec.objects.iter().map(|o| o.name.clone()).collect();
+    let known: Vec<String> = cell.cell().spec.objects.iter().map(|o| o.name.clone()).collect();
     let objects = if r.objects.is_empty() { known.clone() } else { r.objects };
     if let Some(o) = objects.iter().find(|o| !known.contains(o)) {
         return Err(PlanError::UnknownObject(o.clone(), known.join(", ")));
@@ -413,7 +413,7 @@ async fn prepare_objects(
     let mut out = Vec::with_capacity(objects.len());
     for (k, object) in objects.iter().enumerate() {
         let t = Instant::now();
-        let current = keep_current && cell.objects.read().expect("lock").contains_key(object);
+        let current = keep_current && cell.planner.prepared(object).is_some();
         let detail = if current {
             "already current"
         } else {
@@ -436,7 +436,7 @@ async fn prepare_objects(
         println!("{name}/{object}: graph {detail} in {seconds:.2} s");
         let p = progress(object, "ready", detail, seconds, k as u32 + 1);
         session.put(keys::progress(&name), codec::encode(&p)).await.map_err(anyhow_z)?;
-        let state = cell.objects.read().expect("lock")[object].clone();
+        let state = cell.planner.prepared(object).context("prepared just now")?;
         let g = &state.graph;
         let held = g.nodes.iter().filter(|n| matches!(n, repose_planner::graph::Node::Held { .. })).count();
         out.push(Prepared {
@@ -469,20 +469,22 @@ fn fetch_graph(session: &zenoh::Session, digest: &str) -> Option<Vec<u8>> {
 }
 
 fn object_list(c: &CellState) -> ObjectList {
-    let objects = c.objects.read().expect("lock");
     ObjectList {
         cell: c.name().into(),
         objects: c
-            .cell
+            .cell()
             .spec
             .objects
             .iter()
-            .map(|o| ObjectInfo {
-                name: o.name.clone(),
-                gripper: c.gripper().into(),
-                grasps: objects.get(&o.name).map_or(0, |s| s.db.grasps.len() as u32),
-                graph: objects.get(&o.name).map(|s| s.graph.digest.clone()),
-                uploaded_grasps: objects.get(&o.name).is_some_and(|s| s.uploaded),
+            .map(|o| {
+                let prepared = c.planner.prepared(&o.name);
+                ObjectInfo {
+                    name: o.name.clone(),
+                    gripper: c.gripper().into(),
+                    grasps: prepared.as_ref().map_or(0, |s| s.db.grasps.len() as u32),
+                    graph: prepared.as_ref().map(|s| s.graph.digest.clone()),
+                    uploaded_grasps: prepared.is_some() && c.uploaded(&o.name),
+                }
             })
             .collect(),
     }
@@ -505,14 +507,13 @@ fn grasp_op(
     };
     match op {
         "get" => {
-            let objects = c.objects.read().expect("lock");
-            let s = objects.get(object).ok_or_else(|| GraspError::Unknown(object.into()))?;
+            let s = c.planner.prepared(object).ok_or_else(|| GraspError::Unknown(object.into()))?;
             let bytes = s.db.to_bytes().map_err(|e| GraspError::Other(e.to_string()))?;
             Ok(resource(&s.db, bytes))
         }
         "put" => {
             let bytes = payload.ok_or_else(|| GraspError::Invalid("no payload".into()))?;
-            if c.cell.object(object).is_none() {
+            if c.cell().object(object).is_none() {
                 return Err(GraspError::Unknown(object.into()));
             }
             let db =
@@ -520,7 +521,7 @@ fn grasp_op(
             Ok(resource(&db, Vec::new()))
         }
         "delete" => {
-            if c.cell.object(object).is_none() {
+            if c.cell().object(object).is_none() {
                 return Err(GraspError::Unknown(object.into()));
             }
             let db = c.delete_grasps(object, &fetch).map_err(|e| GraspError::Other(format!("{e:#}")))?;

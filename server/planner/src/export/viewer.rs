@@ -231,6 +231,18 @@ fn jaw_width(poses: &[Iso], tcp_inv: &Iso, pads: &[(usize, Vec<Pt3>); 2]) -> f64
     if l.0 > 0.0 { l.0 - r.1 } else { r.0 - l.1 }
 }
 
+/// The plan's critical poses as the viewer labels them: `(3) droop`.
+pub fn critical_labels(plan: &crate::graph::Plan) -> Vec<(String, repose_proto::Pose)> {
+    plan.critical()
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let what = s.primitive.map(|p| format!("{p:?}").to_lowercase()).unwrap_or_else(|| "start".into());
+            (format!("({}) {what}", k + 1), s.object)
+        })
+        .collect()
+}
+
 /// The page for `replay`, with `critical` poses (label, object pose) marked.
 pub fn html(
     cell: &crate::Cell,

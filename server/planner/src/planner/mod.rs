@@ -1,0 +1,146 @@
+//! The one door into the planning core: a [`Planner`] is built once from a
+//! [`Cell`] and owns the robot and collision models and, per object, the grasp
+//! database and the regrasp + drooping graph ([`Prepared`]). Its methods speak
+//! the problem's language: prepare an object, plan a query (task level, motion
+//! level, re-search, a check of the result), export what was planned.
+//!
+//! Front-ends map their own types to and from these and do nothing else: the
+//! Zenoh service (decode, deadline, queue, encode), the command-line tools, the
+//! tests and the benches. Where an object's database and graph come from (a disk
+//! cache, a peer, a build) is the front-end's business: [`Prepared::new`] takes
+//! them whole, [`Prepared::build`] makes them.
+
+mod error;
+mod export;
+mod plan;
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, RwLock};
+
+pub use error::{End, PlanError};
+pub use plan::{PlanOutcome, PlanQuery, Timings};
+
+use crate::cell::Cell;
+use crate::collision::{CollisionModel, CollisionSettings, ObjectGeometry};
+use crate::graph::build::World;
+use crate::graph::{Graph, GraphError, GraphSettings};
+use crate::grasp::AnnotationSettings;
+use crate::grasp::db::GraspDb;
+use crate::robot::RobotModel;
+
+/// Why a [`Planner`] or a [`Prepared`] object could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum PrepareError {
+    #[error("robot model: {0}")]
+    Robot(#[from] crate::robot::RobotError),
+    #[error("collision model: {0}")]
+    Collision(#[from] crate::collision::CollisionError),
+    #[error("grasps: {0}")]
+    Grasps(#[from] crate::grasp::db::GraspDbError),
+    #[error(transparent)]
+    Graph(#[from] GraphError),
+    #[error("the grasp database is of `{db}`, the graph of `{graph}`")]
+    Mismatch { db: String, graph: String },
+}
+
+/// One object ready to plan with: its grasp database, its graph and its
+/// collision geometry (made once: a mesh's hull is not recomputed per query).
+pub struct Prepared {
+    pub db: GraspDb,
+    pub graph: Graph,
+    pub geometry: ObjectGeometry,
+}
+
+impl Prepared {
+    /// An object from a database and a graph made elsewhere (a cache, a peer).
+    pub fn new(planner: &Planner, db: GraspDb, graph: Graph) -> Result<Prepared, PrepareError> {
+        if db.object != graph.object {
+            return Err(PrepareError::Mismatch { db: db.object, graph: graph.object });
+        }
+        let section =
+            planner.cell.object(&db.object).ok_or_else(|| GraphError::UnknownObject(db.object.clone()))?;
+        let geometry = ObjectGeometry::from_section(section)?;
+        Ok(Prepared { db, graph, geometry })
+    }
+
+    /// Annotates the grasps of `object` and builds its graph with the object's
+    /// default settings ([`GraphSettings::for_object`]).
+    pub fn build(planner: &Planner, object: &str) -> Result<Prepared, PrepareError> {
+        let section = planner.cell.object(object).ok_or_else(|| GraphError::UnknownObject(object.into()))?;
+        let settings = GraphSettings::for_object(section);
+        let db = GraspDb::build(
+            &planner.cell,
+            &planner.robot,
+            &planner.collision,
+            object,
+            &AnnotationSettings::default(),
+        )?;
+        let graph = crate::graph::build(&planner.cell, &planner.robot, &planner.collision, &db, &settings)?;
+        Self::new(planner, db, graph)
+    }
+}
+
+/// The planning core of one cell: see the module's documentation.
+pub struct Planner {
+    pub cell: Cell,
+    pub robot: RobotModel,
+    pub collision: CollisionModel,
+    objects: RwLock<BTreeMap<String, Arc<Prepared>>>,
+}
+
+impl Planner {
+    /// The models of `cell`; no object prepared yet.
+    pub fn new(cell: Cell) -> Result<Planner, PrepareError> {
+        let robot = RobotModel::from_cell(&cell)?;
+        let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default())?;
+        Ok(Planner { cell, robot, collision, objects: RwLock::new(BTreeMap::new()) })
+    }
+
+    /// Makes `prepared` the object's current state (replacing any): queries
+    /// already running keep the one they started with.
+    pub fn install(&self, prepared: Prepared) -> Arc<Prepared> {
+        let prepared = Arc::new(prepared);
+        let name = prepared.db.object.clone();
+        self.objects.write().expect("objects lock").insert(name, prepared.clone());
+        prepared
+    }
+
+    /// Builds `object` ([`Prepared::build`]) and installs it.
+    pub fn prepare(&self, object: &str) -> Result<Arc<Prepared>, PrepareError> {
+        Ok(self.install(Prepared::build(self, object)?))
+    }
+
+    /// The object's current state, if prepared.
+    pub fn prepared(&self, object: &str) -> Option<Arc<Prepared>> {
+        self.objects.read().expect("objects lock").get(object).cloned()
+    }
+
+    /// The prepared objects' names.
+    pub fn objects(&self) -> Vec<String> {
+        self.objects.read().expect("objects lock").keys().cloned().collect()
+    }
+
+    /// The object, or why not: not in the cell, or not prepared.
+    fn object(&self, object: &str) -> Result<Arc<Prepared>, PlanError> {
+        self.prepared(object).ok_or_else(|| {
+            let known: Vec<String> = self.cell.spec.objects.iter().map(|o| o.name.clone()).collect();
+            if known.iter().any(|k| k == object) {
+                PlanError::NotReady(object.into())
+            } else {
+                PlanError::UnknownObject { object: object.into(), known }
+            }
+        })
+    }
+
+    /// The world a query of `prepared` runs in.
+    fn world<'a>(&'a self, prepared: &'a Prepared) -> World<'a> {
+        World::with_geometry(
+            &self.cell,
+            &self.robot,
+            &self.collision,
+            prepared.geometry.clone(),
+            &prepared.db.grasps,
+            prepared.graph.settings.home,
+        )
+    }
+}

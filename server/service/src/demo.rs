@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 use repose_planner::math::{Iso, Vec3, iso_to_wire};
-use repose_planner::{Cell, CollisionModel, CollisionSettings, Held, ObjectGeometry, RobotModel, Scratch};
+use repose_planner::{Cell, Held, ObjectGeometry, Scratch};
 use serde::Serialize;
 
 #[derive(Serialize)]
@@ -53,9 +53,8 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
         Some(p) => Cell::load(p)?,
         None => Cell::builtin(),
     };
-    let robot = RobotModel::from_cell(&cell).context("building the robot model")?;
-    let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default())
-        .context("building collision geometry")?;
+    let planner = repose_planner::Planner::new(cell.clone()).context("building the cell's models")?;
+    let (robot, collision) = (&planner.robot, &planner.collision);
     let Some(section) = cell.object(object_name) else {
         bail!(
             "{}: no object named `{object_name}` (have: {})",
@@ -105,7 +104,7 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
             .iter()
             .map(|q| {
                 let fk = robot.tcp(q);
-                let report = collision.check(&robot, q, width, Some(&held), &mut scratch);
+                let report = collision.check(robot, q, width, Some(&held), &mut scratch);
                 Branch {
                     joints: *q,
                     tcp_error_m: (fk.translation.vector - tcp.translation.vector).norm(),
@@ -167,20 +166,10 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
     // The task and motion levels: the stick's regrasp + drooping graph and the
     // paper's three stick scenarios, each written as a replay and a URScript.
     if cell_path.is_none() {
-        let settings =
-            repose_planner::graph::GraphSettings::for_object(cell.object("stick").context("stick")?);
-        let (db, graph, seconds) = crate::graph::build_graph(&cell, "stick", &settings)?;
-        crate::graph::print_stats(&graph, db.grasps.len(), seconds);
+        let prepared = crate::graph::prepare(&planner, "stick")?;
         let path = out.join("graphs").join(format!("{}.stick.graph", cell.spec.name));
-        graph.save(&path)?;
-        let world = repose_planner::graph::build::World::new(
-            &cell,
-            &robot,
-            &collision,
-            "stick",
-            &db.grasps,
-            settings.home,
-        )?;
+        prepared.graph.save(&path)?;
+        planner.install(prepared);
         for name in ["stick-one-transition", "stick-two-transitions", "stick-slide-regrasp-droop"] {
             let scenario = repose_planner::scenario::Scenario::load(name)?;
             println!("{}: {}", scenario.name, scenario.why);
@@ -189,7 +178,7 @@ pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()
                 (dir.join(format!("{name}.replay.json")), dir.join(format!("{name}.script")));
             let outputs =
                 crate::plan::Outputs { replay: &replay, script: &script, pictures: Some(&dir), html: None };
-            crate::plan::solve_and_write(&scenario, &graph, &world, scenario.mode.into(), &outputs)?;
+            crate::plan::solve_and_write(&planner, &scenario, scenario.mode.into(), &outputs)?;
         }
     }
     Ok(())

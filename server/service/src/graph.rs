@@ -10,6 +10,15 @@ use repose_planner::grasp::AnnotationSettings;
 use repose_planner::grasp::db::GraspDb;
 use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
 
+/// Annotates `object`'s grasps and builds its graph on `planner`'s models, the
+/// sizes and build time printed.
+pub fn prepare(planner: &repose_planner::Planner, object: &str) -> Result<repose_planner::Prepared> {
+    let t = Instant::now();
+    let prepared = repose_planner::Prepared::build(planner, object)?;
+    print_stats(&prepared.graph, prepared.db.grasps.len(), t.elapsed().as_secs_f64());
+    Ok(prepared)
+}
+
 /// Builds the grasp database and the graph; returns both and the graph build time.
 pub fn build_graph(cell: &Cell, object: &str, settings: &GraphSettings) -> Result<(GraspDb, Graph, f64)> {
     let robot = RobotModel::from_cell(cell).context("building the robot model")?;

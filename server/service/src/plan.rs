@@ -6,13 +6,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use repose_planner::export::replay::Replay;
-use repose_planner::export::urscript;
-use repose_planner::graph::build::World;
-use repose_planner::graph::{GraphSettings, Mode, Plan};
-use repose_planner::motion::{self, MotionSettings, Trajectory};
+use repose_planner::graph::{Mode, Plan};
+use repose_planner::motion::Trajectory;
 use repose_planner::scenario::{Expect, ModeName, Scenario, TablePose};
-use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
+use repose_planner::{Cell, Planner};
 
 #[derive(clap::Args, Debug)]
 pub struct PlanArgs {
@@ -138,11 +135,7 @@ pub fn run(args: &PlanArgs) -> Result<()> {
         },
         _ => bail!("give --scenario NAME, or --start and --goal"),
     };
-    let cell = scenario.cell(&Cell::builtin());
-    let section = cell
-        .object(&scenario.object)
-        .ok_or_else(|| anyhow::anyhow!("no object `{}` in the cell", scenario.object))?;
-    let settings = GraphSettings::for_object(section);
+    let planner = Planner::new(scenario.cell(&Cell::builtin()))?;
     let mode = match args.mode.as_deref() {
         None => scenario.mode.into(),
         Some("regrasp-only") => Mode::RegraspOnly,
@@ -150,21 +143,15 @@ pub fn run(args: &PlanArgs) -> Result<()> {
         Some("combined") => Mode::Combined,
         Some(other) => bail!("unknown mode `{other}` (regrasp-only, droop-only, combined)"),
     };
-    let (db, graph, seconds) = crate::graph::build_graph(&cell, &scenario.object, &settings)?;
-    crate::graph::print_stats(&graph, db.grasps.len(), seconds);
-    let robot = RobotModel::from_cell(&cell)?;
-    let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default())?;
-    let world = World::new(&cell, &robot, &collision, &scenario.object, &db.grasps, settings.home)?;
-    let (start, goal) = scenario.poses(&cell, &settings)?;
+    let prepared = crate::graph::prepare(&planner, &scenario.object)?;
+    planner.install(prepared);
     println!("{}: {}", scenario.name, scenario.why);
     if args.task_only {
-        graph.search_index();
+        let mut query = planner.scenario_query(&scenario)?;
+        (query.mode, query.motion) = (mode, false);
         let t = Instant::now();
-        let plan = scenario
-            .query(&graph, &world, &start, &goal)
-            .search(mode, &Default::default())
-            .with_context(|| format!("scenario {}", scenario.name))?;
-        println!("{}", describe(&plan));
+        let outcome = planner.plan(&query).with_context(|| format!("scenario {}", scenario.name))?;
+        println!("{}", describe(&outcome.plan));
         println!("  searched in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
         return Ok(());
     }
@@ -177,7 +164,7 @@ pub fn run(args: &PlanArgs) -> Result<()> {
         pictures: args.pictures.as_deref(),
         html: args.html.as_deref(),
     };
-    solve_and_write(&scenario, &graph, &world, mode, &outputs)
+    solve_and_write(&planner, &scenario, mode, &outputs)
 }
 
 /// Writes `NAME.storyboard.{svg,png}` and `NAME.graph.{svg,png}` into `dir`.
@@ -202,55 +189,33 @@ pub struct Outputs<'a> {
     pub html: Option<&'a std::path::Path>,
 }
 
-/// Task and motion level for `scenario` on `graph` (lazy re-search over rejected
-/// edges), the sequence and motion printed, the files of `out` written.
-pub fn solve_and_write(
-    scenario: &Scenario,
-    graph: &repose_planner::graph::Graph,
-    world: &World,
-    mode: Mode,
-    out: &Outputs,
-) -> Result<()> {
-    let (replay_path, script_path, pictures) = (out.replay, out.script, out.pictures);
-    let cell = world.cell;
-    let (start, goal) = scenario.poses(cell, &graph.settings)?;
-    graph.search_index();
+/// Task and motion level for `scenario` on the planner's prepared object (lazy
+/// re-search over rejected edges), the sequence and motion printed, the files of
+/// `out` written.
+pub fn solve_and_write(planner: &Planner, scenario: &Scenario, mode: Mode, out: &Outputs) -> Result<()> {
+    let mut query = planner.scenario_query(scenario)?;
+    query.mode = mode;
     let t = Instant::now();
-    let query = scenario.query(graph, world, &start, &goal);
-    let (plan, trajectory, _) = motion::solve(&query, world, mode, &MotionSettings::default(), 200)
-        .with_context(|| format!("scenario {}", scenario.name))?;
-    println!("{}", describe(&plan));
-    println!("{}", describe_motion(&trajectory));
+    let outcome = planner.plan(&query).with_context(|| format!("scenario {}", scenario.name))?;
+    let trajectory = outcome.motion()?;
+    println!("{}", describe(&outcome.plan));
+    println!("{}", describe_motion(trajectory));
     println!("  planned in {:.1} ms (connect, search, motion)", t.elapsed().as_secs_f64() * 1e3);
-    let replay = Replay::new(cell, &scenario.object, &trajectory)?;
-    replay.write(cell, replay_path)?;
-    let script = urscript::program(
-        cell,
-        &trajectory,
-        &format!("{} ({}): {:?}", scenario.name, scenario.why, plan.primitives()),
-    );
-    repose_planner::codec::write_atomic(script_path, script.as_bytes())?;
-    println!("  wrote {} and {}", replay_path.display(), script_path.display());
-    if let Some(dir) = pictures {
-        use repose_planner::export::pictures;
-        let ready = motion::ready(world);
-        let board = pictures::storyboard(
-            world.robot,
-            cell,
-            world.grasps,
-            &scenario.object,
-            &plan,
-            &ready,
-            &scenario.name,
-        );
-        write_pictures(dir, &scenario.name, &board, &pictures::graph_figure(graph, &plan, &scenario.name))?;
+    let replay = planner.replay(&outcome)?;
+    replay.write(&planner.cell, out.replay)?;
+    let script = planner.urscript(
+        &outcome,
+        &format!("{} ({}): {:?}", scenario.name, scenario.why, outcome.plan.primitives()),
+    )?;
+    repose_planner::codec::write_atomic(out.script, script.as_bytes())?;
+    println!("  wrote {} and {}", out.replay.display(), out.script.display());
+    if let Some(dir) = out.pictures {
+        let (board, graph) = planner.pictures(&outcome, &scenario.name);
+        write_pictures(dir, &scenario.name, &board, &graph)?;
         println!("  wrote the storyboard and the graph figure to {}", dir.display());
     }
     if let Some(path) = out.html {
-        use repose_planner::export::viewer;
-        let critical = repose_planner::export::viewer::critical_labels(&plan);
-        let page =
-            viewer::html(cell, world.robot, &replay, &critical, &scenario.name, &viewer::official_dir())?;
+        let page = planner.viewer(&outcome, &replay, &scenario.name)?;
         repose_planner::codec::write_atomic(path, page.as_bytes())?;
         println!("  wrote the 3D viewer page {}", path.display());
     }

@@ -4,24 +4,21 @@
 //! loopback and the paper's scenarios through the thin client). The other commands
 //! run the planner in process: `report`, `graph`, `grasps`, `plan`, `capability`,
 //! `bench`, `fit-capsules`; `verify` replays a plan in an independent physics check.
+//! Those live in `repose-tools` (`server/tools`); this crate is the Zenoh server
+//! and the command line.
 
 mod answer;
-mod bench;
-mod capability;
-mod demo;
-mod graph;
-mod grasps;
 mod load;
 mod mainjob;
-mod plan;
 mod serve;
 mod state;
-mod verify;
 mod wire;
+
+use repose_tools::{bench, capability, demo, fit, graph, grasps, plan, verify};
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 
 #[derive(Parser)]
@@ -220,7 +217,7 @@ fn main() -> std::process::ExitCode {
             grasps::run_build(cell.as_deref(), &object, &settings, &out)
         }
         Command::Grasps { command: GraspsCommand::Inspect { file } } => grasps::run_inspect(&file),
-        Command::FitCapsules { urdf, groups, margin } => fit_capsules(&urdf, &groups, margin),
+        Command::FitCapsules { urdf, groups, margin } => fit::fit_capsules(&urdf, &groups, margin),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
@@ -230,76 +227,4 @@ fn main() -> std::process::ExitCode {
             std::process::ExitCode::FAILURE
         }
     }
-}
-
-fn fit_capsules(urdf: &std::path::Path, groups: &[String], margin: f64) -> Result<()> {
-    use repose_planner::robot::{Chain, fit};
-    let chain = Chain::load(urdf).with_context(|| format!("loading {}", urdf.display()))?;
-    let groups: Vec<(String, Vec<String>)> = if groups.is_empty() {
-        chain
-            .urdf
-            .links
-            .iter()
-            .filter(|l| !l.collision.is_empty())
-            .map(|l| (l.name.clone(), vec![l.name.clone()]))
-            .collect()
-    } else {
-        groups
-            .iter()
-            .map(|g| {
-                let (frame, links) =
-                    g.split_once('=').with_context(|| format!("group `{g}`: expected FRAME=LINK,LINK"))?;
-                Ok((frame.to_owned(), links.split(',').map(str::to_owned).collect()))
-            })
-            .collect::<Result<_>>()?
-    };
-    for (frame, links) in groups {
-        let last = links.last().cloned().unwrap_or_default();
-        let (links, kind) = match last.split_once(':') {
-            Some((l, kind)) => ([&links[..links.len() - 1], &[l.to_owned()]].concat(), kind.to_owned()),
-            None => (links, String::new()),
-        };
-        let cylinder = kind == "cylinder";
-        if let Some(pieces) = kind.strip_prefix("split") {
-            let pieces = pieces.parse().unwrap_or(2);
-            let refs: Vec<&str> = links.iter().map(String::as_str).collect();
-            let triangles = fit::group_triangles(&chain, &refs, &frame)?;
-            match fit::split_capsules(&triangles, pieces.clamp(1, 6)) {
-                Some(pair) => {
-                    let volume: f64 = pair.iter().map(|c| c.volume()).sum();
-                    println!(
-                        "<!-- {frame} <- {} ({pieces} capsules): volume {volume:.3e} m^3 -->",
-                        links.join(",")
-                    );
-                    for c in &pair {
-                        println!("{}", fit::capsule_urdf(c, margin));
-                    }
-                }
-                None => eprintln!("{frame}: no collision geometry in {}", links.join(",")),
-            }
-            continue;
-        }
-        let refs: Vec<&str> = links.iter().map(String::as_str).collect();
-        if cylinder {
-            match fit::fit_cylinder_z(&chain, &refs, &frame)? {
-                Some(c) => println!(
-                    "<!-- {frame} <- {} (cylinder) -->\n{}",
-                    links.join(","),
-                    fit::cylinder_urdf(&c, margin)
-                ),
-                None => eprintln!("{frame}: no collision geometry in {}", links.join(",")),
-            }
-            continue;
-        }
-        match fit::fit_capsule(&chain, &refs, &frame)? {
-            Some(c) => println!(
-                "<!-- {frame} <- {}: volume {:.3e} m^3 -->\n{}",
-                links.join(","),
-                c.volume(),
-                fit::capsule_urdf(&c, margin)
-            ),
-            None => eprintln!("{frame}: no collision geometry in {}", links.join(",")),
-        }
-    }
-    Ok(())
 }

@@ -73,7 +73,7 @@ pub async fn run(out: &Path) -> Result<()> {
                     &dir.join(format!("{name}.script")),
                     p.urscript.as_bytes(),
                 )?;
-                crate::plan::write_pictures(&dir, name, &p.storyboard_svg, &p.graph_svg)?;
+                repose_tools::plan::write_pictures(&dir, name, &p.storyboard_svg, &p.graph_svg)?;
                 repose_planner::codec::write_atomic(
                     &dir.join(format!("{name}.html")),
                     p.viewer_html.as_bytes(),

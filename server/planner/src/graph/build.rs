@@ -18,7 +18,10 @@ use crate::mechanics::{DroopSample, Mechanics};
 use crate::placement::{PlacementSettings, stable_placements};
 use crate::robot::{Joints, RobotModel};
 
-/// Builds the graph of `db`'s object in `cell`.
+/// Builds the graph of `db`'s object in `cell`, in the paper's order: object
+/// poses (placements, bouquets, the grid), held nodes, the release and lift hubs,
+/// each pose's neighbourhood, and the edges that the mechanics and a midway check
+/// allow.
 pub fn build(
     cell: &Cell,
     robot: &RobotModel,
@@ -28,6 +31,62 @@ pub fn build(
 ) -> Result<Graph, GraphError> {
     let s = settings;
     let object = cell.object(&db.object).ok_or_else(|| GraphError::UnknownObject(db.object.clone()))?;
+    let rot_per_pitch = rotations_per_pitch(db, s)?;
+    let mechanics = Mechanics::new(cell, object, s.mechanics);
+    let (placements, bases) = placements_and_bases(object, db, s)?;
+    let (points, poses) = object_poses(cell, object, &placements, &bases, s);
+    let mut world = World::new(cell, robot, collision, &db.object, &db.grasps, s.home)?;
+    world.mechanics = mechanics;
+    let com = Pt3::from(object.com);
+    let mut held = held_nodes(&world, db, &poses, &com, s);
+    let gates = Gates::of(&world, db, &poses, &held.nodes, s);
+    let hubs = Hubs::add(&mut held, &gates, &world, db, &poses, &com);
+    let near = Neighbourhoods::of(&points, &poses, db, &held.nodes, s);
+    let layout = Layout {
+        s,
+        db,
+        com,
+        world: &world,
+        poses: &poses,
+        held: &held,
+        gates: &gates,
+        hubs: &hubs,
+        near: &near,
+        rot_per_pitch,
+        rotations: db.settings.rotations() as i32,
+    };
+    let adjacency: Vec<Vec<Edge>> = (0..held.nodes.len())
+        .into_par_iter()
+        .map_init(Scratch::default, |scratch, n| layout.edges_of(n as u32, scratch))
+        .collect();
+    let mut offsets = Vec::with_capacity(held.nodes.len() + 1);
+    let mut edges = Vec::new();
+    for list in adjacency {
+        offsets.push(edges.len() as u32);
+        edges.extend(list);
+    }
+    offsets.push(edges.len() as u32);
+
+    let digest = graph_digest(cell, &db.digest, &db.object, s)?;
+    Ok(Graph {
+        object: db.object.clone(),
+        digest,
+        settings: *s,
+        points,
+        placements,
+        bouquet_bases: bases,
+        poses,
+        nodes: held.nodes,
+        offsets,
+        pose_offsets: held.pose_offsets,
+        edges,
+        index: Default::default(),
+    })
+}
+
+/// Grasp rotation steps per bouquet pitch step: a droop by one pitch step turns
+/// the grasp by exactly this many of the database's rotation steps.
+fn rotations_per_pitch(db: &GraspDb, s: &GraphSettings) -> Result<i32, GraphError> {
     let step = db.settings.rotation_step_deg;
     let k = s.pitch_step_deg / step;
     if (k - k.round()).abs() > 1e-9 || k < 0.5 {
@@ -36,16 +95,22 @@ pub fn build(
             s.pitch_step_deg
         )));
     }
-    let rot_per_pitch = k.round() as i32;
-    let rotations = db.settings.rotations() as i32;
-    let mechanics = Mechanics::new(cell, object, s.mechanics);
+    Ok(k.round() as i32)
+}
+
+/// The object's stable placements, and those bouquets pivot from: placements
+/// whose long axis lies flat and whose pitch axis (horizontal, across the long
+/// axis) is the jaw axis of grasps holding the far end: only those can droop. An
+/// axisymmetric object needs one roll only.
+fn placements_and_bases(
+    object: &crate::cell::ObjectSection,
+    db: &GraspDb,
+    s: &GraphSettings,
+) -> Result<(Vec<crate::placement::Placement>, Vec<usize>), GraphError> {
     let placements = stable_placements(
         object,
         &PlacementSettings { roll_step_deg: s.roll_step_deg, ..Default::default() },
     )?;
-    // Bouquets pivot from placements whose long axis lies flat and whose pitch
-    // axis (horizontal, across the long axis) is the jaw axis of grasps holding the
-    // far end: only those can droop. An axisymmetric object needs one roll only.
     let com = Pt3::from(object.com);
     let droopers = |i: usize| {
         let r = crate::math::iso_from_wire(&placements[i].pose).rotation;
@@ -73,11 +138,21 @@ pub fn build(
     } else if matches!(object.shape, crate::cell::ShapeSpec::Cylinder { .. }) {
         bases.truncate(1);
     }
-    let (points, poses) = object_poses(cell, object, &placements, &bases, s);
-    let mut world = World::new(cell, robot, collision, &db.object, &db.grasps, s.home)?;
-    world.mechanics = mechanics;
+    Ok((placements, bases))
+}
 
-    // Nodes, one pose per task.
+/// The graph's nodes so far, and where each pose's and each (pose, grasp)'s are.
+struct Nodes {
+    nodes: Vec<Node>,
+    /// (pose, grasp) -> its held nodes, one per branch.
+    index: HashMap<(u32, u32), std::ops::Range<u32>>,
+    /// Held nodes of pose `p` are `pose_offsets[p]..pose_offsets[p + 1]`.
+    pose_offsets: Vec<u32>,
+}
+
+/// A held node per (pose, grasp, free IK branch), in parallel over poses; a
+/// tilted pose only with grasps far enough from the COM to droop.
+fn held_nodes(world: &World, db: &GraspDb, poses: &[ObjectPose], com: &Pt3, s: &GraphSettings) -> Nodes {
     let per_pose: Vec<Vec<(u32, Joints)>> = poses
         .par_iter()
         .map_init(Scratch::default, |scratch, pose| {
@@ -93,7 +168,6 @@ pub fn build(
         })
         .collect();
     let mut nodes = Vec::new();
-    // (pose, grasp) -> its nodes, one per branch.
     let mut index: HashMap<(u32, u32), std::ops::Range<u32>> = HashMap::new();
     let mut pose_offsets = Vec::with_capacity(poses.len() + 1);
     for (p, list) in per_pose.iter().enumerate() {
@@ -105,258 +179,342 @@ pub fn build(
         }
     }
     pose_offsets.push(nodes.len() as u32);
-    // Which held nodes a firm grip can slide from and to (the mechanics with the
-    // safety factor, drag in its worst direction).
-    let slides: Vec<bool> = nodes
-        .par_iter()
-        .map(|node| match node {
-            Node::Held { pose, grasp, .. } => {
-                let p = &poses[*pose as usize];
-                world.slide_mechanics(&p.iso(), &db.grasps[*grasp as usize], p.is_flat()).is_ok()
-            }
-            _ => false,
-        })
-        .collect();
-    // Which held nodes on flat poses the hand can back out of (release / regrasp).
-    let backs_out: Vec<bool> = nodes
-        .par_iter()
-        .map_init(Scratch::default, |scratch, node| match node {
-            Node::Held { pose, grasp, joints } => {
-                let p = &poses[*pose as usize];
-                p.is_flat() && world.backs_out(&p.iso(), &db.grasps[*grasp as usize], joints, s, scratch)
-            }
-            _ => false,
-        })
-        .collect();
-    // Hubs.
-    let mut released = HashMap::new();
-    for (p, pose) in poses.iter().enumerate() {
-        let first = pose_offsets[p] as usize;
-        if pose.is_flat() && backs_out[first..first + per_pose[p].len()].iter().any(|b| *b) {
-            released.insert(p as u32, nodes.len() as u32);
-            nodes.push(Node::Released { pose: p as u32 });
-        }
-    }
-    let holds: Vec<bool> = db
-        .grasps
-        .iter()
-        .map(|g| mechanics.holds_lifted_anywhere(&com, &g.grasp_point(), world.torsion(g)).is_ok())
-        .collect();
-    let mut lifted = HashMap::new();
-    for (g, h) in holds.iter().enumerate() {
-        if *h {
-            lifted.insert(g as u32, nodes.len() as u32);
-            nodes.push(Node::Lifted { grasp: g as u32 });
-        }
-    }
+    Nodes { nodes, index, pose_offsets }
+}
 
-    // Pose neighbourhoods: same family, next grid point or next yaw.
-    let mut by_key: HashMap<(PoseKind, u16, u16), u32> = HashMap::new();
-    for (i, p) in poses.iter().enumerate() {
-        by_key.insert((p.kind, p.point, p.yaw), i as u32);
-    }
-    let near_points: Vec<Vec<u16>> = points
-        .iter()
-        .map(|a| {
-            (0..points.len() as u16)
-                .filter(|&j| {
-                    let b = points[j as usize];
-                    let d = (a[0] - b[0]).hypot(a[1] - b[1]);
-                    d > 1e-9 && d <= 1.5 * s.grid_spacing
-                })
-                .collect()
-        })
-        .collect();
-    let yaws = s.yaw_steps as u16;
-    let family_members: HashMap<(u32, u16), u32> =
-        db.grasps.iter().map(|g| ((g.family, g.rotation), g.id)).collect();
-    let mut nodes_of_grasp: Vec<Vec<u32>> = vec![Vec::new(); db.grasps.len()];
-    for (n, node) in nodes.iter().enumerate() {
-        if let Node::Held { grasp, .. } = node {
-            nodes_of_grasp[*grasp as usize].push(n as u32);
-        }
-    }
-    // Bridges between each bouquet's flat member and the flat grid poses of the
-    // same placement and yaw whose COM lies within 1.5 spacings (both directions).
-    let mut bridges: HashMap<u32, Vec<u32>> = HashMap::new();
-    for (i, a) in poses.iter().enumerate() {
-        let PoseKind::Bouquet { base, pitch: 0 } = a.kind else { continue };
-        let ca = a.iso().translation.vector;
-        for (j, b) in poses.iter().enumerate() {
-            if b.kind == (PoseKind::Flat { placement: base }) && b.yaw == a.yaw {
-                let d = (b.iso().translation.vector - ca).norm();
-                if d <= 1.5 * s.grid_spacing {
-                    bridges.entry(i as u32).or_default().push(j as u32);
-                    bridges.entry(j as u32).or_default().push(i as u32);
+/// Per held node, what its edges need first: whether a firm grip can slide from
+/// and to it (the mechanics with the safety factor, drag in its worst
+/// direction), and whether the hand can back out of it (release / regrasp, flat
+/// poses only).
+struct Gates {
+    slides: Vec<bool>,
+    backs_out: Vec<bool>,
+}
+
+impl Gates {
+    fn of(world: &World, db: &GraspDb, poses: &[ObjectPose], nodes: &[Node], s: &GraphSettings) -> Gates {
+        let slides = nodes
+            .par_iter()
+            .map(|node| match node {
+                Node::Held { pose, grasp, .. } => {
+                    let p = &poses[*pose as usize];
+                    world.slide_mechanics(&p.iso(), &db.grasps[*grasp as usize], p.is_flat()).is_ok()
                 }
-            }
-        }
-    }
-    let c = &s.costs;
-    let adjacency: Vec<Vec<Edge>> = (0..nodes.len())
-        .into_par_iter()
-        .map_init(Scratch::default, |scratch, n| {
-            let mut out = Vec::new();
-            match nodes[n] {
+                _ => false,
+            })
+            .collect();
+        let backs_out = nodes
+            .par_iter()
+            .map_init(Scratch::default, |scratch, node| match node {
                 Node::Held { pose, grasp, joints } => {
-                    let p = &poses[pose as usize];
-                    let ia = p.iso();
-                    let g = &db.grasps[grasp as usize];
-                    // The arm free midway along a slide or pivot to node `to`, or a
-                    // droop to `to` held by `g2`.
-                    let top = world.collision.table_top;
-                    let mut midway = |to: u32, g2: Option<&Grasp>| {
-                        let Node::Held { pose: pb, joints: qb, .. } = nodes[to as usize] else {
-                            return false;
-                        };
-                        let ib = poses[pb as usize].iso();
-                        let mid = match g2 {
-                            None => crate::droop::pivot_centre(&ia, &ib, &world.object).ok().map(|c| {
-                                let o = crate::droop::pivot_path(&ia, &ib, c, 0.5);
-                                (o * g.object_from_tcp(), o)
-                            }),
-                            Some(g2) => crate::droop::DroopPath::new(&ia, &ib, g, g2)
-                                .and_then(|d| d.at(0.5, &world.object, top)),
-                        };
-                        mid.is_some_and(|(tcp, o)| {
-                            world.midway_free(&tcp, &o, &joints, &qb, g.width, s, scratch)
-                        })
-                    };
-                    let mut neighbours: Vec<u32> = near_points[p.point as usize]
-                        .iter()
-                        .filter_map(|&q| by_key.get(&(p.kind, q, p.yaw)).copied())
-                        .collect();
-                    for dy in [1, yaws - 1] {
-                        if yaws > 1 {
-                            neighbours.extend(by_key.get(&(p.kind, p.point, (p.yaw + dy) % yaws)).copied());
-                        }
-                    }
-                    // Connecting poses: a bouquet's flat member and the grid poses of
-                    // its placement are one family, joined by slides.
-                    neighbours.extend(bridges.get(&pose).into_iter().flatten().copied());
-                    let slides_here = slides[n];
-                    for q in neighbours {
-                        for to in index.get(&(q, grasp)).cloned().into_iter().flatten() {
-                            if !slides_here || !slides[to as usize] || !midway(to, None) {
-                                continue;
-                            }
-                            let d = (p.iso().translation.vector - poses[q as usize].iso().translation.vector)
-                                .norm();
-                            out.push(Edge {
-                                to,
-                                cost: (c.slide + c.slide_per_metre * d) as f32,
-                                primitive: Primitive::Slide,
-                            });
-                        }
-                    }
-                    if let PoseKind::Bouquet { base, pitch } = p.kind {
-                        // Translation across pitch: the same grasp, the object turned
-                        // rigidly about its table contact (the table shares the load).
-                        for next in [pitch as i32 - 1, pitch as i32 + 1] {
-                            if next < 0 || next > s.pitch_steps() as i32 {
-                                continue;
-                            }
-                            let Some(&q) =
-                                by_key.get(&(PoseKind::Bouquet { base, pitch: next as u16 }, p.point, p.yaw))
-                            else {
-                                continue;
-                            };
-                            for to in index.get(&(q, grasp)).cloned().into_iter().flatten() {
-                                if slides_here && slides[to as usize] && midway(to, None) {
-                                    out.push(Edge { to, cost: c.pivot as f32, primitive: Primitive::Slide });
-                                }
-                            }
-                        }
-                        for next in [pitch as i32 - 1, pitch as i32 + 1] {
-                            if next < 0 || next > s.pitch_steps() as i32 {
-                                continue;
-                            }
-                            let Some(&q) =
-                                by_key.get(&(PoseKind::Bouquet { base, pitch: next as u16 }, p.point, p.yaw))
-                            else {
-                                continue;
-                            };
-                            for dr in [-rot_per_pitch, rot_per_pitch] {
-                                let r = (g.rotation as i32 + dr).rem_euclid(rotations) as u16;
-                                let Some(&g2) = family_members.get(&(g.family, r)) else { continue };
-                                let Some(targets) = index.get(&(q, g2)).cloned() else { continue };
-                                let gb = &db.grasps[g2 as usize];
-                                let gamma = world.torsion(g);
-                                if !droop_valid((p, &poses[q as usize]), (g, gb), &com, &mechanics, gamma) {
-                                    continue;
-                                }
-                                for to in targets {
-                                    if midway(to, Some(gb)) {
-                                        out.push(Edge {
-                                            to,
-                                            cost: c.droop as f32,
-                                            primitive: Primitive::Droop,
-                                        });
-                                    }
-                                }
-                            }
-                        }
-                    }
-                    if let Some(&hub) = released.get(&pose)
-                        && backs_out[n]
-                    {
-                        out.push(Edge {
-                            to: hub,
-                            cost: (c.regrasp / 2.0) as f32,
-                            primitive: Primitive::Release,
-                        });
-                    }
-                    if let Some(&hub) = lifted.get(&grasp) {
-                        out.push(Edge {
-                            to: hub,
-                            cost: (c.transfer / 2.0) as f32,
-                            primitive: Primitive::Lift,
-                        });
-                    }
+                    let p = &poses[*pose as usize];
+                    p.is_flat() && world.backs_out(&p.iso(), &db.grasps[*grasp as usize], joints, s, scratch)
                 }
-                Node::Released { pose } => {
-                    for to in pose_offsets[pose as usize]..pose_offsets[pose as usize + 1] {
-                        if !backs_out[to as usize] {
-                            continue;
-                        }
-                        out.push(Edge { to, cost: (c.regrasp / 2.0) as f32, primitive: Primitive::Regrasp });
+                _ => false,
+            })
+            .collect();
+        Gates { slides, backs_out }
+    }
+}
+
+/// The hubs: a released node per flat pose some held node backs out of, a
+/// lifted node per grasp that holds the object lifted anywhere.
+struct Hubs {
+    released: HashMap<u32, u32>,
+    lifted: HashMap<u32, u32>,
+}
+
+impl Hubs {
+    fn add(
+        held: &mut Nodes,
+        gates: &Gates,
+        world: &World,
+        db: &GraspDb,
+        poses: &[ObjectPose],
+        com: &Pt3,
+    ) -> Hubs {
+        let mut released = HashMap::new();
+        for (p, pose) in poses.iter().enumerate() {
+            let range = held.pose_offsets[p] as usize..held.pose_offsets[p + 1] as usize;
+            if pose.is_flat() && gates.backs_out[range].iter().any(|b| *b) {
+                released.insert(p as u32, held.nodes.len() as u32);
+                held.nodes.push(Node::Released { pose: p as u32 });
+            }
+        }
+        let mut lifted = HashMap::new();
+        for g in &db.grasps {
+            if world.mechanics.holds_lifted_anywhere(com, &g.grasp_point(), world.torsion(g)).is_ok() {
+                lifted.insert(g.id, held.nodes.len() as u32);
+                held.nodes.push(Node::Lifted { grasp: g.id });
+            }
+        }
+        Hubs { released, lifted }
+    }
+}
+
+/// Which poses neighbour which: the same family at the next grid point or the
+/// next yaw, each bouquet's flat member bridged to the flat grid poses of its
+/// placement and yaw within 1.5 spacings; and which grasp is a family's next
+/// rotation.
+struct Neighbourhoods {
+    by_key: HashMap<(PoseKind, u16, u16), u32>,
+    near_points: Vec<Vec<u16>>,
+    family_members: HashMap<(u32, u16), u32>,
+    bridges: HashMap<u32, Vec<u32>>,
+    nodes_of_grasp: Vec<Vec<u32>>,
+}
+
+impl Neighbourhoods {
+    fn of(
+        points: &[[f64; 2]],
+        poses: &[ObjectPose],
+        db: &GraspDb,
+        nodes: &[Node],
+        s: &GraphSettings,
+    ) -> Neighbourhoods {
+        let mut by_key = HashMap::new();
+        for (i, p) in poses.iter().enumerate() {
+            by_key.insert((p.kind, p.point, p.yaw), i as u32);
+        }
+        let near_points = points
+            .iter()
+            .map(|a| {
+                (0..points.len() as u16)
+                    .filter(|&j| {
+                        let b = points[j as usize];
+                        let d = (a[0] - b[0]).hypot(a[1] - b[1]);
+                        d > 1e-9 && d <= 1.5 * s.grid_spacing
+                    })
+                    .collect()
+            })
+            .collect();
+        let family_members = db.grasps.iter().map(|g| ((g.family, g.rotation), g.id)).collect();
+        let mut nodes_of_grasp: Vec<Vec<u32>> = vec![Vec::new(); db.grasps.len()];
+        for (n, node) in nodes.iter().enumerate() {
+            if let Node::Held { grasp, .. } = node {
+                nodes_of_grasp[*grasp as usize].push(n as u32);
+            }
+        }
+        let mut bridges: HashMap<u32, Vec<u32>> = HashMap::new();
+        for (i, a) in poses.iter().enumerate() {
+            let PoseKind::Bouquet { base, pitch: 0 } = a.kind else { continue };
+            let ca = a.iso().translation.vector;
+            for (j, b) in poses.iter().enumerate() {
+                if b.kind == (PoseKind::Flat { placement: base }) && b.yaw == a.yaw {
+                    let d = (b.iso().translation.vector - ca).norm();
+                    if d <= 1.5 * s.grid_spacing {
+                        bridges.entry(i as u32).or_default().push(j as u32);
+                        bridges.entry(j as u32).or_default().push(i as u32);
                     }
-                }
-                Node::Lifted { grasp } => {
-                    // Every node of this grasp (the object may be placed anywhere it reaches).
-                    out.extend(nodes_of_grasp[grasp as usize].iter().map(|&to| Edge {
-                        to,
-                        cost: (c.transfer / 2.0) as f32,
-                        primitive: Primitive::Place,
-                    }));
                 }
             }
-            out
-        })
-        .collect();
-    let mut offsets = Vec::with_capacity(nodes.len() + 1);
-    let mut edges = Vec::new();
-    for list in adjacency {
-        offsets.push(edges.len() as u32);
-        edges.extend(list);
+        }
+        Neighbourhoods { by_key, near_points, family_members, bridges, nodes_of_grasp }
     }
-    offsets.push(edges.len() as u32);
+}
 
-    let digest = graph_digest(cell, &db.digest, &db.object, s)?;
-    Ok(Graph {
-        object: db.object.clone(),
-        digest,
-        settings: *s,
-        points,
-        placements,
-        bouquet_bases: bases,
-        poses,
-        nodes,
-        offsets,
-        pose_offsets,
-        edges,
-        index: Default::default(),
-    })
+/// Everything the edges of a node are decided from.
+struct Layout<'a> {
+    s: &'a GraphSettings,
+    db: &'a GraspDb,
+    com: Pt3,
+    world: &'a World<'a>,
+    poses: &'a [ObjectPose],
+    held: &'a Nodes,
+    gates: &'a Gates,
+    hubs: &'a Hubs,
+    near: &'a Neighbourhoods,
+    rot_per_pitch: i32,
+    rotations: i32,
+}
+
+impl Layout<'_> {
+    /// The edges out of node `n`.
+    fn edges_of(&self, n: u32, scratch: &mut Scratch) -> Vec<Edge> {
+        let c = &self.s.costs;
+        let transfer = (c.transfer / 2.0) as f32;
+        let regrasp = (c.regrasp / 2.0) as f32;
+        match self.held.nodes[n as usize] {
+            Node::Held { pose, grasp, joints } => {
+                let mut out = Vec::new();
+                self.slides(n, pose, grasp, &joints, scratch, &mut out);
+                if let PoseKind::Bouquet { base, pitch } = self.poses[pose as usize].kind {
+                    self.pivots(n, (pose, base, pitch), grasp, &joints, scratch, &mut out);
+                    self.droops(pose, (base, pitch), grasp, &joints, scratch, &mut out);
+                }
+                if let Some(&hub) = self.hubs.released.get(&pose)
+                    && self.gates.backs_out[n as usize]
+                {
+                    out.push(Edge { to: hub, cost: regrasp, primitive: Primitive::Release });
+                }
+                if let Some(&hub) = self.hubs.lifted.get(&grasp) {
+                    out.push(Edge { to: hub, cost: transfer, primitive: Primitive::Lift });
+                }
+                out
+            }
+            Node::Released { pose } => (self.held.pose_offsets[pose as usize]
+                ..self.held.pose_offsets[pose as usize + 1])
+                .filter(|&to| self.gates.backs_out[to as usize])
+                .map(|to| Edge { to, cost: regrasp, primitive: Primitive::Regrasp })
+                .collect(),
+            // Every node of this grasp (the object may be placed anywhere it reaches).
+            Node::Lifted { grasp } => self.near.nodes_of_grasp[grasp as usize]
+                .iter()
+                .map(|&to| Edge { to, cost: transfer, primitive: Primitive::Place })
+                .collect(),
+        }
+    }
+
+    /// Whether the arm, at `joints` holding the object at pose `from` by `g`, is
+    /// free midway along a slide or pivot to node `to` (`g2` `None`) or a droop to
+    /// `to` held by `g2`.
+    fn midway(
+        &self,
+        from: u32,
+        g: &Grasp,
+        joints: &Joints,
+        to: u32,
+        g2: Option<&Grasp>,
+        scratch: &mut Scratch,
+    ) -> bool {
+        let Node::Held { pose: pb, joints: qb, .. } = self.held.nodes[to as usize] else {
+            return false;
+        };
+        let world = self.world;
+        let (ia, ib) = (self.poses[from as usize].iso(), self.poses[pb as usize].iso());
+        let mid = match g2 {
+            None => crate::droop::pivot_centre(&ia, &ib, &world.object).ok().map(|c| {
+                let o = crate::droop::pivot_path(&ia, &ib, c, 0.5);
+                (o * g.object_from_tcp(), o)
+            }),
+            Some(g2) => crate::droop::DroopPath::new(&ia, &ib, g, g2)
+                .and_then(|d| d.at(0.5, &world.object, world.collision.table_top)),
+        };
+        mid.is_some_and(|(tcp, o)| world.midway_free(&tcp, &o, joints, &qb, g.width, self.s, scratch))
+    }
+
+    /// Slides with the grasp kept to the neighbouring poses: the next grid point,
+    /// the next yaw, and across a bouquet's bridge. Both ends must let a firm grip
+    /// slide.
+    fn slides(
+        &self,
+        n: u32,
+        pose: u32,
+        grasp: u32,
+        joints: &Joints,
+        scratch: &mut Scratch,
+        out: &mut Vec<Edge>,
+    ) {
+        let (s, near, c) = (self.s, self.near, &self.s.costs);
+        let p = &self.poses[pose as usize];
+        let mut neighbours: Vec<u32> = near.near_points[p.point as usize]
+            .iter()
+            .filter_map(|&q| near.by_key.get(&(p.kind, q, p.yaw)).copied())
+            .collect();
+        let yaws = s.yaw_steps as u16;
+        for dy in [1, yaws - 1] {
+            if yaws > 1 {
+                neighbours.extend(near.by_key.get(&(p.kind, p.point, (p.yaw + dy) % yaws)).copied());
+            }
+        }
+        // Connecting poses: a bouquet's flat member and the grid poses of its
+        // placement are one family, joined by slides.
+        neighbours.extend(near.bridges.get(&pose).into_iter().flatten().copied());
+        let g = &self.db.grasps[grasp as usize];
+        let slides = &self.gates.slides;
+        for q in neighbours {
+            for to in self.held.index.get(&(q, grasp)).cloned().into_iter().flatten() {
+                if !slides[n as usize]
+                    || !slides[to as usize]
+                    || !self.midway(pose, g, joints, to, None, scratch)
+                {
+                    continue;
+                }
+                let d = (p.iso().translation.vector - self.poses[q as usize].iso().translation.vector).norm();
+                out.push(Edge {
+                    to,
+                    cost: (c.slide + c.slide_per_metre * d) as f32,
+                    primitive: Primitive::Slide,
+                });
+            }
+        }
+    }
+
+    /// The bouquet pose at the next pitch step either way, same grid point and yaw.
+    fn next_pitches(&self, pose: u32, base: u16, pitch: u16) -> impl Iterator<Item = u32> + '_ {
+        let p = &self.poses[pose as usize];
+        [pitch as i32 - 1, pitch as i32 + 1].into_iter().filter_map(move |next| {
+            if next < 0 || next > self.s.pitch_steps() as i32 {
+                return None;
+            }
+            self.near.by_key.get(&(PoseKind::Bouquet { base, pitch: next as u16 }, p.point, p.yaw)).copied()
+        })
+    }
+
+    /// Translation across pitch: the same grasp, the object turned rigidly about
+    /// its table contact (the table shares the load).
+    #[allow(clippy::too_many_arguments)]
+    fn pivots(
+        &self,
+        n: u32,
+        (pose, base, pitch): (u32, u16, u16),
+        grasp: u32,
+        joints: &Joints,
+        scratch: &mut Scratch,
+        out: &mut Vec<Edge>,
+    ) {
+        let g = &self.db.grasps[grasp as usize];
+        let slides = &self.gates.slides;
+        for q in self.next_pitches(pose, base, pitch) {
+            for to in self.held.index.get(&(q, grasp)).cloned().into_iter().flatten() {
+                if slides[n as usize]
+                    && slides[to as usize]
+                    && self.midway(pose, g, joints, to, None, scratch)
+                {
+                    out.push(Edge { to, cost: self.s.costs.pivot as f32, primitive: Primitive::Slide });
+                }
+            }
+        }
+    }
+
+    /// Droops to the next pitch either way: the grasp turned in the hand by one
+    /// pitch step (the family's next rotation), where the mechanics let it
+    /// ([`droop_valid`]).
+    fn droops(
+        &self,
+        pose: u32,
+        (base, pitch): (u16, u16),
+        grasp: u32,
+        joints: &Joints,
+        scratch: &mut Scratch,
+        out: &mut Vec<Edge>,
+    ) {
+        let g = &self.db.grasps[grasp as usize];
+        let p = &self.poses[pose as usize];
+        for q in self.next_pitches(pose, base, pitch) {
+            for dr in [-self.rot_per_pitch, self.rot_per_pitch] {
+                let r = (g.rotation as i32 + dr).rem_euclid(self.rotations) as u16;
+                let Some(&g2) = self.near.family_members.get(&(g.family, r)) else { continue };
+                let Some(targets) = self.held.index.get(&(q, g2)).cloned() else { continue };
+                let gb = &self.db.grasps[g2 as usize];
+                let gamma = self.world.torsion(g);
+                if !droop_valid(
+                    (p, &self.poses[q as usize]),
+                    (g, gb),
+                    &self.com,
+                    &self.world.mechanics,
+                    gamma,
+                ) {
+                    continue;
+                }
+                for to in targets {
+                    if self.midway(pose, g, joints, to, Some(gb), scratch) {
+                        out.push(Edge { to, cost: self.s.costs.droop as f32, primitive: Primitive::Droop });
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// SHA-256 of the graph's inputs: the cell (spec and robot description), the

@@ -29,7 +29,7 @@ mod solve;
 pub mod timing;
 pub mod transit;
 
-pub use solve::{solve, solve_checked};
+pub use solve::{TrajectoryCheck, solve, solve_checked};
 
 use serde::{Deserialize, Serialize};
 

@@ -20,6 +20,10 @@ pub fn solve(
     solve_checked(query, world, mode, settings, max_researches, &mut |_| Ok(()))
 }
 
+/// A check of a finished trajectory (the service passes the physics replay):
+/// `Err((frame, why))` at the first frame that fails.
+pub type TrajectoryCheck<'a> = dyn FnMut(&Trajectory) -> Result<(), (usize, String)> + 'a;
+
 /// [`solve`], with `check` judging each finished trajectory (the service passes
 /// the physics replay of `repose-verify`): a failure at a waypoint blocks the edge
 /// whose motion holds it, and the search goes on, within the same re-search budget.
@@ -29,7 +33,7 @@ pub fn solve_checked(
     mode: Mode,
     settings: &MotionSettings,
     max_researches: usize,
-    check: &mut dyn FnMut(&Trajectory) -> Result<(), (usize, String)>,
+    check: &mut TrajectoryCheck,
 ) -> Result<(Plan, Trajectory, usize), MotionError> {
     let mut blocked = HashSet::new();
     let mut last = None;

@@ -114,7 +114,7 @@ impl Planner {
     pub fn plan_checked(
         &self,
         query: &PlanQuery,
-        check: &mut dyn FnMut(&Trajectory) -> Result<(), (usize, String)>,
+        check: &mut motion::TrajectoryCheck,
     ) -> Result<PlanOutcome, PlanError> {
         let t = Instant::now();
         let prepared = self.object(&query.object)?;

@@ -14,7 +14,6 @@ use repose_planner::graph::build::graph_digest;
 use repose_planner::graph::{Graph, GraphSettings};
 use repose_planner::grasp::AnnotationSettings;
 use repose_planner::grasp::db::GraspDb;
-use repose_planner::math::iso_from_wire;
 use repose_planner::{Cell, Planner, Prepared};
 
 /// One cell's planner and the server's state around it.
@@ -96,7 +95,7 @@ impl CellState {
         let up = self.grasp_path(object, true);
         if up.exists() {
             match GraspDb::load(&up, None).map_err(anyhow::Error::from).and_then(|db| {
-                validate(self, &db)?;
+                repose_planner::grasp::validate::validate(self.cell(), &db)?;
                 Ok(db)
             }) {
                 Ok(db) => return Ok((db, true)),
@@ -208,7 +207,7 @@ impl CellState {
     ) -> Result<GraspDb> {
         let mut db = GraspDb::from_bytes(bytes, Path::new("upload"), None)?;
         anyhow::ensure!(db.object == object, "the database is for `{}`, not `{object}`", db.object);
-        validate(self, &db)?;
+        repose_planner::grasp::validate::validate(self.cell(), &db)?;
         // An upload is identified by its content: the graph over it gets a digest
         // of its own, so a changed database invalidates the cached graph.
         let content = repose_planner::codec::to_bytes(&db.grasps)?;
@@ -225,50 +224,4 @@ impl CellState {
         self.prepare_holding(object, fetch)?;
         Ok(self.planner.prepared(object).context("object")?.db.clone())
     }
-}
-
-/// Every grasp checked like the annotator's own output: the gripper and object
-/// match, ids are positions, widths within the stroke, contacts on the surface,
-/// the pair antipodal within the friction cone, the TCP's y along the jaw.
-pub fn validate(cell: &CellState, db: &GraspDb) -> Result<()> {
-    let section = cell.cell().object(&db.object).with_context(|| format!("no object `{}`", db.object))?;
-    anyhow::ensure!(
-        db.gripper == cell.gripper(),
-        "gripper `{}`, the cell has `{}`",
-        db.gripper,
-        cell.gripper()
-    );
-    anyhow::ensure!(!db.grasps.is_empty(), "no grasps");
-    let stroke = cell.cell().spec.gripper.stroke;
-    // The annotator's own cone (pad friction over its safety factor), with a
-    // little slack for the stored normals' rounding.
-    let cone =
-        (cell.cell().spec.gripper.pad_friction / AnnotationSettings::default().friction_safety).atan() + 1e-6;
-    let surface = repose_planner::surface::Surface::new(&section.shape)?;
-    for (i, g) in db.grasps.iter().enumerate() {
-        let fail = |m: String| anyhow::anyhow!("grasp {i}: {m}");
-        if g.id as usize != i {
-            return Err(fail(format!("id {}", g.id)));
-        }
-        if !(g.width.is_finite() && g.width >= stroke[0] && g.width <= stroke[1]) {
-            return Err(fail(format!("width {} outside the stroke", g.width)));
-        }
-        let [p, q] = g.contacts.map(repose_planner::math::Pt3::from);
-        let [n, m] = g.normals.map(repose_planner::math::Vec3::from);
-        for c in [&p, &q] {
-            let d = surface.distance(c);
-            if !(d.abs() <= 1e-4) {
-                return Err(fail(format!("contact {c:?} is {d} m off the surface")));
-            }
-        }
-        if repose_planner::grasp::annotate::antipodal_quality(&p, &n, &q, &m, cone).is_none() {
-            return Err(fail("contacts not antipodal within the friction cone".into()));
-        }
-        let tcp = iso_from_wire(&g.tcp);
-        let jaw = tcp.rotation * repose_planner::math::Vec3::y();
-        if (q - p).normalize().cross(&jaw).norm() > 1e-3 {
-            return Err(fail("the TCP's y is not along the jaw".into()));
-        }
-    }
-    Ok(())
 }

@@ -9,6 +9,7 @@
 
 pub mod annotate;
 pub mod db;
+pub mod validate;
 
 use serde::{Deserialize, Serialize};
 

@@ -127,9 +127,13 @@ pub struct CriticalPose {
 /// What planning cost, milliseconds.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct PlanStats {
+    /// Waiting in the server's queue.
     pub queued_ms: f64,
+    /// Checking the ends and attaching them to the graph.
     pub connect_ms: f64,
+    /// The search, and every re-search after a motion failure.
     pub search_ms: f64,
+    /// The motion level over every try, the physics checks included.
     pub motion_ms: f64,
     pub total_ms: f64,
     pub researches: u32,

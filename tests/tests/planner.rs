@@ -70,8 +70,13 @@ fn the_facade_types_its_errors_and_plans_end_to_end() {
         other => panic!("an unknown object: {:?}", other.err()),
     }
 
-    // The scenario end to end.
+    // The scenario end to end; its stages' times add up within the test's own clock.
+    let t = std::time::Instant::now();
     let outcome = planner.plan(&good).unwrap();
+    let elapsed_ms = t.elapsed().as_secs_f64() * 1e3;
+    let tm = outcome.timings;
+    assert!(tm.connect_ms > 0.0 && tm.search_ms > 0.0 && tm.motion_ms > 0.0, "{tm:?}");
+    assert!(tm.connect_ms + tm.search_ms + tm.motion_ms <= elapsed_ms, "{tm:?} in {elapsed_ms:.1} ms");
     let steps = &outcome.plan.steps;
     let trajectory = outcome.trajectory.as_ref().expect("the motion was asked for");
     let near = |a: &Iso, b: &Iso, what: &str| {

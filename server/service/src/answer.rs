@@ -128,7 +128,7 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
         queued_ms,
         connect_ms: outcome.timings.connect_ms,
         search_ms: outcome.timings.search_ms,
-        motion_ms: 0.0,
+        motion_ms: outcome.timings.motion_ms,
         total_ms: queued_ms + t.elapsed().as_secs_f64() * 1e3,
         researches: outcome.researches as u32,
         verified: verify,

@@ -29,7 +29,7 @@ mod solve;
 pub mod timing;
 pub mod transit;
 
-pub use solve::{TrajectoryCheck, solve, solve_checked};
+pub use solve::{Solved, TrajectoryCheck, solve, solve_checked, solve_timed};
 
 use serde::{Deserialize, Serialize};
 

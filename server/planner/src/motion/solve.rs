@@ -2,6 +2,7 @@
 //! re-search around the edge that failed.
 
 use std::collections::HashSet;
+use std::time::Instant;
 
 use super::{MotionError, MotionSettings, Trajectory, plan_motion};
 use crate::graph::build::World;
@@ -35,19 +36,49 @@ pub fn solve_checked(
     max_researches: usize,
     check: &mut TrajectoryCheck,
 ) -> Result<(Plan, Trajectory, usize), MotionError> {
+    solve_timed(query, world, mode, settings, max_researches, check)
+        .map(|s| (s.plan, s.trajectory, s.researches))
+}
+
+/// What [`solve_timed`] found, and where its time went.
+pub struct Solved {
+    pub plan: Plan,
+    pub trajectory: Trajectory,
+    pub researches: usize,
+    /// Milliseconds in the searches (the first and every re-search).
+    pub search_ms: f64,
+    /// Milliseconds planning motions and checking trajectories.
+    pub motion_ms: f64,
+}
+
+/// [`solve_checked`], timing the searches apart from the motion level.
+pub fn solve_timed(
+    query: &Query,
+    world: &World,
+    mode: Mode,
+    settings: &MotionSettings,
+    max_researches: usize,
+    check: &mut TrajectoryCheck,
+) -> Result<Solved, MotionError> {
     let mut blocked = HashSet::new();
     let mut last = None;
+    let (mut search_ms, mut motion_ms) = (0.0, 0.0);
+    let ms = |t: Instant| t.elapsed().as_secs_f64() * 1e3;
     for researches in 0..=max_researches {
-        if settings.deadline.is_some_and(|d| std::time::Instant::now() > d) {
+        if settings.deadline.is_some_and(|d| Instant::now() > d) {
             return Err(MotionError::DeadlineExceeded);
         }
+        let t = Instant::now();
         let plan = query.search(mode, &blocked)?;
+        search_ms += ms(t);
+        let t = Instant::now();
         let checked = plan_motion(world, &plan, settings).and_then(|t| match check(&t) {
             Ok(()) => Ok(t),
             Err((frame, reason)) => Err(MotionError::Checked { frame, edge: t.edge_at(frame), reason }),
         });
+        motion_ms += ms(t);
         match checked {
-            Ok(t) => return Ok((plan, t, researches)),
+            Ok(trajectory) => return Ok(Solved { plan, trajectory, researches, search_ms, motion_ms }),
             Err(e @ MotionError::Checked { edge: None, .. }) => return Err(e),
             Err(
                 e @ (MotionError::Segment { edge: Some(edge), .. }

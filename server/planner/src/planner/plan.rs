@@ -55,9 +55,11 @@ impl PlanQuery {
 pub struct Timings {
     /// Checking the ends and connecting them to the graph.
     pub connect_ms: f64,
-    /// The search, and with the motion level the motion planning and its
-    /// re-searches too (they interleave).
+    /// The search and every re-search.
     pub search_ms: f64,
+    /// The motion level: motion planning and the checks of its trajectories
+    /// (a physics replay, when asked), over every re-search.
+    pub motion_ms: f64,
 }
 
 /// A plan found: the task-level plan, its motion when asked, and its cost.
@@ -155,18 +157,19 @@ impl Planner {
             }
         };
         let t_search = Instant::now();
-        let (plan, trajectory, researches) = if query.motion {
+        let (plan, trajectory, researches, [search_ms, motion_ms]) = if query.motion {
             let settings = MotionSettings { deadline: query.deadline, ..MotionSettings::default() };
-            match motion::solve_checked(&q, &world, mode, &settings, query.max_researches, check) {
-                Ok((plan, trajectory, researches)) => (plan, Some(trajectory), researches),
+            match motion::solve_timed(&q, &world, mode, &settings, query.max_researches, check) {
+                Ok(s) => (s.plan, Some(s.trajectory), s.researches, [s.search_ms, s.motion_ms]),
                 Err(MotionError::Search(e)) => return Err(search_error(e)),
                 Err(MotionError::DeadlineExceeded) => return Err(PlanError::DeadlineExceeded),
                 Err(e) => return Err(PlanError::Motion(e)),
             }
         } else {
-            (q.search(mode, &Default::default()).map_err(search_error)?, None, 0)
+            let plan = q.search(mode, &Default::default()).map_err(search_error)?;
+            (plan, None, 0, [t_search.elapsed().as_secs_f64() * 1e3, 0.0])
         };
-        let timings = Timings { connect_ms, search_ms: t_search.elapsed().as_secs_f64() * 1e3 };
+        let timings = Timings { connect_ms, search_ms, motion_ms };
         drop(q);
         drop(world);
         Ok(PlanOutcome { object: query.object.clone(), plan, trajectory, researches, timings, prepared })

@@ -515,7 +515,7 @@ async fn requests_bench(
             percentile(&v, 0.5)
         };
         println!(
-            "  planned {} of {}: p50 {:.2} ms, p99 {:.2} ms; server medians: connect {:.2}, search {:.2}, motion {:.2} ms",
+            "  planned {} of {}: p50 {:.2} ms, p99 {:.2} ms; server medians: connect {:.2}, search {:.2}, motion {:.2}, all {:.2} ms",
             planned.len(),
             all.len(),
             percentile(&planned, 0.5),
@@ -523,6 +523,7 @@ async fn requests_bench(
             median(|s| s.connect_ms),
             median(|s| s.search_ms),
             median(|s| s.motion_ms),
+            median(|s| s.total_ms),
         );
     }
     let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();

@@ -1,19 +1,20 @@
 //! `repose capability`: a fixed, seeded set of random repose tasks per object,
-//! solved in each mode; prints the solvable fraction per mode and the median query
-//! time. Start: a stable pose on the table. Goal: half another stable pose (other
+//! solved in each mode through the planner's façade (`Planner::capability`, each
+//! mode connected for itself, as a server connects a request); prints the
+//! solvable fraction per mode and the median query time. Start: a stable pose on the table. Goal: half another stable pose (other
 //! place, yaw or face), half a tilted pose held at one end with the other end on
 //! the table (a bouquet pitch), as in the paper's experiments.
 
-use std::collections::{BTreeMap, HashSet};
-use std::time::Instant;
+use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use anyhow::Result;
 use rand::{Rng, SeedableRng};
-use repose_planner::graph::build::World;
 use repose_planner::graph::poses::{bouquet_pose, placement_pose};
-use repose_planner::graph::{Graph, GraphSettings, Mode, Query, QueryOptions};
+use repose_planner::graph::{Graph, Mode};
 use repose_planner::math::Iso;
-use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
+use repose_planner::planner::PlanError;
+use repose_planner::{Cell, PlanQuery, Planner, Prepared};
 
 /// One sampled task.
 #[derive(Debug, Clone)]
@@ -98,6 +99,16 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64, near: Option<f64>)
     out
 }
 
+/// The built-in cell's planner with `object` prepared (built: no cache here).
+fn prepared(object: &str) -> Result<(Planner, Arc<Prepared>)> {
+    let planner = Planner::new(Cell::builtin())?;
+    if planner.cell.object(object).is_none() {
+        anyhow::bail!("no object `{object}` in the cell");
+    }
+    let prepared = planner.install(Prepared::build(&planner, object)?);
+    Ok((planner, prepared))
+}
+
 /// `capability --export-requests FILE`: the same seeded tasks as plan requests
 /// (object, start, goal; combined mode, default options), interleaved object by
 /// object, written atomically as one JSON array.
@@ -108,15 +119,12 @@ pub fn export_requests(
     near: Option<f64>,
     file: &std::path::Path,
 ) -> Result<()> {
-    let cell = Cell::builtin();
     let mut per_object = Vec::new();
     for object in objects {
-        let section =
-            cell.object(object).ok_or_else(|| anyhow::anyhow!("no object `{object}` in the cell"))?;
-        let (_, graph, _) = crate::graph::build_graph(&cell, object, &GraphSettings::for_object(section))?;
+        let (planner, prepared) = prepared(object)?;
         let wire = repose_planner::math::iso_to_wire;
         per_object.push(
-            tasks(&cell, &graph, n, seed, near)
+            tasks(&planner.cell, &prepared.graph, n, seed, near)
                 .iter()
                 .map(|t| {
                     repose_proto::PlanRequest::new(
@@ -147,6 +155,14 @@ pub struct Find {
     pub releases: Option<usize>,
 }
 
+const MODES: [(&str, Mode); 3] =
+    [("regrasp-only", Mode::RegraspOnly), ("droop-only", Mode::DroopOnly), ("combined", Mode::Combined)];
+
+/// A task at the task level, as `capability` asks it.
+fn task_query(object: &str, t: &Task, lift: bool) -> PlanQuery {
+    PlanQuery { lift, motion: false, ..PlanQuery::new(object, t.start, t.goal) }
+}
+
 pub fn run(
     objects: &[String],
     n: usize,
@@ -156,74 +172,59 @@ pub fn run(
     find: Option<Find>,
     verify: usize,
 ) -> Result<()> {
-    let find = find.as_ref();
-    let cell = Cell::builtin();
     println!(
-        "| object | tasks | regrasp-only | droop-only | combined | median query: connect + search (ms) |"
+        "| object | tasks | regrasp-only | droop-only | combined | median combined plan: connect + search (ms) |"
     );
     println!("| --- | --- | --- | --- | --- | --- |");
     for object in objects {
-        let section =
-            cell.object(object).ok_or_else(|| anyhow::anyhow!("no object `{object}` in the cell"))?;
-        let settings = GraphSettings::for_object(section);
-        let (db, graph, _) = crate::graph::build_graph(&cell, object, &settings)?;
-        let robot = RobotModel::from_cell(&cell)?;
-        let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default())?;
-        let world = World::new(&cell, &robot, &collision, object, &db.grasps, settings.home)?;
+        let (planner, prepared) = prepared(object)?;
+        let list = tasks(&planner.cell, &prepared.graph, n, seed, near);
         let mut solved: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
         let mut solved_grounded: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
         // Tasks whose start and goal each have a reachable grasp; of them, solved
         // in combined mode with and without lifts.
         let mut in_reach = [0usize; 3];
-        let mut times = Vec::new();
-        let mut connect = Vec::new();
-        let mut searches = Vec::new();
+        let (mut connect, mut searches) = (Vec::new(), Vec::new());
         let mut patterns: BTreeMap<String, String> = BTreeMap::new();
         let mut failures: BTreeMap<String, usize> = BTreeMap::new();
-        let list = tasks(&cell, &graph, n, seed, near);
+        let modes = MODES.map(|(_, m)| m);
         for t in &list {
-            let q0 = Instant::now();
-            let query = Query::new(&graph, &world, &t.start, &t.goal);
-            connect.push(q0.elapsed().as_secs_f64() * 1e3);
+            let with = planner.capability(&task_query(object, t, true), &modes);
             // The paper's premise too: the object never lifted.
-            let grounded = Query::new_without_lifts(&graph, &world, &t.start, &t.goal);
-            let (a, b) = query.terminal_grasps();
-            let reachable = !a.is_empty() && !b.is_empty();
+            let without = planner.capability(&task_query(object, t, false), &modes);
+            let unreachable = |a: &repose_planner::planner::ModeAnswer| {
+                matches!(a.outcome, Err(PlanError::StartUnreachable(_) | PlanError::GoalUnreachable(_)))
+            };
+            let reachable = !unreachable(&with[2]);
             in_reach[0] += reachable as usize;
-            for (name, mode) in [
-                ("regrasp-only", Mode::RegraspOnly),
-                ("droop-only", Mode::DroopOnly),
-                ("combined", Mode::Combined),
-            ] {
-                let q = Instant::now();
-                let r = query.search(mode, &HashSet::new());
-                if mode == Mode::Combined {
-                    searches.push(q.elapsed().as_secs_f64() * 1e3);
-                    times.push(q0.elapsed().as_secs_f64() * 1e3);
+            for ((name, mode), (a, b)) in MODES.iter().zip(with.iter().zip(&without)) {
+                match &a.outcome {
+                    Ok(o) => {
+                        if *mode == Mode::Combined {
+                            connect.push(o.timings.connect_ms);
+                            searches.push(o.timings.search_ms);
+                        }
+                        if *mode != Mode::RegraspOnly {
+                            patterns
+                                .entry(format!("{name} {:?}", o.plan.primitives()))
+                                .or_insert_with(|| t.describe.clone());
+                        }
+                    }
+                    Err(e) => *failures.entry(format!("{name}: {e}")).or_default() += 1,
                 }
-                if let Err(e) = &r {
-                    *failures.entry(format!("{name}: {e}")).or_default() += 1;
-                }
-                let ok = grounded.search(mode, &HashSet::new()).is_ok();
-                solved_grounded.entry(name).or_default()[t.tilted_goal as usize] += ok as usize;
-                if mode == Mode::Combined && reachable {
-                    in_reach[1] += r.is_ok() as usize;
-                    in_reach[2] += ok as usize;
-                }
-                let e = solved.entry(name).or_default();
-                e[t.tilted_goal as usize] += r.is_ok() as usize;
-                if let Ok(plan) = r
-                    && mode != Mode::RegraspOnly
-                {
-                    patterns
-                        .entry(format!("{name} {:?}", plan.primitives()))
-                        .or_insert_with(|| t.describe.clone());
+                solved.entry(name).or_default()[t.tilted_goal as usize] += a.outcome.is_ok() as usize;
+                solved_grounded.entry(name).or_default()[t.tilted_goal as usize] +=
+                    b.outcome.is_ok() as usize;
+                if *mode == Mode::Combined && reachable {
+                    in_reach[1] += a.outcome.is_ok() as usize;
+                    in_reach[2] += b.outcome.is_ok() as usize;
                 }
             }
         }
-        for v in [&mut times, &mut connect, &mut searches] {
+        for v in [&mut connect, &mut searches] {
             v.sort_by(f64::total_cmp);
         }
+        let median = |v: &[f64]| v.get(v.len() / 2).copied().unwrap_or(f64::NAN);
         let cellf_of = |solved: &BTreeMap<&str, [usize; 2]>, name: &str| {
             let [flat, tilted] = solved[name];
             format!(
@@ -238,8 +239,8 @@ pub fn run(
             cellf_of(&solved, "regrasp-only"),
             cellf_of(&solved, "droop-only"),
             cellf_of(&solved, "combined"),
-            connect[connect.len() / 2],
-            searches[searches.len() / 2]
+            median(&connect),
+            median(&searches)
         );
         println!(
             "| {object}, without lifts | {n} | {} | {} | {} | |",
@@ -258,7 +259,7 @@ pub fn run(
         if verify > 0 {
             for lifts in [true, false] {
                 let [planned, nominal, robust] =
-                    verify_tasks(&cell, object, &graph, &world, &list[..verify.min(n)], lifts);
+                    verify_tasks(&planner, object, &list[..verify.min(n)], lifts);
                 let pct = |k: usize| 100.0 * k as f64 / planned.max(1) as f64;
                 eprintln!(
                     "{object}{}: of the first {} tasks, {planned} planned to motion; physics passes {nominal} \
@@ -270,46 +271,8 @@ pub fn run(
                 );
             }
         }
-        if let Some(find) = find {
-            // Tasks whose plan in `mode` matches: Droop count, Release count.
-            let mut found = 0;
-            for t in &list {
-                let options = QueryOptions { mode: None, lift: !find.no_lift, ..Default::default() };
-                let query = Query::with_options(&graph, &world, &t.start, &t.goal, options);
-                let mode = match find.mode.as_str() {
-                    "droop-only" => Mode::DroopOnly,
-                    "regrasp-only" => Mode::RegraspOnly,
-                    _ => Mode::Combined,
-                };
-                let structure = |plan: &repose_planner::graph::Plan| {
-                    plan.droop_runs() >= find.droop_runs
-                        && find
-                            .releases
-                            .is_none_or(|r| if r == 0 { plan.regrasps() == 0 } else { plan.regrasps() >= r })
-                };
-                let found_plan = if find.motion {
-                    repose_planner::motion::solve(
-                        &query,
-                        &world,
-                        mode,
-                        &repose_planner::motion::MotionSettings::default(),
-                        60,
-                    )
-                    .ok()
-                    .map(|(p, _, _)| p)
-                } else {
-                    query.search(mode, &HashSet::new()).ok()
-                };
-                if let Some(plan) = found_plan
-                    && structure(&plan)
-                {
-                    println!("    match {:?}: {}", plan.primitives(), t.describe);
-                    found += 1;
-                    if found >= 5 {
-                        break;
-                    }
-                }
-            }
+        if let Some(find) = &find {
+            find_tasks(&planner, object, &list, find);
         }
         if examples {
             for (f, k) in &failures {
@@ -321,39 +284,52 @@ pub fn run(
         }
     }
     println!(
-        "(`repose capability --tasks {n} --seed {seed}`; connect = reachable grasps at start and goal, search = combined-mode A*)"
+        "(`repose capability --tasks {n} --seed {seed}`; connect = the ends checked and attached to the graph, \
+         search = combined-mode A*, medians over the planned tasks)"
     );
     Ok(())
 }
 
-/// Plans `tasks` to motion in combined mode and replays each plan through
-/// `repose-verify`: how many planned, passed at the nominal figures, passed at every
-/// corner of the sweep.
-fn verify_tasks(
-    cell: &Cell,
-    object: &str,
-    graph: &repose_planner::graph::Graph,
-    world: &World,
-    tasks: &[Task],
-    lifts: bool,
-) -> [usize; 3] {
+/// `--find`: up to five tasks whose plan in `find.mode` has the structure asked
+/// (with `find.motion`, whose motion succeeds too, 60 re-searches).
+fn find_tasks(planner: &Planner, object: &str, list: &[Task], find: &Find) {
+    let mode = match find.mode.as_str() {
+        "droop-only" => Mode::DroopOnly,
+        "regrasp-only" => Mode::RegraspOnly,
+        _ => Mode::Combined,
+    };
+    let mut found = 0;
+    for t in list {
+        let query = PlanQuery {
+            mode,
+            motion: find.motion,
+            max_researches: 60,
+            ..task_query(object, t, !find.no_lift)
+        };
+        let Ok(outcome) = planner.plan(&query) else { continue };
+        let plan = &outcome.plan;
+        let releases_ok =
+            find.releases.is_none_or(|r| if r == 0 { plan.regrasps() == 0 } else { plan.regrasps() >= r });
+        if plan.droop_runs() >= find.droop_runs && releases_ok {
+            println!("    match {:?}: {}", plan.primitives(), t.describe);
+            found += 1;
+            if found >= 5 {
+                break;
+            }
+        }
+    }
+}
+
+/// Plans `tasks` to motion in combined mode (5 re-searches) and replays each plan
+/// through `repose-verify`: how many planned, passed at the nominal figures,
+/// passed at every corner of the sweep.
+fn verify_tasks(planner: &Planner, object: &str, tasks: &[Task], lifts: bool) -> [usize; 3] {
     let mut counts = [0; 3];
     for (k, t) in tasks.iter().enumerate() {
-        let query = if lifts {
-            Query::new(graph, world, &t.start, &t.goal)
-        } else {
-            Query::new_without_lifts(graph, world, &t.start, &t.goal)
-        };
-        let settings = repose_planner::motion::MotionSettings::default();
-        let Ok((_, trajectory, _)) =
-            repose_planner::motion::solve(&query, world, Mode::Combined, &settings, 5)
-        else {
-            continue;
-        };
+        let query = PlanQuery { max_researches: 5, motion: true, ..task_query(object, t, lifts) };
+        let Ok(outcome) = planner.plan(&query) else { continue };
         counts[0] += 1;
-        let Ok(replay) = repose_planner::export::replay::Replay::new(cell, object, &trajectory) else {
-            continue;
-        };
+        let Ok(replay) = planner.replay(&outcome) else { continue };
         let json = serde_json::to_string(&replay).expect("a replay serialises");
         let report = repose_verify::Replay::parse(&json)
             .and_then(|r| repose_verify::Report::make(&r, &repose_verify::Model::default(), true));

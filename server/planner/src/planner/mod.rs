@@ -10,6 +10,7 @@
 //! cache, a peer, a build) is the front-end's business: [`Prepared::new`] takes
 //! them whole, [`Prepared::build`] makes them.
 
+mod capability;
 mod error;
 mod export;
 mod plan;
@@ -17,6 +18,7 @@ mod plan;
 use std::collections::BTreeMap;
 use std::sync::{Arc, RwLock};
 
+pub use capability::ModeAnswer;
 pub use error::{End, PlanError};
 pub use plan::{PlanOutcome, PlanQuery, Timings};
 

@@ -166,7 +166,15 @@ fn the_service_over_zenoh() {
         // A deadline that passes mid-search or mid-motion is answered at once
         // (the search reads the clock every 256 nodes, the motion level per
         // segment), and the worker is free for the next query.
-        for deadline_ms in [1, 4, 8] {
+        // The deadlines are fractions of the plan's own time here (the fastest of
+        // three runs): a faster machine must not make the plan beat them.
+        let mut fastest = f64::INFINITY;
+        for _ in 0..3 {
+            let p = c.plan(&PlanRequest::scenario("stick-slide-regrasp-droop")).await.unwrap();
+            fastest = fastest.min(p.stats.total_ms);
+        }
+        for deadline_ms in [1, (fastest / 4.0) as u32, (fastest / 2.0) as u32] {
+            let deadline_ms = deadline_ms.max(1);
             let mut r = PlanRequest::scenario("stick-slide-regrasp-droop");
             r.deadline_ms = deadline_ms;
             let t = std::time::Instant::now();

@@ -398,7 +398,7 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
             for lift in [true, false] {
                 let q = Query::new(&f.graph, &world, &start, &goal);
                 let q = if lift { q } else { q.without_lifts() };
-                let reference = Query::new(&f.graph, &world, &start, &goal).uninformed(&world);
+                let reference = Query::new(&f.graph, &world, &start, &goal).uninformed();
                 let reference = if lift { reference } else { reference.without_lifts() };
                 let count = |q: &Query| q.terminal_grasps().0.len() + q.terminal_grasps().1.len();
                 for mode in [Mode::RegraspOnly, Mode::DroopOnly, Mode::Combined] {
@@ -491,7 +491,7 @@ fn goals_off_the_pitch_grid_are_reached_exactly_and_optimally() {
             let informed =
                 Query::for_mode(&f.graph, &world, &start, &goal, mode, false).search(mode, &HashSet::new());
             let dijkstra = Query::for_mode(&f.graph, &world, &start, &goal, mode, false)
-                .uninformed(&world)
+                .uninformed()
                 .search(mode, &HashSet::new());
             assert_eq!(informed.as_ref().err(), dijkstra.as_ref().err(), "{mode:?}");
             if let (Ok(a), Ok(b)) = (&informed, &dijkstra) {

@@ -25,7 +25,7 @@ fn solve(name: &str) {
     // slide across yaws, so every bound is at work).
     let dijkstra = scenario
         .query(&graph, &world, &start, &goal)
-        .uninformed(&world)
+        .uninformed()
         .search(scenario.mode.into(), &HashSet::new())
         .unwrap_or_else(|e| panic!("{name}: Dijkstra: {e}"));
     assert!(

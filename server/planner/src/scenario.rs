@@ -157,7 +157,7 @@ impl Scenario {
     pub fn query<'g>(
         &self,
         graph: &'g crate::graph::Graph,
-        world: &crate::graph::build::World,
+        world: &'g crate::graph::build::World<'g>,
         start: &Iso,
         goal: &Iso,
     ) -> crate::graph::Query<'g> {

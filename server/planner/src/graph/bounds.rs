@@ -90,8 +90,11 @@ impl<'q> Bounds<'q> {
         } else {
             Vec::new()
         };
+        // Deferred goal grasps count as goal grasps: some may fail their checks,
+        // and a bound over too many goals is only lower.
+        let goal_grasps = query.goals.iter().map(|t| t.grasp).chain(query.deferred.iter().map(|d| d.grasp));
         let mut goal_classes: Vec<u32> =
-            query.goals.iter().filter_map(|t| index.grasp_class.get(t.grasp as usize).copied()).collect();
+            goal_grasps.filter_map(|g| index.grasp_class.get(g as usize).copied()).collect();
         goal_classes.sort_unstable();
         goal_classes.dedup();
         let mut b = Bounds {

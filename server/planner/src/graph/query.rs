@@ -3,8 +3,17 @@
 //! a neighbouring graph pose, liftable, and with a way into a component the other
 //! end can enter), their IK branches and collision checks, and the graph poses
 //! each end slides to. The search over the result is [`super::search`].
+//!
+//! The start's grasps are checked when the query is connected (a search pops
+//! every start state it has, so checking them later would save nothing). The
+//! goal's are *deferred*: each is checked when the search first pops a state
+//! it enters ([`Deferred`]), which is exact because an edge's cost does not
+//! depend on the check. A search that finds a plan checks a few goal grasps
+//! instead of the hundreds a tilted goal with lifts allowed has; one that fails
+//! checks them all, to say why.
 
 use std::collections::HashSet;
+use std::sync::OnceLock;
 
 use super::build::World;
 use super::index::EdgeFilter;
@@ -15,6 +24,7 @@ use crate::math::{Iso, Vec3};
 use crate::robot::Joints;
 
 /// A query state attached to the graph: (pose, grasp, joints).
+#[derive(Clone, Copy)]
 pub(super) struct Terminal {
     pub(super) grasp: u32,
     pub(super) joints: Joints,
@@ -99,16 +109,40 @@ fn terminals(
     tried
         .par_iter()
         .map_init(Scratch::default, |scratch, g| {
-            let mut sols = world.solve_branches(pose, g, s.max_branches, scratch);
-            if backing_out {
-                sols.retain(|q| world.backs_out(pose, g, q, s, scratch));
-            }
+            let sols = branches(world, s, pose, g, backing_out, scratch);
             sols.into_iter().map(|joints| Terminal { grasp: g.id, joints, variant }).collect::<Vec<_>>()
         })
         .collect::<Vec<_>>()
         .into_iter()
         .flatten()
         .collect()
+}
+
+/// The arm configurations holding the object at `pose` by `g` that a terminal
+/// accepts: free IK branches ([`World::solve_branches`]) and, with `backing_out`,
+/// only those the open hand backs out of.
+fn branches(
+    world: &World,
+    s: &GraphSettings,
+    pose: &Iso,
+    g: &crate::grasp::Grasp,
+    backing_out: bool,
+    scratch: &mut Scratch,
+) -> Vec<Joints> {
+    let mut sols = world.solve_branches(pose, g, s.max_branches, scratch);
+    if backing_out {
+        sols.retain(|q| world.backs_out(pose, g, q, s, scratch));
+    }
+    sols
+}
+
+/// A goal grasp whose checks wait until the search needs them: its branches
+/// at goal variant `variant` ([`branches`]), computed once and kept for every
+/// later search of the query (a lazy re-search pops the same states again).
+pub(super) struct Deferred {
+    pub(super) variant: u16,
+    pub(super) grasp: u32,
+    checked: OnceLock<Vec<Joints>>,
 }
 
 /// One reachable grasp at `pose` (the first found, all grasps tried), if any:
@@ -141,13 +175,22 @@ fn any_terminal(
 /// as often as a lazy re-search needs.
 pub struct Query<'g> {
     pub(super) graph: &'g Graph,
+    /// The world the deferred goal grasps are checked in.
+    pub(super) world: &'g World<'g>,
     pub(super) start: Iso,
     pub(super) starts: Vec<Terminal>,
+    /// The goal terminals checked when connecting (all of them when nothing
+    /// is deferred).
     pub(super) goals: Vec<Terminal>,
+    /// The goal grasps not checked yet ([`Deferred`]); never with eager `goals`.
+    pub(super) deferred: Vec<Deferred>,
     /// Whether the start's (goal's) terminals are only a witness that some grasp
     /// reaches it: none of the grasps that do leads where the other end can be
-    /// reached from.
+    /// reached from. (With deferred goal grasps, [`Query::goal_witness`] says it
+    /// for the goal.)
     pub(super) stranded: [bool; 2],
+    /// A reachable goal grasp of any kind, found when every deferred one fails.
+    goal_witness: OnceLock<Vec<Terminal>>,
     /// Graph poses the start connects to, with each connection's cost.
     pub(super) near_start: Vec<(u32, f64)>,
     /// Goal poses accepted (the goal; the search takes any number of variants).
@@ -295,7 +338,7 @@ pub fn canonical_roll(reference: &Iso, pose: &Iso) -> Iso {
 impl<'g> Query<'g> {
     /// A query searchable in every mode, lifts allowed unless
     /// [`Query::without_lifts`] forbids them.
-    pub fn new(graph: &'g Graph, world: &World, start: &Iso, goal: &Iso) -> Query<'g> {
+    pub fn new(graph: &'g Graph, world: &'g World<'g>, start: &Iso, goal: &Iso) -> Query<'g> {
         Self::with_options(graph, world, start, goal, QueryOptions::default())
     }
 
@@ -303,7 +346,7 @@ impl<'g> Query<'g> {
     /// the table throughout: the paper's premise for objects the arm "cannot fully
     /// lift"); cheaper to connect than [`Query::new`] followed by
     /// [`Query::without_lifts`], since grasps useful only for a lift are not tried.
-    pub fn new_without_lifts(graph: &'g Graph, world: &World, start: &Iso, goal: &Iso) -> Query<'g> {
+    pub fn new_without_lifts(graph: &'g Graph, world: &'g World<'g>, start: &Iso, goal: &Iso) -> Query<'g> {
         Self::with_options(graph, world, start, goal, QueryOptions { lift: false, ..Default::default() })
     }
 
@@ -312,7 +355,7 @@ impl<'g> Query<'g> {
     /// answers searches in `mode` alone (others panic).
     pub fn for_mode(
         graph: &'g Graph,
-        world: &World,
+        world: &'g World<'g>,
         start: &Iso,
         goal: &Iso,
         mode: Mode,
@@ -330,7 +373,7 @@ impl<'g> Query<'g> {
     /// A query connected as `options` say.
     pub fn with_options(
         graph: &'g Graph,
-        world: &World,
+        world: &'g World<'g>,
         start: &Iso,
         goal: &Iso,
         options: QueryOptions,
@@ -355,7 +398,7 @@ impl<'g> Query<'g> {
     /// database holds the object there, and a missing path is a missing path.
     fn connect(
         graph: &'g Graph,
-        world: &World,
+        world: &'g World<'g>,
         start: &Iso,
         goals: Vec<Iso>,
         lift: bool,
@@ -381,13 +424,35 @@ impl<'g> Query<'g> {
             starts = any_terminal(world, s, start, 0, true);
             stranded[0] = !starts.is_empty();
         }
-        let mut goal_list: Vec<Terminal> = goals
-            .iter()
-            .zip(&useful_goals)
-            .enumerate()
-            .flat_map(|(k, (g, useful))| terminals(world, s, g, k as u16, goal_stable, useful))
-            .collect();
-        if goal_list.is_empty() {
+        // Deferred: the useful goal grasps left after the cheap rejections (an
+        // informed search only; a direct slide needs its terminals' joints).
+        let deferred: Vec<Deferred> = if informed && !direct {
+            goals
+                .iter()
+                .zip(&useful_goals)
+                .enumerate()
+                .flat_map(|(k, (pose, useful))| {
+                    world
+                        .grasps
+                        .iter()
+                        .filter(|g| useful[g.id as usize] && !world.rejected_cheaply(pose, g))
+                        .map(move |g| Deferred { variant: k as u16, grasp: g.id, checked: OnceLock::new() })
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let mut goal_list: Vec<Terminal> = if informed && !direct {
+            Vec::new()
+        } else {
+            goals
+                .iter()
+                .zip(&useful_goals)
+                .enumerate()
+                .flat_map(|(k, (g, useful))| terminals(world, s, g, k as u16, goal_stable, useful))
+                .collect()
+        };
+        if goal_list.is_empty() && deferred.is_empty() {
             goal_list = goals
                 .iter()
                 .enumerate()
@@ -400,9 +465,12 @@ impl<'g> Query<'g> {
         Query {
             stranded,
             graph,
+            world,
             start: *start,
             starts,
             goals: goal_list,
+            deferred,
+            goal_witness: OnceLock::new(),
             near_start,
             goal_variants: goals,
             near_goal,
@@ -430,13 +498,14 @@ impl<'g> Query<'g> {
     /// Plain Dijkstra: no heuristic, no component rejection, every useful grasp
     /// connected (so the query is connected again). Same answers, slower; the
     /// reference the tests hold the informed search to.
-    pub fn uninformed(self, world: &World) -> Self {
-        let Query { graph, start, goal_variants, allow_lift, mode, .. } = self;
+    pub fn uninformed(self) -> Self {
+        let Query { graph, world, start, goal_variants, allow_lift, mode, .. } = self;
         Self::connect(graph, world, &start, goal_variants, allow_lift, mode, false)
     }
 
     /// The grasps reachable at the start and at the goal (each once, however many
     /// branches reach it).
+    /// (Every deferred goal grasp is checked now.)
     pub fn terminal_grasps(&self) -> (Vec<u32>, Vec<u32>) {
         let grasps = |ts: &[Terminal]| {
             let mut v: Vec<u32> = ts.iter().map(|t| t.grasp).collect();
@@ -444,7 +513,70 @@ impl<'g> Query<'g> {
             v.dedup();
             v
         };
-        (grasps(&self.starts), grasps(&self.goals))
+        (grasps(&self.starts), grasps(&self.goal_terminals()))
+    }
+
+    /// The branches of deferred goal grasp `k` that pass a goal terminal's checks,
+    /// checked now if they were not yet.
+    pub(super) fn deferred_branches(&self, k: usize, scratch: &mut Scratch) -> &[Joints] {
+        let d = &self.deferred[k];
+        d.checked.get_or_init(|| {
+            let g = &self.world.grasps[d.grasp as usize];
+            let pose = &self.goal_variants[d.variant as usize];
+            branches(self.world, &self.graph.settings, pose, g, self.goal_stable, scratch)
+        })
+    }
+
+    /// Every goal terminal: those checked when connecting, and the deferred
+    /// grasps' (all checked now, in parallel), or, when none is left, the
+    /// witness that some other grasp reaches the goal.
+    pub(super) fn goal_terminals(&self) -> Vec<Terminal> {
+        use rayon::prelude::*;
+        if self.deferred.is_empty() {
+            return self.goals.clone();
+        }
+        (0..self.deferred.len()).into_par_iter().for_each_init(Scratch::default, |scratch, k| {
+            self.deferred_branches(k, scratch);
+        });
+        let mut scratch = Scratch::default();
+        let checked: Vec<Terminal> = (0..self.deferred.len())
+            .flat_map(|k| {
+                let d = &self.deferred[k];
+                let (grasp, variant) = (d.grasp, d.variant);
+                self.deferred_branches(k, &mut scratch)
+                    .iter()
+                    .map(move |&joints| Terminal { grasp, joints, variant })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        if checked.is_empty() { self.goal_witness().to_vec() } else { checked }
+    }
+
+    /// A reachable goal grasp of any kind, for a goal none of whose deferred
+    /// grasps passed its checks (as [`Query::connect`] finds one for an end
+    /// without useful terminals).
+    fn goal_witness(&self) -> &[Terminal] {
+        self.goal_witness.get_or_init(|| {
+            let s = &self.graph.settings;
+            self.goal_variants
+                .iter()
+                .enumerate()
+                .find_map(|(k, g)| {
+                    Some(any_terminal(self.world, s, g, k as u16, self.goal_stable)).filter(|t| !t.is_empty())
+                })
+                .unwrap_or_default()
+        })
+    }
+
+    /// Whether the start's (`[0]`) or the goal's (`[1]`) terminals are only a
+    /// witness ([`Query::stranded`]); deferred goal grasps are checked now.
+    pub(super) fn stranded(&self) -> [bool; 2] {
+        let goal = self.stranded[1]
+            || (!self.deferred.is_empty() && {
+                let _ = self.goal_terminals();
+                self.goal_witness.get().is_some_and(|w| !w.is_empty())
+            });
+        [self.stranded[0], goal]
     }
 }
 

@@ -14,8 +14,15 @@ use super::index::EdgeFilter;
 use super::mode::{Mode, edge_allowed};
 use super::query::{Query, Terminal, slides_to};
 use super::{Graph, Node, Primitive};
+use crate::collision::Scratch;
 use crate::math::{Iso, Vec3, iso_to_wire};
 use crate::robot::Joints;
+
+/// The largest joint change between a terminal and the graph node it slides
+/// to: two half-edges' worth (beyond it, a branch flip).
+fn flip(graph: &Graph) -> f64 {
+    2.0 * graph.settings.max_half_edge_joint_change
+}
 
 /// Why a search failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -145,12 +152,13 @@ impl Query<'_> {
             SearchError::GoalUnreachable => format!("goal: {}", world.diagnose(goal, s, self.goal_stable)),
             SearchError::NoPath(_) => {
                 let (a, b) = self.terminal_grasps();
-                let mut why = match self.stranded {
+                let stranded = self.stranded();
+                let mut why = match stranded {
                     [true, _] | [_, true] => format!(
                         "the {} is reachable, but by no grasp that leads into a part of the graph the {} \
                          can be reached from in {mode:?}",
-                        if self.stranded[0] { "start" } else { "goal" },
-                        if self.stranded[0] { "goal" } else { "start" },
+                        if stranded[0] { "start" } else { "goal" },
+                        if stranded[0] { "goal" } else { "start" },
                     ),
                     _ => format!(
                         "{} grasp(s) reach the start and {} the goal, but no chain of {mode:?} edges joins them",
@@ -208,7 +216,7 @@ pub(super) fn search_query(
     if query.starts.is_empty() {
         return Err(SearchError::StartUnreachable);
     }
-    if query.goals.is_empty() {
+    if query.goals.is_empty() && query.deferred.is_empty() {
         return Err(SearchError::GoalUnreachable);
     }
     let lift = query.allow_lift && mode != Mode::DroopOnly;
@@ -219,24 +227,53 @@ pub(super) fn search_query(
     // a query none of whose start entries is in one needs no search (unless a
     // direct slide joins start and goal).
     let bounds = Bounds::new(query, mode, filter, (ends.source, ends.g0), ends.into_goal.keys().copied());
-    if !ends.direct() && query.informed && !ends.meets(query, mode, &bounds) {
-        return Err(SearchError::NoPath(mode));
+    let found = if !ends.direct() && query.informed && !ends.meets(query, mode, &bounds) {
+        Err(SearchError::NoPath(mode))
+    } else {
+        astar(query, mode, lift, blocked, &ends, &bounds)
+    };
+    match found {
+        Ok((steps, cost)) => Ok(Plan { mode, cost, steps }),
+        // Deferred goal grasps all failing is an unreachable goal, as if they
+        // had been checked when connecting.
+        Err(SearchError::NoPath(_)) if query.goal_terminals().is_empty() => Err(SearchError::GoalUnreachable),
+        Err(e) => Err(e),
     }
-    let (steps, cost) = astar(query, mode, lift, blocked, &ends, &bounds)?;
-    Ok(Plan { mode, cost, steps })
+}
+
+/// The node of grasp `grasp` at graph pose `pose` whose arm configuration is
+/// nearest `joints`, unless even that one is more than `flip` (a branch flip) away:
+/// the node a terminal in `joints` slides to.
+fn nearest_node(graph: &Graph, pose: u32, grasp: u32, joints: &Joints, flip: f64) -> Option<u32> {
+    let change = |n: u32| match graph.nodes[n as usize] {
+        Node::Held { joints: q, .. } => crate::robot::ur::max_joint_change(&q, joints),
+        _ => f64::INFINITY,
+    };
+    graph
+        .nodes_of(pose, grasp)
+        .map(|n| (n, change(n)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .filter(|&(_, c)| c <= flip)
+        .map(|(n, _)| n)
 }
 
 /// The query's own states and their edges: `source` (the object resting at the
 /// start, unheld), a start terminal per reachable start grasp from `source + 1`,
-/// a goal terminal per goal grasp from `g0`, up to `total`.
+/// a goal terminal per checked goal grasp from `g0`, then from `d0` one state
+/// per edge into a deferred goal grasp, up to `total`.
 struct Ends {
     source: u32,
     g0: u32,
+    d0: u32,
     total: u32,
     /// Edges out of the virtual start states.
     virtual_out: HashMap<u32, Vec<(u32, f64, Primitive)>>,
-    /// Edges from graph nodes into the goal terminals.
+    /// Edges from graph nodes into the goal states.
     into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>>,
+    /// State `d0 + e` is deferred goal grasp `.0` entered from graph node `.1`
+    /// by `.2`: a state per edge, since whether the edge exists (which branch
+    /// the grasp is reached in) is known only once the grasp is checked.
+    deferred: Vec<(u32, u32, Primitive)>,
 }
 
 impl Ends {
@@ -248,24 +285,13 @@ impl Ends {
         let source = n;
         let s0 = n + 1;
         let g0 = s0 + starts.len() as u32;
-        let total = g0 + goals.len() as u32;
+        let d0 = g0 + goals.len() as u32;
         // A terminal slides to the branch of each near pose nearest its own arm
         // configuration, unless even that one is a branch flip away.
-        let flip = 2.0 * graph.settings.max_half_edge_joint_change;
+        let flip = flip(graph);
         let grasp_nodes = |t: &Terminal, near: &[(u32, f64)]| -> Vec<(u32, f64)> {
             near.iter()
-                .filter_map(|&(p, d)| {
-                    let held = |n: u32| match graph.nodes[n as usize] {
-                        Node::Held { joints, .. } => crate::robot::ur::max_joint_change(&joints, &t.joints),
-                        _ => f64::INFINITY,
-                    };
-                    graph
-                        .nodes_of(p, t.grasp)
-                        .map(|n| (n, held(n)))
-                        .min_by(|a, b| a.1.total_cmp(&b.1))
-                        .filter(|&(_, change)| change <= flip)
-                        .map(|(n, _)| (n, d))
-                })
+                .filter_map(|&(p, d)| nearest_node(graph, p, t.grasp, &t.joints, flip).map(|n| (n, d)))
                 .collect()
         };
         let mut virtual_out: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
@@ -309,7 +335,50 @@ impl Ends {
                 into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
             }
         }
-        Ends { source, g0, total, virtual_out, into_goal }
+        // Into a deferred grasp from every node it is held in at a near pose
+        // (the check keeps the one its branch slides to), and by a place.
+        let mut deferred = Vec::new();
+        for (k, d) in query.deferred.iter().enumerate() {
+            for &(p, cost) in &query.near_goal[d.variant as usize] {
+                for node in graph.nodes_of(p, d.grasp) {
+                    into_goal.entry(node).or_default().push((
+                        d0 + deferred.len() as u32,
+                        cost,
+                        Primitive::Slide,
+                    ));
+                    deferred.push((k as u32, node, Primitive::Slide));
+                }
+            }
+            if lift && let Some(&hub) = lifted_hub.get(&d.grasp) {
+                let v = d0 + deferred.len() as u32;
+                into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
+                deferred.push((k as u32, hub, Primitive::Place));
+            }
+        }
+        let total = d0 + deferred.len() as u32;
+        Ends { source, g0, d0, total, virtual_out, into_goal, deferred }
+    }
+
+    /// The goal terminal state `v` (at least `g0`) stands for, if it exists: a
+    /// checked goal grasp's, or a deferred one's once checked, if its edge does
+    /// (a place needs a reachable branch, a slide the branch its node is nearest).
+    fn goal_terminal(&self, query: &Query, v: u32, scratch: &mut Scratch) -> Option<Terminal> {
+        if v < self.d0 {
+            return Some(query.goals[(v - self.g0) as usize]);
+        }
+        let (k, from, primitive) = self.deferred[(v - self.d0) as usize];
+        let d = &query.deferred[k as usize];
+        let graph = query.graph;
+        let flip = flip(graph);
+        let joints = query.deferred_branches(k as usize, scratch).iter().find(|q| {
+            match (primitive, graph.nodes[from as usize]) {
+                (Primitive::Slide, Node::Held { pose, .. }) => {
+                    nearest_node(graph, pose, d.grasp, q, flip) == Some(from)
+                }
+                _ => true,
+            }
+        })?;
+        Some(Terminal { grasp: d.grasp, joints: *joints, variant: d.variant })
     }
 
     /// Whether a start terminal slides straight to a goal terminal.
@@ -352,6 +421,7 @@ fn astar(
     let unblocked = blocked.is_empty();
     heap.push(Item { f: bounds.start, g: 0.0, node: source });
     let mut reached = None;
+    let mut scratch = Scratch::default();
     let mut pops = 0u32;
     let mut late = false;
     while let Some(Item { g: cost, node, .. }) = heap.pop() {
@@ -365,8 +435,12 @@ fn astar(
             continue;
         }
         if node >= g0 {
-            reached = Some(node);
-            break;
+            // A deferred goal grasp is checked here, when first needed.
+            if let Some(t) = ends.goal_terminal(query, node, &mut scratch) {
+                reached = Some((node, t));
+                break;
+            }
+            continue;
         }
         let mut relax = |to: u32, w: f64, p: Primitive, heap: &mut BinaryHeap<Item>| {
             let nc = cost + w;
@@ -407,7 +481,7 @@ fn astar(
             }
         }
     }
-    let result = reached.map(|end| (unwind(query, end, best), best[end as usize].cost));
+    let result = reached.map(|(end, t)| (unwind(query, end, &t, best), best[end as usize].cost));
     SEARCH_BUFFERS.with(|b| b.replace(buffers));
     if late {
         return Err(SearchError::DeadlineExceeded);
@@ -452,13 +526,14 @@ thread_local! {
     static SEARCH_BUFFERS: std::cell::RefCell<SearchBuffers> = Default::default();
 }
 
-/// The plan steps from the query's source to `end`, following the back-pointers.
-fn unwind(query: &Query, end: u32, best: &[Best]) -> Vec<PlanStep> {
+/// The plan steps from the query's source to `end` (the goal terminal
+/// `goal`), following the back-pointers.
+fn unwind(query: &Query, end: u32, goal: &Terminal, best: &[Best]) -> Vec<PlanStep> {
     let graph = query.graph;
     let n = graph.nodes.len() as u32;
     let (source, s0) = (n, n + 1);
     let g0 = s0 + query.starts.len() as u32;
-    let (start, starts, goals) = (&query.start, &query.starts, &query.goals);
+    let (start, starts) = (&query.start, &query.starts);
     let mut chain = vec![(end, None)];
     let mut cur = end;
     while let Some((p, prim)) = best[cur as usize].from {
@@ -484,8 +559,9 @@ fn unwind(query: &Query, end: u32, best: &[Best]) -> Vec<PlanStep> {
                 let t = &starts[(v - s0) as usize];
                 (*start, Some(t.grasp), Some(t.joints), None)
             } else {
-                let t = &goals[(v - g0) as usize];
-                (query.goal_variants[t.variant as usize], Some(t.grasp), Some(t.joints), None)
+                // Only the last state is a goal state: goal states have no way on.
+                debug_assert_eq!(v, end);
+                (query.goal_variants[goal.variant as usize], Some(goal.grasp), Some(goal.joints), None)
             };
             PlanStep { primitive, object: iso_to_wire(&object), grasp, joints, node, vertex: v }
         })

@@ -116,6 +116,12 @@ impl<'a> World<'a> {
             .collect()
     }
 
+    /// Whether grasp `g` on the object at `object_pose` fails the cheap
+    /// rejections of [`World::solve_branches`] (no IK or collision check made).
+    pub fn rejected_cheaply(&self, object_pose: &Iso, g: &Grasp) -> bool {
+        self.cheap_rejection(&(object_pose * g.object_from_tcp())).is_some()
+    }
+
     /// Why a TCP pose is out of the question before any IK: beyond the reach
     /// sphere about the shoulder, or the open hand below the table top.
     fn cheap_rejection(&self, tcp: &Iso) -> Option<CheapRejection> {

@@ -4,7 +4,11 @@
 //! can be excluded for a lazy re-search.
 
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashMap, HashSet};
+use std::collections::{BinaryHeap, HashSet};
+
+// The search looks every popped node up in the goal's entries: std's SipHash
+// was a few percent of a query.
+use foldhash::HashMap;
 
 use serde::{Deserialize, Serialize};
 
@@ -294,7 +298,7 @@ impl Ends {
                 .filter_map(|&(p, d)| nearest_node(graph, p, t.grasp, &t.joints, flip).map(|n| (n, d)))
                 .collect()
         };
-        let mut virtual_out: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
+        let mut virtual_out: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::default();
         let slide = |d: f64| c.slide + c.slide_per_metre * d;
         let lifted_hub = &graph.search_index().lifted_hub;
         for (k, t) in starts.iter().enumerate() {
@@ -325,7 +329,7 @@ impl Ends {
                 }
             }
         }
-        let mut into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::new();
+        let mut into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::default();
         for (j, t) in goals.iter().enumerate() {
             let v = g0 + j as u32;
             for (node, cost) in grasp_nodes(t, &query.near_goal[t.variant as usize]) {
@@ -336,23 +340,35 @@ impl Ends {
             }
         }
         // Into a deferred grasp from every node it is held in at a near pose
-        // (the check keeps the one its branch slides to), and by a place.
+        // (the check keeps the one its branch slides to), and by a place. The
+        // near poses' nodes are walked once per goal variant, each looked up in
+        // a table of the variant's deferred grasps.
         let mut deferred = Vec::new();
-        for (k, d) in query.deferred.iter().enumerate() {
-            for &(p, cost) in &query.near_goal[d.variant as usize] {
-                for node in graph.nodes_of(p, d.grasp) {
-                    into_goal.entry(node).or_default().push((
-                        d0 + deferred.len() as u32,
-                        cost,
-                        Primitive::Slide,
-                    ));
-                    deferred.push((k as u32, node, Primitive::Slide));
+        let mut candidate = vec![u32::MAX; query.world.grasps.len()];
+        for (variant, near) in query.near_goal.iter().enumerate() {
+            let of_variant =
+                || query.deferred.iter().enumerate().filter(move |(_, d)| d.variant as usize == variant);
+            for (k, d) in of_variant() {
+                candidate[d.grasp as usize] = k as u32;
+            }
+            for &(p, cost) in near {
+                for node in graph.pose_offsets[p as usize]..graph.pose_offsets[p as usize + 1] {
+                    if let Node::Held { grasp, .. } = graph.nodes[node as usize]
+                        && candidate[grasp as usize] != u32::MAX
+                    {
+                        let v = d0 + deferred.len() as u32;
+                        into_goal.entry(node).or_default().push((v, cost, Primitive::Slide));
+                        deferred.push((candidate[grasp as usize], node, Primitive::Slide));
+                    }
                 }
             }
-            if lift && let Some(&hub) = lifted_hub.get(&d.grasp) {
-                let v = d0 + deferred.len() as u32;
-                into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
-                deferred.push((k as u32, hub, Primitive::Place));
+            for (k, d) in of_variant() {
+                candidate[d.grasp as usize] = u32::MAX;
+                if lift && let Some(&hub) = lifted_hub.get(&d.grasp) {
+                    let v = d0 + deferred.len() as u32;
+                    into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
+                    deferred.push((k as u32, hub, Primitive::Place));
+                }
             }
         }
         let total = d0 + deferred.len() as u32;

@@ -20,7 +20,7 @@
 
 use super::index::{self, EdgeFilter, SearchIndex};
 use super::mode::Mode;
-use super::query::Query;
+use super::query::{GOAL, Query};
 use crate::math::Vec3;
 
 pub(super) struct Bounds<'q> {
@@ -92,7 +92,8 @@ impl<'q> Bounds<'q> {
         };
         // Deferred goal grasps count as goal grasps: some may fail their checks,
         // and a bound over too many goals is only lower.
-        let goal_grasps = query.goals.iter().map(|t| t.grasp).chain(query.deferred.iter().map(|d| d.grasp));
+        let goal_grasps =
+            query.goals.iter().map(|t| t.grasp).chain(query.deferred[GOAL].iter().map(|d| d.grasp));
         let mut goal_classes: Vec<u32> =
             goal_grasps.filter_map(|g| index.grasp_class.get(g as usize).copied()).collect();
         goal_classes.sort_unstable();

@@ -31,6 +31,7 @@
 
 mod bounds;
 pub mod build;
+mod ends;
 pub mod index;
 pub mod mode;
 pub mod poses;

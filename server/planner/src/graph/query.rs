@@ -4,13 +4,14 @@
 //! end can enter), their IK branches and collision checks, and the graph poses
 //! each end slides to. The search over the result is [`super::search`].
 //!
-//! The start's grasps are checked when the query is connected (a search pops
-//! every start state it has, so checking them later would save nothing). The
-//! goal's are *deferred*: each is checked when the search first pops a state
-//! it enters ([`Deferred`]), which is exact because an edge's cost does not
-//! depend on the check. A search that finds a plan checks a few goal grasps
-//! instead of the hundreds a tilted goal with lifts allowed has; one that fails
-//! checks them all, to say why.
+//! The grasps of both ends are *deferred* ([`Deferred`]): only the cheap
+//! rejections run when the query is connected, and a grasp's IK, collision and
+//! back-out checks run when the search first pops a state it makes. That is
+//! exact because no edge's cost depends on the checks. A start grasp's state
+//! is queued with its own bound (the best of its ways on), so start grasps
+//! that lead nowhere cheap are never checked. A search that finds a plan
+//! checks a few dozen grasps instead of the hundreds a pose with lifts allowed
+//! has; one that fails checks them all, to say why.
 
 use std::collections::HashSet;
 use std::sync::OnceLock;
@@ -136,9 +137,10 @@ fn branches(
     sols
 }
 
-/// A goal grasp whose checks wait until the search needs them: its branches
-/// at goal variant `variant` ([`branches`]), computed once and kept for every
-/// later search of the query (a lazy re-search pops the same states again).
+/// A grasp of one end whose checks wait until the search needs them: its
+/// branches at the start or at goal variant `variant` ([`branches`]), computed
+/// once and kept for every later search of the query (a lazy re-search pops
+/// the same states again).
 pub(super) struct Deferred {
     pub(super) variant: u16,
     pub(super) grasp: u32,
@@ -175,22 +177,22 @@ fn any_terminal(
 /// as often as a lazy re-search needs.
 pub struct Query<'g> {
     pub(super) graph: &'g Graph,
-    /// The world the deferred goal grasps are checked in.
+    /// The world deferred grasps are checked in.
     pub(super) world: &'g World<'g>,
     pub(super) start: Iso,
+    /// The start terminals checked when connecting (none when deferred).
     pub(super) starts: Vec<Terminal>,
-    /// The goal terminals checked when connecting (all of them when nothing
-    /// is deferred).
+    /// The goal terminals checked when connecting (none when deferred).
     pub(super) goals: Vec<Terminal>,
-    /// The goal grasps not checked yet ([`Deferred`]); never with eager `goals`.
-    pub(super) deferred: Vec<Deferred>,
+    /// The start's (`[START]`) and goal's (`[GOAL]`) grasps not checked yet
+    /// ([`Deferred`]); an end has these or checked terminals, never both.
+    pub(super) deferred: [Vec<Deferred>; 2],
     /// Whether the start's (goal's) terminals are only a witness that some grasp
     /// reaches it: none of the grasps that do leads where the other end can be
-    /// reached from. (With deferred goal grasps, [`Query::goal_witness`] says it
-    /// for the goal.)
+    /// reached from. (For a deferred end, [`Query::stranded`] says it.)
     pub(super) stranded: [bool; 2],
-    /// A reachable goal grasp of any kind, found when every deferred one fails.
-    goal_witness: OnceLock<Vec<Terminal>>,
+    /// A reachable grasp of any kind at each end, found when every deferred one fails.
+    witness: [OnceLock<Vec<Terminal>>; 2],
     /// Graph poses the start connects to, with each connection's cost.
     pub(super) near_start: Vec<(u32, f64)>,
     /// Goal poses accepted (the goal; the search takes any number of variants).
@@ -418,31 +420,30 @@ impl<'g> Query<'g> {
             let filter = EdgeFilter { mode: mode.unwrap_or(Mode::Combined), lift };
             meeting_grasps(graph, filter, &near_start, &near_goal, &mut useful_start, &mut useful_goals);
         }
-        let mut starts = terminals(world, s, start, 0, true, &useful_start);
-        let mut stranded = [false; 2];
-        if starts.is_empty() {
-            starts = any_terminal(world, s, start, 0, true);
-            stranded[0] = !starts.is_empty();
-        }
-        // Deferred: the useful goal grasps left after the cheap rejections (an
+        // Deferred: the useful grasps left after the cheap rejections (an
         // informed search only; a direct slide needs its terminals' joints).
-        let deferred: Vec<Deferred> = if informed && !direct {
-            goals
+        let defer = informed && !direct;
+        let deferred_at = |k: usize, pose: &Iso, useful: &[bool]| -> Vec<Deferred> {
+            world
+                .grasps
                 .iter()
-                .zip(&useful_goals)
-                .enumerate()
-                .flat_map(|(k, (pose, useful))| {
-                    world
-                        .grasps
-                        .iter()
-                        .filter(|g| useful[g.id as usize] && !world.rejected_cheaply(pose, g))
-                        .map(move |g| Deferred { variant: k as u16, grasp: g.id, checked: OnceLock::new() })
-                })
+                .filter(|g| useful[g.id as usize] && !world.rejected_cheaply(pose, g))
+                .map(|g| Deferred { variant: k as u16, grasp: g.id, checked: OnceLock::new() })
                 .collect()
+        };
+        let deferred_start = if defer { deferred_at(0, start, &useful_start) } else { Vec::new() };
+        let deferred_goal: Vec<Deferred> = if defer {
+            goals.iter().zip(&useful_goals).enumerate().flat_map(|(k, (g, u))| deferred_at(k, g, u)).collect()
         } else {
             Vec::new()
         };
-        let mut goal_list: Vec<Terminal> = if informed && !direct {
+        let mut starts = if defer { Vec::new() } else { terminals(world, s, start, 0, true, &useful_start) };
+        let mut stranded = [false; 2];
+        if starts.is_empty() && deferred_start.is_empty() {
+            starts = any_terminal(world, s, start, 0, true);
+            stranded[0] = !starts.is_empty();
+        }
+        let mut goal_list: Vec<Terminal> = if defer {
             Vec::new()
         } else {
             goals
@@ -452,7 +453,7 @@ impl<'g> Query<'g> {
                 .flat_map(|(k, (g, useful))| terminals(world, s, g, k as u16, goal_stable, useful))
                 .collect()
         };
-        if goal_list.is_empty() && deferred.is_empty() {
+        if goal_list.is_empty() && deferred_goal.is_empty() {
             goal_list = goals
                 .iter()
                 .enumerate()
@@ -469,8 +470,8 @@ impl<'g> Query<'g> {
             start: *start,
             starts,
             goals: goal_list,
-            deferred,
-            goal_witness: OnceLock::new(),
+            deferred: [deferred_start, deferred_goal],
+            witness: Default::default(),
             near_start,
             goal_variants: goals,
             near_goal,
@@ -505,7 +506,7 @@ impl<'g> Query<'g> {
 
     /// The grasps reachable at the start and at the goal (each once, however many
     /// branches reach it).
-    /// (Every deferred goal grasp is checked now.)
+    /// (Every deferred grasp is checked now.)
     pub fn terminal_grasps(&self) -> (Vec<u32>, Vec<u32>) {
         let grasps = |ts: &[Terminal]| {
             let mut v: Vec<u32> = ts.iter().map(|t| t.grasp).collect();
@@ -513,51 +514,57 @@ impl<'g> Query<'g> {
             v.dedup();
             v
         };
-        (grasps(&self.starts), grasps(&self.goal_terminals()))
+        (grasps(&self.terminals_of(START)), grasps(&self.terminals_of(GOAL)))
     }
 
-    /// The branches of deferred goal grasp `k` that pass a goal terminal's checks,
-    /// checked now if they were not yet.
-    pub(super) fn deferred_branches(&self, k: usize, scratch: &mut Scratch) -> &[Joints] {
-        let d = &self.deferred[k];
+    /// The branches of deferred grasp `k` of `end` ([`START`] or [`GOAL`])
+    /// that pass that end's terminal checks, checked now if they were not yet.
+    pub(super) fn deferred_branches(&self, end: usize, k: usize, scratch: &mut Scratch) -> &[Joints] {
+        let d = &self.deferred[end][k];
         d.checked.get_or_init(|| {
             let g = &self.world.grasps[d.grasp as usize];
-            let pose = &self.goal_variants[d.variant as usize];
-            branches(self.world, &self.graph.settings, pose, g, self.goal_stable, scratch)
+            let (pose, backing_out) = match end {
+                START => (&self.start, true),
+                _ => (&self.goal_variants[d.variant as usize], self.goal_stable),
+            };
+            branches(self.world, &self.graph.settings, pose, g, backing_out, scratch)
         })
     }
 
-    /// Every goal terminal: those checked when connecting, and the deferred
-    /// grasps' (all checked now, in parallel), or, when none is left, the
-    /// witness that some other grasp reaches the goal.
-    pub(super) fn goal_terminals(&self) -> Vec<Terminal> {
+    /// Every terminal of `end`: those checked when connecting, or the deferred
+    /// grasps' (all checked now, in parallel), or, when none of those is left,
+    /// the witness that some other grasp reaches the end.
+    pub(super) fn terminals_of(&self, end: usize) -> Vec<Terminal> {
         use rayon::prelude::*;
-        if self.deferred.is_empty() {
-            return self.goals.clone();
+        let deferred = &self.deferred[end];
+        if deferred.is_empty() {
+            return if end == START { self.starts.clone() } else { self.goals.clone() };
         }
-        (0..self.deferred.len()).into_par_iter().for_each_init(Scratch::default, |scratch, k| {
-            self.deferred_branches(k, scratch);
+        (0..deferred.len()).into_par_iter().for_each_init(Scratch::default, |scratch, k| {
+            self.deferred_branches(end, k, scratch);
         });
         let mut scratch = Scratch::default();
-        let checked: Vec<Terminal> = (0..self.deferred.len())
+        let checked: Vec<Terminal> = (0..deferred.len())
             .flat_map(|k| {
-                let d = &self.deferred[k];
-                let (grasp, variant) = (d.grasp, d.variant);
-                self.deferred_branches(k, &mut scratch)
+                let (grasp, variant) = (deferred[k].grasp, deferred[k].variant);
+                self.deferred_branches(end, k, &mut scratch)
                     .iter()
                     .map(move |&joints| Terminal { grasp, joints, variant })
                     .collect::<Vec<_>>()
             })
             .collect();
-        if checked.is_empty() { self.goal_witness().to_vec() } else { checked }
+        if checked.is_empty() { self.witness(end).to_vec() } else { checked }
     }
 
-    /// A reachable goal grasp of any kind, for a goal none of whose deferred
-    /// grasps passed its checks (as [`Query::connect`] finds one for an end
-    /// without useful terminals).
-    fn goal_witness(&self) -> &[Terminal] {
-        self.goal_witness.get_or_init(|| {
+    /// A reachable grasp of any kind at `end`, for an end none of whose
+    /// deferred grasps passed its checks (as [`Query::connect`] finds one for
+    /// an end without useful terminals).
+    fn witness(&self, end: usize) -> &[Terminal] {
+        self.witness[end].get_or_init(|| {
             let s = &self.graph.settings;
+            if end == START {
+                return any_terminal(self.world, s, &self.start, 0, true);
+            }
             self.goal_variants
                 .iter()
                 .enumerate()
@@ -569,16 +576,22 @@ impl<'g> Query<'g> {
     }
 
     /// Whether the start's (`[0]`) or the goal's (`[1]`) terminals are only a
-    /// witness ([`Query::stranded`]); deferred goal grasps are checked now.
+    /// witness ([`Query::stranded`]); deferred grasps are checked now.
     pub(super) fn stranded(&self) -> [bool; 2] {
-        let goal = self.stranded[1]
-            || (!self.deferred.is_empty() && {
-                let _ = self.goal_terminals();
-                self.goal_witness.get().is_some_and(|w| !w.is_empty())
-            });
-        [self.stranded[0], goal]
+        [START, GOAL].map(|end| {
+            self.stranded[end]
+                || (!self.deferred[end].is_empty() && {
+                    let _ = self.terminals_of(end);
+                    self.witness[end].get().is_some_and(|w| !w.is_empty())
+                })
+        })
     }
 }
+
+/// Index of the start in per-end pairs ([`Query::deferred`]).
+pub(super) const START: usize = 0;
+/// Index of the goal in per-end pairs.
+pub(super) const GOAL: usize = 1;
 
 /// Whether `pose` rests on one of the graph's stable placements (any yaw, any place).
 pub fn is_stable_pose(graph: &Graph, pose: &Iso, table_top: f64) -> bool {

@@ -6,27 +6,18 @@
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashSet};
 
-// The search looks every popped node up in the goal's entries: std's SipHash
-// was a few percent of a query.
-use foldhash::HashMap;
-
 use serde::{Deserialize, Serialize};
 
 use super::bounds::Bounds;
 use super::build::World;
+use super::ends::Ends;
 use super::index::EdgeFilter;
 use super::mode::{Mode, edge_allowed};
-use super::query::{Query, Terminal, slides_to};
+use super::query::{GOAL, Query, START, Terminal};
 use super::{Graph, Node, Primitive};
 use crate::collision::Scratch;
 use crate::math::{Iso, Vec3, iso_to_wire};
 use crate::robot::Joints;
-
-/// The largest joint change between a terminal and the graph node it slides
-/// to: two half-edges' worth (beyond it, a branch flip).
-fn flip(graph: &Graph) -> f64 {
-    2.0 * graph.settings.max_half_edge_joint_change
-}
 
 /// Why a search failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -118,7 +109,9 @@ struct Item {
 impl Eq for Item {}
 impl Ord for Item {
     fn cmp(&self, o: &Self) -> Ordering {
-        o.f.total_cmp(&self.f).then(self.node.cmp(&o.node))
+        // Ties toward the deeper state: a deferred start grasp whose bound
+        // equals the plan's cost is then never checked.
+        o.f.total_cmp(&self.f).then(self.g.total_cmp(&o.g)).then(self.node.cmp(&o.node))
     }
 }
 impl PartialOrd for Item {
@@ -217,20 +210,26 @@ pub(super) fn search_query(
     if mode == Mode::RegraspOnly && !query.goal_stable {
         return Err(SearchError::NoPath(mode));
     }
-    if query.starts.is_empty() {
+    if query.starts.is_empty() && query.deferred[START].is_empty() {
         return Err(SearchError::StartUnreachable);
     }
-    if query.goals.is_empty() && query.deferred.is_empty() {
-        return Err(SearchError::GoalUnreachable);
+    if query.goals.is_empty() && query.deferred[GOAL].is_empty() {
+        // An unreachable start is said first, whether or not its grasps were checked.
+        return Err(if query.terminals_of(START).is_empty() {
+            SearchError::StartUnreachable
+        } else {
+            SearchError::GoalUnreachable
+        });
     }
     let lift = query.allow_lift && mode != Mode::DroopOnly;
     let filter = EdgeFilter { mode, lift };
-    let ends = Ends::connect(query, mode, lift);
+    let mut ends = Ends::connect(query, mode, lift);
     // A graph node reaches the goal only inside a (weakly connected) component of
     // this search's edges that holds a goal entry: any other is never queued, and
     // a query none of whose start entries is in one needs no search (unless a
     // direct slide joins start and goal).
     let bounds = Bounds::new(query, mode, filter, (ends.source, ends.g0), ends.into_goal.keys().copied());
+    ends.weigh_starts(query, mode, lift, &bounds);
     let found = if !ends.direct() && query.informed && !ends.meets(query, mode, &bounds) {
         Err(SearchError::NoPath(mode))
     } else {
@@ -238,178 +237,15 @@ pub(super) fn search_query(
     };
     match found {
         Ok((steps, cost)) => Ok(Plan { mode, cost, steps }),
-        // Deferred goal grasps all failing is an unreachable goal, as if they
-        // had been checked when connecting.
-        Err(SearchError::NoPath(_)) if query.goal_terminals().is_empty() => Err(SearchError::GoalUnreachable),
+        // An end whose deferred grasps all fail their checks is unreachable, as
+        // if they had been checked when connecting.
+        Err(SearchError::NoPath(_)) if query.terminals_of(START).is_empty() => {
+            Err(SearchError::StartUnreachable)
+        }
+        Err(SearchError::NoPath(_)) if query.terminals_of(GOAL).is_empty() => {
+            Err(SearchError::GoalUnreachable)
+        }
         Err(e) => Err(e),
-    }
-}
-
-/// The node of grasp `grasp` at graph pose `pose` whose arm configuration is
-/// nearest `joints`, unless even that one is more than `flip` (a branch flip) away:
-/// the node a terminal in `joints` slides to.
-fn nearest_node(graph: &Graph, pose: u32, grasp: u32, joints: &Joints, flip: f64) -> Option<u32> {
-    let change = |n: u32| match graph.nodes[n as usize] {
-        Node::Held { joints: q, .. } => crate::robot::ur::max_joint_change(&q, joints),
-        _ => f64::INFINITY,
-    };
-    graph
-        .nodes_of(pose, grasp)
-        .map(|n| (n, change(n)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .filter(|&(_, c)| c <= flip)
-        .map(|(n, _)| n)
-}
-
-/// The query's own states and their edges: `source` (the object resting at the
-/// start, unheld), a start terminal per reachable start grasp from `source + 1`,
-/// a goal terminal per checked goal grasp from `g0`, then from `d0` one state
-/// per edge into a deferred goal grasp, up to `total`.
-struct Ends {
-    source: u32,
-    g0: u32,
-    d0: u32,
-    total: u32,
-    /// Edges out of the virtual start states.
-    virtual_out: HashMap<u32, Vec<(u32, f64, Primitive)>>,
-    /// Edges from graph nodes into the goal states.
-    into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>>,
-    /// State `d0 + e` is deferred goal grasp `.0` entered from graph node `.1`
-    /// by `.2`: a state per edge, since whether the edge exists (which branch
-    /// the grasp is reached in) is known only once the grasp is checked.
-    deferred: Vec<(u32, u32, Primitive)>,
-}
-
-impl Ends {
-    fn connect(query: &Query, mode: Mode, lift: bool) -> Ends {
-        let graph = query.graph;
-        let (start, starts, goals) = (&query.start, &query.starts, &query.goals);
-        let c = &graph.settings.costs;
-        let n = graph.nodes.len() as u32;
-        let source = n;
-        let s0 = n + 1;
-        let g0 = s0 + starts.len() as u32;
-        let d0 = g0 + goals.len() as u32;
-        // A terminal slides to the branch of each near pose nearest its own arm
-        // configuration, unless even that one is a branch flip away.
-        let flip = flip(graph);
-        let grasp_nodes = |t: &Terminal, near: &[(u32, f64)]| -> Vec<(u32, f64)> {
-            near.iter()
-                .filter_map(|&(p, d)| nearest_node(graph, p, t.grasp, &t.joints, flip).map(|n| (n, d)))
-                .collect()
-        };
-        let mut virtual_out: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::default();
-        let slide = |d: f64| c.slide + c.slide_per_metre * d;
-        let lifted_hub = &graph.search_index().lifted_hub;
-        for (k, t) in starts.iter().enumerate() {
-            let v = s0 + k as u32;
-            virtual_out.entry(source).or_default().push((v, c.regrasp / 2.0, Primitive::Regrasp));
-            let out = virtual_out.entry(v).or_default();
-            for (node, cost) in grasp_nodes(t, &query.near_start) {
-                out.push((node, cost, Primitive::Slide));
-            }
-            if mode != Mode::DroopOnly {
-                if let Some(&hub) = lifted_hub.get(&t.grasp)
-                    && lift
-                {
-                    out.push((hub, c.transfer / 2.0, Primitive::Lift));
-                }
-                // Release again at the start and take another grasp.
-                out.push((source, c.regrasp / 2.0, Primitive::Release));
-            }
-            // Straight to a goal terminal with the same grasp (a short slide).
-            for (j, gt) in goals.iter().enumerate() {
-                let goal = &query.goal_variants[gt.variant as usize];
-                let d = (start.translation.vector - goal.translation.vector).norm();
-                if gt.grasp == t.grasp
-                    && crate::robot::ur::max_joint_change(&gt.joints, &t.joints) <= flip
-                    && slides_to(graph, start, goal)
-                {
-                    out.push((g0 + j as u32, slide(d), Primitive::Slide));
-                }
-            }
-        }
-        let mut into_goal: HashMap<u32, Vec<(u32, f64, Primitive)>> = HashMap::default();
-        for (j, t) in goals.iter().enumerate() {
-            let v = g0 + j as u32;
-            for (node, cost) in grasp_nodes(t, &query.near_goal[t.variant as usize]) {
-                into_goal.entry(node).or_default().push((v, cost, Primitive::Slide));
-            }
-            if lift && let Some(&hub) = lifted_hub.get(&t.grasp) {
-                into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
-            }
-        }
-        // Into a deferred grasp from every node it is held in at a near pose
-        // (the check keeps the one its branch slides to), and by a place. The
-        // near poses' nodes are walked once per goal variant, each looked up in
-        // a table of the variant's deferred grasps.
-        let mut deferred = Vec::new();
-        let mut candidate = vec![u32::MAX; query.world.grasps.len()];
-        for (variant, near) in query.near_goal.iter().enumerate() {
-            let of_variant =
-                || query.deferred.iter().enumerate().filter(move |(_, d)| d.variant as usize == variant);
-            for (k, d) in of_variant() {
-                candidate[d.grasp as usize] = k as u32;
-            }
-            for &(p, cost) in near {
-                for node in graph.pose_offsets[p as usize]..graph.pose_offsets[p as usize + 1] {
-                    if let Node::Held { grasp, .. } = graph.nodes[node as usize]
-                        && candidate[grasp as usize] != u32::MAX
-                    {
-                        let v = d0 + deferred.len() as u32;
-                        into_goal.entry(node).or_default().push((v, cost, Primitive::Slide));
-                        deferred.push((candidate[grasp as usize], node, Primitive::Slide));
-                    }
-                }
-            }
-            for (k, d) in of_variant() {
-                candidate[d.grasp as usize] = u32::MAX;
-                if lift && let Some(&hub) = lifted_hub.get(&d.grasp) {
-                    let v = d0 + deferred.len() as u32;
-                    into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
-                    deferred.push((k as u32, hub, Primitive::Place));
-                }
-            }
-        }
-        let total = d0 + deferred.len() as u32;
-        Ends { source, g0, d0, total, virtual_out, into_goal, deferred }
-    }
-
-    /// The goal terminal state `v` (at least `g0`) stands for, if it exists: a
-    /// checked goal grasp's, or a deferred one's once checked, if its edge does
-    /// (a place needs a reachable branch, a slide the branch its node is nearest).
-    fn goal_terminal(&self, query: &Query, v: u32, scratch: &mut Scratch) -> Option<Terminal> {
-        if v < self.d0 {
-            return Some(query.goals[(v - self.g0) as usize]);
-        }
-        let (k, from, primitive) = self.deferred[(v - self.d0) as usize];
-        let d = &query.deferred[k as usize];
-        let graph = query.graph;
-        let flip = flip(graph);
-        let joints = query.deferred_branches(k as usize, scratch).iter().find(|q| {
-            match (primitive, graph.nodes[from as usize]) {
-                (Primitive::Slide, Node::Held { pose, .. }) => {
-                    nearest_node(graph, pose, d.grasp, q, flip) == Some(from)
-                }
-                _ => true,
-            }
-        })?;
-        Some(Terminal { grasp: d.grasp, joints: *joints, variant: d.variant })
-    }
-
-    /// Whether a start terminal slides straight to a goal terminal.
-    fn direct(&self) -> bool {
-        self.virtual_out.iter().any(|(&v, out)| v > self.source && out.iter().any(|&(to, ..)| to >= self.g0))
-    }
-
-    /// Whether some start terminal enters a graph node that can lead to the goal.
-    fn meets(&self, query: &Query, mode: Mode, bounds: &Bounds) -> bool {
-        let index = query.graph.search_index();
-        self.virtual_out
-            .iter()
-            .filter(|&(&v, _)| v > self.source)
-            .flat_map(|(_, out)| out.iter().map(|&(to, ..)| to))
-            .any(|to| to < self.source && index.allowed(mode, to) && bounds.leads_to_goal(to))
     }
 }
 
@@ -466,7 +302,7 @@ fn astar(
                     touched.push(to);
                 }
                 *b = Best { cost: nc, from: Some((node, p)) };
-                let f = nc + bounds.h(to);
+                let f = nc + ends.h(to, bounds);
                 if f.is_finite() {
                     heap.push(Item { f, g: nc, node: to });
                 }
@@ -489,6 +325,15 @@ fn astar(
                     }
                 }
             }
+        } else if ends.is_deferred_start(node) {
+            // A deferred start grasp is checked here, and its edges made.
+            if let Some(t) = ends.start_terminal(query, node, &mut scratch) {
+                for (to, w, p) in ends.start_edges(query, &t, mode, lift) {
+                    if index.allowed(mode, to) && !blocked.contains(&(node, to)) {
+                        relax(to, w, p, &mut heap);
+                    }
+                }
+            }
         } else if let Some(list) = ends.virtual_out.get(&node) {
             for &(to, w, p) in list {
                 if (to >= n || index.allowed(mode, to)) && !blocked.contains(&(node, to)) {
@@ -497,7 +342,7 @@ fn astar(
             }
         }
     }
-    let result = reached.map(|(end, t)| (unwind(query, end, &t, best), best[end as usize].cost));
+    let result = reached.map(|(end, t)| (unwind(query, ends, end, &t, best), best[end as usize].cost));
     SEARCH_BUFFERS.with(|b| b.replace(buffers));
     if late {
         return Err(SearchError::DeadlineExceeded);
@@ -544,12 +389,13 @@ thread_local! {
 
 /// The plan steps from the query's source to `end` (the goal terminal
 /// `goal`), following the back-pointers.
-fn unwind(query: &Query, end: u32, goal: &Terminal, best: &[Best]) -> Vec<PlanStep> {
+fn unwind(query: &Query, ends: &Ends, end: u32, goal: &Terminal, best: &[Best]) -> Vec<PlanStep> {
     let graph = query.graph;
     let n = graph.nodes.len() as u32;
-    let (source, s0) = (n, n + 1);
-    let g0 = s0 + query.starts.len() as u32;
-    let (start, starts) = (&query.start, &query.starts);
+    let (source, g0) = (ends.source, ends.g0);
+    let start = &query.start;
+    // (A start state on the path was checked when the search popped it.)
+    let mut scratch = Scratch::default();
     let mut chain = vec![(end, None)];
     let mut cur = end;
     while let Some((p, prim)) = best[cur as usize].from {
@@ -572,7 +418,8 @@ fn unwind(query: &Query, end: u32, goal: &Terminal, best: &[Best]) -> Vec<PlanSt
             } else if v == source {
                 (*start, None, None, None)
             } else if v < g0 {
-                let t = &starts[(v - s0) as usize];
+                let t =
+                    ends.start_terminal(query, v, &mut scratch).expect("a start state on the path exists");
                 (*start, Some(t.grasp), Some(t.joints), None)
             } else {
                 // Only the last state is a goal state: goal states have no way on.

@@ -1,0 +1,319 @@
+//! A query's own search states and their edges: the object resting unheld at
+//! the start (the source), a state per start grasp and branch, and the goal
+//! states, joined to the graph's nodes. Deferred grasps ([`super::query`]) are
+//! checked here, when the search pops their states: a start grasp's edges are
+//! made then (they follow its branch), and a goal state stands for one edge
+//! into a goal grasp, kept if the check finds the branch it needs.
+
+// The search looks every popped node up in the goal's entries: std's SipHash
+// was a few percent of a query.
+use foldhash::HashMap;
+
+use super::bounds::Bounds;
+use super::mode::Mode;
+use super::query::{GOAL, Query, START, Terminal, slides_to};
+use super::{Graph, Node, Primitive};
+use crate::collision::Scratch;
+use crate::robot::Joints;
+
+/// An edge out of (or into) a query state: the other end, its cost, what it does.
+pub(super) type Edge = (u32, f64, Primitive);
+
+/// The largest joint change between a terminal and the graph node it slides
+/// to: two half-edges' worth (beyond it, a branch flip).
+fn flip(graph: &Graph) -> f64 {
+    2.0 * graph.settings.max_half_edge_joint_change
+}
+
+/// The node of grasp `grasp` at graph pose `pose` whose arm configuration is
+/// nearest `joints`, unless even that one is more than `flip` (a branch flip) away:
+/// the node a terminal in `joints` slides to.
+fn nearest_node(graph: &Graph, pose: u32, grasp: u32, joints: &Joints, flip: f64) -> Option<u32> {
+    let change = |n: u32| match graph.nodes[n as usize] {
+        Node::Held { joints: q, .. } => crate::robot::ur::max_joint_change(&q, joints),
+        _ => f64::INFINITY,
+    };
+    graph
+        .nodes_of(pose, grasp)
+        .map(|n| (n, change(n)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .filter(|&(_, c)| c <= flip)
+        .map(|(n, _)| n)
+}
+
+/// The query's states, numbered after the graph's nodes: `source` (the object
+/// resting at the start, unheld); checked start terminals from `s0`; deferred
+/// start grasps from `sd`, `branches` states each (one per IK branch the check
+/// may find); checked goal terminals from `g0`; from `d0` one state per edge
+/// into a deferred goal grasp; up to `total`.
+pub(super) struct Ends {
+    pub(super) source: u32,
+    s0: u32,
+    sd: u32,
+    pub(super) g0: u32,
+    d0: u32,
+    pub(super) total: u32,
+    branches: u32,
+    /// Edges out of the source and the checked start terminals.
+    pub(super) virtual_out: HashMap<u32, Vec<Edge>>,
+    /// Edges from graph nodes into the goal states.
+    pub(super) into_goal: HashMap<u32, Vec<Edge>>,
+    /// State `d0 + e` is deferred goal grasp `.0` entered from graph node `.1`
+    /// by `.2`: a state per edge, since whether the edge exists (which branch
+    /// the grasp is reached in) is known only once the grasp is checked.
+    goal_edges: Vec<(u32, u32, Primitive)>,
+    /// The bound of each deferred start grasp's states: the best of its ways
+    /// on (a slide to one of its nodes at the near poses, a lift), each edge's
+    /// cost plus the bound where it leads ([`Ends::weigh_starts`]).
+    start_bounds: Vec<f64>,
+}
+
+impl Ends {
+    pub(super) fn connect(query: &Query, mode: Mode, lift: bool) -> Ends {
+        let graph = query.graph;
+        let (start, starts, goals) = (&query.start, &query.starts, &query.goals);
+        let c = &graph.settings.costs;
+        let n = graph.nodes.len() as u32;
+        let branches = graph.settings.max_branches.max(1) as u32;
+        let source = n;
+        let s0 = n + 1;
+        let sd = s0 + starts.len() as u32;
+        let g0 = sd + branches * query.deferred[START].len() as u32;
+        let d0 = g0 + goals.len() as u32;
+        // A terminal slides to the branch of each near pose nearest its own arm
+        // configuration, unless even that one is a branch flip away.
+        let flip = flip(graph);
+        let grasp_nodes = |t: &Terminal, near: &[(u32, f64)]| -> Vec<(u32, f64)> {
+            near.iter()
+                .filter_map(|&(p, d)| nearest_node(graph, p, t.grasp, &t.joints, flip).map(|n| (n, d)))
+                .collect()
+        };
+        let mut virtual_out: HashMap<u32, Vec<Edge>> = HashMap::default();
+        let slide = |d: f64| c.slide + c.slide_per_metre * d;
+        let lifted_hub = &graph.search_index().lifted_hub;
+        for v in sd..g0 {
+            virtual_out.entry(source).or_default().push((v, c.regrasp / 2.0, Primitive::Regrasp));
+        }
+        for (k, t) in starts.iter().enumerate() {
+            let v = s0 + k as u32;
+            virtual_out.entry(source).or_default().push((v, c.regrasp / 2.0, Primitive::Regrasp));
+            let out = virtual_out.entry(v).or_default();
+            for (node, cost) in grasp_nodes(t, &query.near_start) {
+                out.push((node, cost, Primitive::Slide));
+            }
+            if mode != Mode::DroopOnly {
+                if let Some(&hub) = lifted_hub.get(&t.grasp)
+                    && lift
+                {
+                    out.push((hub, c.transfer / 2.0, Primitive::Lift));
+                }
+                // Release again at the start and take another grasp.
+                out.push((source, c.regrasp / 2.0, Primitive::Release));
+            }
+            // Straight to a goal terminal with the same grasp (a short slide).
+            for (j, gt) in goals.iter().enumerate() {
+                let goal = &query.goal_variants[gt.variant as usize];
+                let d = (start.translation.vector - goal.translation.vector).norm();
+                if gt.grasp == t.grasp
+                    && crate::robot::ur::max_joint_change(&gt.joints, &t.joints) <= flip
+                    && slides_to(graph, start, goal)
+                {
+                    out.push((g0 + j as u32, slide(d), Primitive::Slide));
+                }
+            }
+        }
+        let mut into_goal: HashMap<u32, Vec<Edge>> = HashMap::default();
+        for (j, t) in goals.iter().enumerate() {
+            let v = g0 + j as u32;
+            for (node, cost) in grasp_nodes(t, &query.near_goal[t.variant as usize]) {
+                into_goal.entry(node).or_default().push((v, cost, Primitive::Slide));
+            }
+            if lift && let Some(&hub) = lifted_hub.get(&t.grasp) {
+                into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
+            }
+        }
+        // Into a deferred goal grasp from every node it is held in at a near pose
+        // (the check keeps the one its branch slides to), and by a place.
+        let mut goal_edges = Vec::new();
+        let deferred = &query.deferred[GOAL];
+        for (variant, near) in query.near_goal.iter().enumerate() {
+            let of_variant = |k: &usize| deferred[*k].variant as usize == variant;
+            let ks: Vec<usize> = (0..deferred.len()).filter(of_variant).collect();
+            walk_held(query, &ks, GOAL, near, |k, node, cost| {
+                into_goal.entry(node).or_default().push((
+                    d0 + goal_edges.len() as u32,
+                    cost,
+                    Primitive::Slide,
+                ));
+                goal_edges.push((k as u32, node, Primitive::Slide));
+            });
+            for k in ks {
+                if lift && let Some(&hub) = lifted_hub.get(&deferred[k].grasp) {
+                    let v = d0 + goal_edges.len() as u32;
+                    into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
+                    goal_edges.push((k as u32, hub, Primitive::Place));
+                }
+            }
+        }
+        let total = d0 + goal_edges.len() as u32;
+        Ends {
+            source,
+            s0,
+            sd,
+            g0,
+            d0,
+            total,
+            branches,
+            virtual_out,
+            into_goal,
+            goal_edges,
+            start_bounds: Vec::new(),
+        }
+    }
+
+    /// Bounds every deferred start grasp by its best way on under `bounds`
+    /// (infinite: it leads nowhere the goal can be reached from). The release
+    /// edge back to the source is left out: the source is the first state
+    /// closed, at cost 0, so that edge never improves anything, and a bound
+    /// that ignores it is exact for every path that matters.
+    pub(super) fn weigh_starts(&mut self, query: &Query, mode: Mode, lift: bool, bounds: &Bounds) {
+        let graph = query.graph;
+        let c = &graph.settings.costs;
+        let index = graph.search_index();
+        let deferred = &query.deferred[START];
+        let mut best = vec![f64::INFINITY; deferred.len()];
+        let ks: Vec<usize> = (0..deferred.len()).collect();
+        walk_held(query, &ks, START, &query.near_start, |k, node, cost| {
+            if index.allowed(mode, node) {
+                best[k] = best[k].min(cost + bounds.h(node));
+            }
+        });
+        if lift && mode != Mode::DroopOnly {
+            for (k, d) in deferred.iter().enumerate() {
+                if let Some(&hub) = index.lifted_hub.get(&d.grasp)
+                    && index.allowed(mode, hub)
+                {
+                    best[k] = best[k].min(c.transfer / 2.0 + bounds.h(hub));
+                }
+            }
+        }
+        self.start_bounds = best;
+    }
+
+    /// The bound of state `v`: a deferred start grasp's own, else `bounds`'.
+    #[inline]
+    pub(super) fn h(&self, v: u32, bounds: &Bounds) -> f64 {
+        if (self.sd..self.g0).contains(&v) {
+            self.start_bounds[((v - self.sd) / self.branches) as usize]
+        } else {
+            bounds.h(v)
+        }
+    }
+
+    /// Whether `v` is a deferred start grasp's state (its edges are made when popped).
+    #[inline]
+    pub(super) fn is_deferred_start(&self, v: u32) -> bool {
+        (self.sd..self.g0).contains(&v)
+    }
+
+    /// The start terminal state `v` (in `s0..g0`) stands for, if it exists: a
+    /// checked one, or a deferred grasp's branch once checked.
+    pub(super) fn start_terminal(&self, query: &Query, v: u32, scratch: &mut Scratch) -> Option<Terminal> {
+        if v < self.sd {
+            return Some(query.starts[(v - self.s0) as usize]);
+        }
+        let (k, b) = (((v - self.sd) / self.branches) as usize, ((v - self.sd) % self.branches) as usize);
+        let grasp = query.deferred[START][k].grasp;
+        let joints = *query.deferred_branches(START, k, scratch).get(b)?;
+        Some(Terminal { grasp, joints, variant: 0 })
+    }
+
+    /// The edges out of a checked deferred start terminal `t`: a slide to the
+    /// node its branch is nearest at each near pose, a lift.
+    pub(super) fn start_edges(&self, query: &Query, t: &Terminal, mode: Mode, lift: bool) -> Vec<Edge> {
+        let graph = query.graph;
+        let flip = flip(graph);
+        let mut out: Vec<Edge> = query
+            .near_start
+            .iter()
+            .filter_map(|&(p, d)| {
+                nearest_node(graph, p, t.grasp, &t.joints, flip).map(|n| (n, d, Primitive::Slide))
+            })
+            .collect();
+        if lift
+            && mode != Mode::DroopOnly
+            && let Some(&hub) = graph.search_index().lifted_hub.get(&t.grasp)
+        {
+            out.push((hub, graph.settings.costs.transfer / 2.0, Primitive::Lift));
+        }
+        out
+    }
+
+    /// The goal terminal state `v` (at least `g0`) stands for, if it exists: a
+    /// checked goal grasp's, or a deferred one's once checked, if its edge does
+    /// (a place needs a reachable branch, a slide the branch its node is nearest).
+    pub(super) fn goal_terminal(&self, query: &Query, v: u32, scratch: &mut Scratch) -> Option<Terminal> {
+        if v < self.d0 {
+            return Some(query.goals[(v - self.g0) as usize]);
+        }
+        let (k, from, primitive) = self.goal_edges[(v - self.d0) as usize];
+        let d = &query.deferred[GOAL][k as usize];
+        let graph = query.graph;
+        let flip = flip(graph);
+        let joints = query.deferred_branches(GOAL, k as usize, scratch).iter().find(|q| {
+            match (primitive, graph.nodes[from as usize]) {
+                (Primitive::Slide, Node::Held { pose, .. }) => {
+                    nearest_node(graph, pose, d.grasp, q, flip) == Some(from)
+                }
+                _ => true,
+            }
+        })?;
+        Some(Terminal { grasp: d.grasp, joints: *joints, variant: d.variant })
+    }
+
+    /// Whether a start terminal slides straight to a goal terminal.
+    pub(super) fn direct(&self) -> bool {
+        self.virtual_out.iter().any(|(&v, out)| v > self.source && out.iter().any(|&(to, ..)| to >= self.g0))
+    }
+
+    /// Whether some start terminal enters a graph node that can lead to the goal
+    /// (a deferred start grasp: whether its bound is finite).
+    pub(super) fn meets(&self, query: &Query, mode: Mode, bounds: &Bounds) -> bool {
+        let index = query.graph.search_index();
+        self.start_bounds.iter().any(|b| b.is_finite())
+            || self
+                .virtual_out
+                .iter()
+                .filter(|&(&v, _)| v > self.source)
+                .flat_map(|(_, out)| out.iter().map(|&(to, ..)| to))
+                .any(|to| to < self.source && index.allowed(mode, to) && bounds.leads_to_goal(to))
+    }
+}
+
+/// Calls `f(k, node, cost)` for every held node, at the near poses `near`
+/// (with their connection costs), of the deferred grasps `ks` of `end`: the
+/// near poses' nodes walked once, each looked up in a table of the grasps
+/// (looking each grasp up at each pose was a tenth of a query).
+fn walk_held(
+    query: &Query,
+    ks: &[usize],
+    end: usize,
+    near: &[(u32, f64)],
+    mut f: impl FnMut(usize, u32, f64),
+) {
+    let graph = query.graph;
+    let deferred = &query.deferred[end];
+    let mut candidate = vec![u32::MAX; query.world.grasps.len()];
+    for &k in ks {
+        candidate[deferred[k].grasp as usize] = k as u32;
+    }
+    for &(p, cost) in near {
+        for node in graph.pose_offsets[p as usize]..graph.pose_offsets[p as usize + 1] {
+            if let Node::Held { grasp, .. } = graph.nodes[node as usize]
+                && candidate[grasp as usize] != u32::MAX
+            {
+                f(candidate[grasp as usize] as usize, node, cost);
+            }
+        }
+    }
+}

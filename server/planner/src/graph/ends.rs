@@ -216,13 +216,19 @@ impl Ends {
         (self.sd..self.g0).contains(&v)
     }
 
+    /// The deferred start grasp and branch (`k`, `b`) state `v` stands for, if it is one.
+    pub(super) fn deferred_start(&self, v: u32) -> Option<(usize, usize)> {
+        self.is_deferred_start(v)
+            .then(|| (((v - self.sd) / self.branches) as usize, ((v - self.sd) % self.branches) as usize))
+    }
+
     /// The start terminal state `v` (in `s0..g0`) stands for, if it exists: a
     /// checked one, or a deferred grasp's branch once checked.
     pub(super) fn start_terminal(&self, query: &Query, v: u32, scratch: &mut Scratch) -> Option<Terminal> {
         if v < self.sd {
             return Some(query.starts[(v - self.s0) as usize]);
         }
-        let (k, b) = (((v - self.sd) / self.branches) as usize, ((v - self.sd) % self.branches) as usize);
+        let (k, b) = self.deferred_start(v)?;
         let grasp = query.deferred[START][k].grasp;
         let joints = *query.deferred_branches(START, k, scratch).get(b)?;
         Some(Terminal { grasp, joints, variant: 0 })

@@ -145,6 +145,9 @@ pub(super) struct Deferred {
     pub(super) variant: u16,
     pub(super) grasp: u32,
     checked: OnceLock<Vec<Joints>>,
+    /// A start grasp's branches that the open hand backs out of: asked only
+    /// of the one a found plan takes first ([`Query::start_backs_out`]).
+    backs_out: OnceLock<Vec<bool>>,
 }
 
 /// One reachable grasp at `pose` (the first found, all grasps tried), if any:
@@ -428,7 +431,12 @@ impl<'g> Query<'g> {
                 .grasps
                 .iter()
                 .filter(|g| useful[g.id as usize] && !world.rejected_cheaply(pose, g))
-                .map(|g| Deferred { variant: k as u16, grasp: g.id, checked: OnceLock::new() })
+                .map(|g| Deferred {
+                    variant: k as u16,
+                    grasp: g.id,
+                    checked: OnceLock::new(),
+                    backs_out: OnceLock::new(),
+                })
                 .collect()
         };
         let deferred_start = if defer { deferred_at(0, start, &useful_start) } else { Vec::new() };
@@ -519,16 +527,35 @@ impl<'g> Query<'g> {
 
     /// The branches of deferred grasp `k` of `end` ([`START`] or [`GOAL`])
     /// that pass that end's terminal checks, checked now if they were not yet.
+    /// A start grasp's back-out is not among them: it matters for the first
+    /// take only, and a search asks it of the plan it finds
+    /// ([`Query::start_backs_out`]).
     pub(super) fn deferred_branches(&self, end: usize, k: usize, scratch: &mut Scratch) -> &[Joints] {
         let d = &self.deferred[end][k];
         d.checked.get_or_init(|| {
             let g = &self.world.grasps[d.grasp as usize];
             let (pose, backing_out) = match end {
-                START => (&self.start, true),
+                START => (&self.start, false),
                 _ => (&self.goal_variants[d.variant as usize], self.goal_stable),
             };
             branches(self.world, &self.graph.settings, pose, g, backing_out, scratch)
         })
+    }
+
+    /// Whether the open hand backs out of branch `b` of deferred start grasp
+    /// `k` ([`World::backs_out`]), the grasp's branches checked first if need be.
+    pub(super) fn start_backs_out(&self, k: usize, b: usize, scratch: &mut Scratch) -> bool {
+        let d = &self.deferred[START][k];
+        let branches = self.deferred_branches(START, k, scratch).to_vec();
+        let g = &self.world.grasps[d.grasp as usize];
+        let s = &self.graph.settings;
+        d.backs_out
+            .get_or_init(|| {
+                branches.iter().map(|q| self.world.backs_out(&self.start, g, q, s, scratch)).collect()
+            })
+            .get(b)
+            .copied()
+            .unwrap_or(false)
     }
 
     /// Every terminal of `end`: those checked when connecting, or the deferred
@@ -540,16 +567,23 @@ impl<'g> Query<'g> {
         if deferred.is_empty() {
             return if end == START { self.starts.clone() } else { self.goals.clone() };
         }
+        let accepted =
+            |k: usize, b: usize, scratch: &mut Scratch| end != START || self.start_backs_out(k, b, scratch);
         (0..deferred.len()).into_par_iter().for_each_init(Scratch::default, |scratch, k| {
-            self.deferred_branches(end, k, scratch);
+            for b in 0..self.deferred_branches(end, k, scratch).len() {
+                accepted(k, b, scratch);
+            }
         });
         let mut scratch = Scratch::default();
         let checked: Vec<Terminal> = (0..deferred.len())
             .flat_map(|k| {
                 let (grasp, variant) = (deferred[k].grasp, deferred[k].variant);
-                self.deferred_branches(end, k, &mut scratch)
-                    .iter()
-                    .map(move |&joints| Terminal { grasp, joints, variant })
+                let branches = self.deferred_branches(end, k, &mut scratch).to_vec();
+                branches
+                    .into_iter()
+                    .enumerate()
+                    .filter(|&(b, _)| accepted(k, b, &mut scratch))
+                    .map(|(_, joints)| Terminal { grasp, joints, variant })
                     .collect::<Vec<_>>()
             })
             .collect();

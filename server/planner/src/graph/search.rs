@@ -233,7 +233,11 @@ pub(super) fn search_query(
     let found = if !ends.direct() && query.informed && !ends.meets(query, mode, &bounds) {
         Err(SearchError::NoPath(mode))
     } else {
-        astar(query, mode, lift, blocked, &ends, &bounds)
+        first_take_backs_out(
+            query,
+            |rejected| astar(query, mode, lift, blocked, rejected, &ends, &bounds),
+            &ends,
+        )
     };
     match found {
         Ok((steps, cost)) => Ok(Plan { mode, cost, steps }),
@@ -249,12 +253,37 @@ pub(super) fn search_query(
     }
 }
 
+/// `search(rejected)` until the plan it finds takes a start grasp the open hand
+/// backs out of (a deferred start grasp's back-out is asked of the plan's first
+/// take alone; one that fails is rejected and the search runs again, which
+/// keeps the plan optimal among the grasps that pass).
+fn first_take_backs_out(
+    query: &Query,
+    mut search: impl FnMut(&HashSet<u32>) -> Result<(Vec<PlanStep>, f64), SearchError>,
+    ends: &Ends,
+) -> Result<(Vec<PlanStep>, f64), SearchError> {
+    let mut rejected = HashSet::new();
+    let mut scratch = Scratch::default();
+    loop {
+        let (steps, cost) = search(&rejected)?;
+        let take = steps.get(1).map(|s| s.vertex);
+        match take.and_then(|v| ends.deferred_start(v).map(|kb| (v, kb))) {
+            Some((v, (k, b))) if !query.start_backs_out(k, b, &mut scratch) => {
+                rejected.insert(v);
+            }
+            _ => return Ok((steps, cost)),
+        }
+    }
+}
+
 /// A* from `ends.source` to the first goal terminal popped: its steps and cost.
+/// Deferred start states in `rejected` are not entered.
 fn astar(
     query: &Query,
     mode: Mode,
     lift: bool,
     blocked: &HashSet<(u32, u32)>,
+    rejected: &HashSet<u32>,
     ends: &Ends,
     bounds: &Bounds,
 ) -> Result<(Vec<PlanStep>, f64), SearchError> {
@@ -327,7 +356,9 @@ fn astar(
             }
         } else if ends.is_deferred_start(node) {
             // A deferred start grasp is checked here, and its edges made.
-            if let Some(t) = ends.start_terminal(query, node, &mut scratch) {
+            if !rejected.contains(&node)
+                && let Some(t) = ends.start_terminal(query, node, &mut scratch)
+            {
                 for (to, w, p) in ends.start_edges(query, &t, mode, lift) {
                     if index.allowed(mode, to) && !blocked.contains(&(node, to)) {
                         relax(to, w, p, &mut heap);

@@ -1,0 +1,104 @@
+//! Deferred grasp checks (`graph::query`): a query checks its ends' grasps only
+//! when the search pops their states, and asks a start grasp's back-out only of
+//! the plan's first take. Held here to the eager reference (`Query::uninformed`:
+//! every useful grasp checked, back-out included, before a plain Dijkstra) on
+//! seeded random tasks off the graph's grid, both objects, every mode, with and
+//! without lifts; and each plan's first take is checked with the independent
+//! finger boxes: the open hand backs out clear of the resting object.
+
+use std::collections::HashSet;
+
+use repose_planner::graph::{Mode, Query, QueryOptions};
+use repose_planner::math::{Iso, Vec3};
+
+/// Seeded tasks: a flat graph pose moved up to 3 cm and turned up to 10° (a
+/// start the graph does not hold), to a graph pose or (every other task) a
+/// tilted pose at a continuous pitch, contact and yaw.
+fn tasks(b: &repose_tests::Built, object: &str, seed: u64, n: usize) -> Vec<(Iso, Iso)> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let g = &b.graph;
+    let with_nodes: Vec<usize> =
+        (0..g.poses.len()).filter(|&i| g.pose_offsets[i + 1] > g.pose_offsets[i]).collect();
+    let flat: Vec<usize> = with_nodes.iter().copied().filter(|&i| g.poses[i].is_flat()).collect();
+    let tilted: Vec<usize> = with_nodes.iter().copied().filter(|&i| !g.poses[i].is_flat()).collect();
+    let section = b.cell.object(object).unwrap();
+    (0..n)
+        .map(|k| {
+            let p = g.poses[flat[rng.random_range(0..flat.len())]].iso();
+            let shift = Iso::translation(rng.random_range(-0.03..0.03), rng.random_range(-0.03..0.03), 0.0);
+            let turn = Iso::rotation(Vec3::z() * rng.random_range(-10f64..10.0).to_radians());
+            let start = shift * Iso::from_parts(p.translation, turn.rotation * p.rotation);
+            let mut goal = g.poses[with_nodes[rng.random_range(0..with_nodes.len())]].iso();
+            if k % 2 == 1 && !tilted.is_empty() {
+                let p = &g.poses[tilted[rng.random_range(0..tilted.len())]];
+                let base = &g.placements[g.bouquet_bases[0]];
+                let yaw = p.yaw as f64 * std::f64::consts::TAU / g.settings.yaw_steps as f64;
+                let (x, y) = (
+                    p.contact[0] + rng.random_range(-0.04..0.04),
+                    p.contact[1] + rng.random_range(-0.04..0.04),
+                );
+                let pitch = rng.random_range(15f64..60.0).to_radians();
+                let yaw = yaw + rng.random_range(-10f64..10.0).to_radians();
+                goal = repose_planner::graph::poses::bouquet_pose(&b.cell, section, base, pitch, x, y, yaw).0;
+            }
+            (start, goal)
+        })
+        .collect()
+}
+
+fn deferred_checks_answer_as_eager_ones(object: &str, seed: u64, n: usize) -> usize {
+    let b = repose_tests::built(object);
+    let world = b.world();
+    let open = b.cell.spec.gripper.stroke[1];
+    let back = b.graph.settings.approach_distance;
+    let mut planned = 0;
+    for (k, (start, goal)) in tasks(b, object, seed, n).into_iter().enumerate() {
+        for lift in [true, false] {
+            for mode in [Mode::Combined, Mode::RegraspOnly, Mode::DroopOnly] {
+                let options = QueryOptions { mode: Some(mode), lift, strict_roll: false };
+                let lazy = Query::with_options(&b.graph, &world, &start, &goal, options);
+                let eager = Query::with_options(&b.graph, &world, &start, &goal, options).uninformed();
+                let (a, e) = (lazy.search(mode, &HashSet::new()), eager.search(mode, &HashSet::new()));
+                let what = format!("{object} task {k}, {mode:?}, lift {lift}");
+                assert_eq!(a.as_ref().err(), e.as_ref().err(), "{what}");
+                let (Ok(a), Ok(e)) = (a, e) else { continue };
+                assert!(
+                    (a.cost - e.cost).abs() < 1e-6,
+                    "{what}: deferred {} against eager {}",
+                    a.cost,
+                    e.cost
+                );
+                planned += 1;
+                // The first take: the open hand at its grasp and backed out along
+                // the approach axis, against the resting object's exact shape.
+                let take = &a.steps[1];
+                let grasp = &b.db.grasps[take.grasp.expect("the first take holds a grasp") as usize];
+                let tcp = start * grasp.object_from_tcp();
+                for f in [0.0, 0.5, 1.0] {
+                    let at = tcp * Iso::translation(0.0, 0.0, -back * f);
+                    let depth =
+                        repose_tests::clearance::finger_penetration(&b.cell, object, &at, open, &start);
+                    assert!(
+                        depth <= 1e-4,
+                        "{what}: backing out {f}, an open finger {:.1} mm inside",
+                        1e3 * depth
+                    );
+                }
+            }
+        }
+    }
+    planned
+}
+
+#[test]
+fn deferred_stick_checks_answer_as_eager_ones() {
+    let planned = deferred_checks_answer_as_eager_ones("stick", 11, 8);
+    assert!(planned >= 20, "only {planned} of the stick's searches planned");
+}
+
+#[test]
+fn deferred_duckboard_checks_answer_as_eager_ones() {
+    let planned = deferred_checks_answer_as_eager_ones("duckboard", 12, 30);
+    assert!(planned >= 8, "only {planned} of the duck-board's searches planned");
+}

@@ -216,6 +216,11 @@ impl Ends {
         (self.sd..self.g0).contains(&v)
     }
 
+    /// Every deferred start state `v` with the grasp and branch (`k`, `b`) it stands for.
+    pub(super) fn deferred_starts(&self) -> impl Iterator<Item = (u32, usize, usize)> + '_ {
+        (self.sd..self.g0).filter_map(|v| self.deferred_start(v).map(|(k, b)| (v, k, b)))
+    }
+
     /// The deferred start grasp and branch (`k`, `b`) state `v` stands for, if it is one.
     pub(super) fn deferred_start(&self, v: u32) -> Option<(usize, usize)> {
         self.is_deferred_start(v)

@@ -270,6 +270,17 @@ fn first_take_backs_out(
         match take.and_then(|v| ends.deferred_start(v).map(|kb| (v, kb))) {
             Some((v, (k, b))) if !query.start_backs_out(k, b, &mut scratch) => {
                 rejected.insert(v);
+                // An end whose grasps often fail to back out (the duck-board's)
+                // would search once per failure: after two, every start grasp is
+                // asked at once, in parallel, and each that fails is rejected.
+                if rejected.len() == 2 {
+                    query.terminals_of(START);
+                    rejected.extend(
+                        ends.deferred_starts()
+                            .filter(|&(_, k, b)| !query.start_backs_out(k, b, &mut scratch))
+                            .map(|(v, ..)| v),
+                    );
+                }
             }
             _ => return Ok((steps, cost)),
         }

@@ -137,7 +137,8 @@ impl Ends {
         let mut goal_edges = Vec::new();
         let deferred = &query.deferred[GOAL];
         for (variant, near) in query.near_goal.iter().enumerate() {
-            let of_variant = |k: &usize| deferred[*k].variant as usize == variant;
+            // (Grasps already checked and failed make no states.)
+            let of_variant = |k: &usize| deferred[*k].variant as usize == variant && !deferred[*k].failed();
             let ks: Vec<usize> = (0..deferred.len()).filter(of_variant).collect();
             walk_held(query, &ks, GOAL, near, |k, node, cost| {
                 into_goal.entry(node).or_default().push((
@@ -182,15 +183,19 @@ impl Ends {
         let index = graph.search_index();
         let deferred = &query.deferred[START];
         let mut best = vec![f64::INFINITY; deferred.len()];
-        let ks: Vec<usize> = (0..deferred.len()).collect();
+        // (Grasps already checked and failed, or whose hand cannot back out,
+        // lead nowhere.)
+        let ks: Vec<usize> = (0..deferred.len())
+            .filter(|&k| !deferred[k].failed() && !deferred[k].backs_out_nowhere())
+            .collect();
         walk_held(query, &ks, START, &query.near_start, |k, node, cost| {
             if index.allowed(mode, node) {
                 best[k] = best[k].min(cost + bounds.h(node));
             }
         });
         if lift && mode != Mode::DroopOnly {
-            for (k, d) in deferred.iter().enumerate() {
-                if let Some(&hub) = index.lifted_hub.get(&d.grasp)
+            for &k in &ks {
+                if let Some(&hub) = index.lifted_hub.get(&deferred[k].grasp)
                     && index.allowed(mode, hub)
                 {
                     best[k] = best[k].min(c.transfer / 2.0 + bounds.h(hub));
@@ -214,11 +219,6 @@ impl Ends {
     #[inline]
     pub(super) fn is_deferred_start(&self, v: u32) -> bool {
         (self.sd..self.g0).contains(&v)
-    }
-
-    /// Every deferred start state `v` with the grasp and branch (`k`, `b`) it stands for.
-    pub(super) fn deferred_starts(&self) -> impl Iterator<Item = (u32, usize, usize)> + '_ {
-        (self.sd..self.g0).filter_map(|v| self.deferred_start(v).map(|(k, b)| (v, k, b)))
     }
 
     /// The deferred start grasp and branch (`k`, `b`) state `v` stands for, if it is one.

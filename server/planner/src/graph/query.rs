@@ -150,6 +150,18 @@ pub(super) struct Deferred {
     backs_out: OnceLock<Vec<bool>>,
 }
 
+impl Deferred {
+    /// Whether this start grasp was asked its back-out and no branch passed.
+    pub(super) fn backs_out_nowhere(&self) -> bool {
+        self.backs_out.get().is_some_and(|b| !b.contains(&true))
+    }
+
+    /// Whether this grasp was checked and failed.
+    pub(super) fn failed(&self) -> bool {
+        self.checked.get().is_some_and(|b| b.is_empty())
+    }
+}
+
 /// One reachable grasp at `pose` (the first found, all grasps tried), if any:
 /// the witness that an end without useful terminals is reachable nonetheless.
 fn any_terminal(
@@ -540,6 +552,26 @@ impl<'g> Query<'g> {
             };
             branches(self.world, &self.graph.settings, pose, g, backing_out, scratch)
         })
+    }
+
+    /// Checks every deferred grasp `k` of `end` with `wanted(k)` now, in parallel.
+    pub(super) fn check_all(&self, end: usize, wanted: impl Fn(usize) -> bool + Sync) {
+        use rayon::prelude::*;
+        (0..self.deferred[end].len()).into_par_iter().filter(|&k| wanted(k)).for_each_init(
+            Scratch::default,
+            |scratch, k| {
+                self.deferred_branches(end, k, scratch);
+            },
+        );
+    }
+
+    /// Asks the back-out of every branch of every deferred start grasp checked
+    /// so far, in parallel.
+    pub(super) fn check_back_outs(&self) {
+        use rayon::prelude::*;
+        (0..self.deferred[START].len()).into_par_iter().for_each_init(Scratch::default, |scratch, k| {
+            self.start_backs_out(k, 0, scratch);
+        });
     }
 
     /// Whether the open hand backs out of branch `b` of deferred start grasp

@@ -221,24 +221,7 @@ pub(super) fn search_query(
             SearchError::GoalUnreachable
         });
     }
-    let lift = query.allow_lift && mode != Mode::DroopOnly;
-    let filter = EdgeFilter { mode, lift };
-    let mut ends = Ends::connect(query, mode, lift);
-    // A graph node reaches the goal only inside a (weakly connected) component of
-    // this search's edges that holds a goal entry: any other is never queued, and
-    // a query none of whose start entries is in one needs no search (unless a
-    // direct slide joins start and goal).
-    let bounds = Bounds::new(query, mode, filter, (ends.source, ends.g0), ends.into_goal.keys().copied());
-    ends.weigh_starts(query, mode, lift, &bounds);
-    let found = if !ends.direct() && query.informed && !ends.meets(query, mode, &bounds) {
-        Err(SearchError::NoPath(mode))
-    } else {
-        first_take_backs_out(
-            query,
-            |rejected| astar(query, mode, lift, blocked, rejected, &ends, &bounds),
-            &ends,
-        )
-    };
+    let found = screened_search(query, mode, blocked);
     match found {
         Ok((steps, cost)) => Ok(Plan { mode, cost, steps }),
         // An end whose deferred grasps all fail their checks is unreachable, as
@@ -253,51 +236,107 @@ pub(super) fn search_query(
     }
 }
 
+/// Goal states that fail their checks before [`astar`] asks for the goal to be
+/// screened: a stick's goal has thousands of deferred grasps, nearly all fine,
+/// and screening it on the first failure cost its p99 7 ms; a duck-board goal
+/// that fails one usually fails dozens.
+const GOAL_FAILURES_BEFORE_SCREEN: usize = 8;
+
+/// What one search ends with, short of an error.
+enum Searched {
+    Found(Vec<PlanStep>, f64),
+    /// Grasps of this end ([`START`] or [`GOAL`]) fail their deferred checks
+    /// often: check them all and search again ([`screened_search`]).
+    Screen(usize),
+}
+
+/// The search of `query` in `mode` with deferred grasps. An end whose grasps
+/// turn out to fail often (the duck-board's: a goal state that fails its check,
+/// two first takes that cannot back out) is checked whole, in parallel, and
+/// the search starts again on states, components and bounds that hold only
+/// grasps that pass. A failing search then stops as early as one whose grasps
+/// were checked when connecting, and a plan stays optimal: only states that
+/// cannot exist are dropped. An end that passes its checks is never checked
+/// whole.
+fn screened_search(
+    query: &Query,
+    mode: Mode,
+    blocked: &HashSet<(u32, u32)>,
+) -> Result<(Vec<PlanStep>, f64), SearchError> {
+    let lift = query.allow_lift && mode != Mode::DroopOnly;
+    let filter = EdgeFilter { mode, lift };
+    let mut screened = [false; 2];
+    loop {
+        let mut ends = Ends::connect(query, mode, lift);
+        // A graph node reaches the goal only inside a (weakly connected)
+        // component of this search's edges that holds a goal entry: any other
+        // is never queued, and a query none of whose start entries is in one
+        // needs no search (unless a direct slide joins start and goal).
+        let bounds = Bounds::new(query, mode, filter, (ends.source, ends.g0), ends.into_goal.keys().copied());
+        ends.weigh_starts(query, mode, lift, &bounds);
+        if !ends.direct() && query.informed && !ends.meets(query, mode, &bounds) {
+            return Err(SearchError::NoPath(mode));
+        }
+        let search = |rejected: &HashSet<u32>| {
+            astar(query, (mode, lift), blocked, rejected, &ends, &bounds, !screened[GOAL])
+        };
+        match first_take_backs_out(query, &ends, !screened[START], search)? {
+            Searched::Found(steps, cost) => return Ok((steps, cost)),
+            Searched::Screen(end) => {
+                query.check_all(end, |_| true);
+                if end == START {
+                    query.check_back_outs();
+                }
+                screened[end] = true;
+            }
+        }
+    }
+}
+
 /// `search(rejected)` until the plan it finds takes a start grasp the open hand
 /// backs out of (a deferred start grasp's back-out is asked of the plan's first
 /// take alone; one that fails is rejected and the search runs again, which
-/// keeps the plan optimal among the grasps that pass).
+/// keeps the plan optimal among the grasps that pass). With `screen`, a second
+/// failure asks for the start to be screened instead.
 fn first_take_backs_out(
     query: &Query,
-    mut search: impl FnMut(&HashSet<u32>) -> Result<(Vec<PlanStep>, f64), SearchError>,
     ends: &Ends,
-) -> Result<(Vec<PlanStep>, f64), SearchError> {
+    screen: bool,
+    mut search: impl FnMut(&HashSet<u32>) -> Result<Searched, SearchError>,
+) -> Result<Searched, SearchError> {
     let mut rejected = HashSet::new();
     let mut scratch = Scratch::default();
     loop {
-        let (steps, cost) = search(&rejected)?;
+        let (steps, cost) = match search(&rejected)? {
+            Searched::Found(steps, cost) => (steps, cost),
+            other => return Ok(other),
+        };
         let take = steps.get(1).map(|s| s.vertex);
         match take.and_then(|v| ends.deferred_start(v).map(|kb| (v, kb))) {
             Some((v, (k, b))) if !query.start_backs_out(k, b, &mut scratch) => {
-                rejected.insert(v);
-                // An end whose grasps often fail to back out (the duck-board's)
-                // would search once per failure: after two, every start grasp is
-                // asked at once, in parallel, and each that fails is rejected.
-                if rejected.len() == 2 {
-                    query.terminals_of(START);
-                    rejected.extend(
-                        ends.deferred_starts()
-                            .filter(|&(_, k, b)| !query.start_backs_out(k, b, &mut scratch))
-                            .map(|(v, ..)| v),
-                    );
+                if screen && !rejected.is_empty() {
+                    return Ok(Searched::Screen(START));
                 }
+                rejected.insert(v);
             }
-            _ => return Ok((steps, cost)),
+            _ => return Ok(Searched::Found(steps, cost)),
         }
     }
 }
 
 /// A* from `ends.source` to the first goal terminal popped: its steps and cost.
-/// Deferred start states in `rejected` are not entered.
+/// Deferred start states in `rejected` are not entered. With `screen`, the
+/// first goal state that fails its check stops the search
+/// ([`Searched::Screen`]).
 fn astar(
     query: &Query,
-    mode: Mode,
-    lift: bool,
+    (mode, lift): (Mode, bool),
     blocked: &HashSet<(u32, u32)>,
     rejected: &HashSet<u32>,
     ends: &Ends,
     bounds: &Bounds,
-) -> Result<(Vec<PlanStep>, f64), SearchError> {
+    screen: bool,
+) -> Result<Searched, SearchError> {
     let graph = query.graph;
     let index = graph.search_index();
     let (n, source, g0) = (ends.source, ends.source, ends.g0);
@@ -314,6 +353,7 @@ fn astar(
     heap.push(Item { f: bounds.start, g: 0.0, node: source });
     let mut reached = None;
     let mut scratch = Scratch::default();
+    let (mut screen_goal, mut goal_failures) = (false, 0);
     let mut pops = 0u32;
     let mut late = false;
     while let Some(Item { g: cost, node, .. }) = heap.pop() {
@@ -330,6 +370,13 @@ fn astar(
             // A deferred goal grasp is checked here, when first needed.
             if let Some(t) = ends.goal_terminal(query, node, &mut scratch) {
                 reached = Some((node, t));
+                break;
+            }
+            // A goal whose states keep failing has grasps that mostly do (the
+            // duck-board's): screen it.
+            goal_failures += 1;
+            if screen && goal_failures == GOAL_FAILURES_BEFORE_SCREEN {
+                screen_goal = true;
                 break;
             }
             continue;
@@ -389,7 +436,10 @@ fn astar(
     if late {
         return Err(SearchError::DeadlineExceeded);
     }
-    result.ok_or(SearchError::NoPath(mode))
+    if screen_goal {
+        return Ok(Searched::Screen(GOAL));
+    }
+    result.map(|(steps, cost)| Searched::Found(steps, cost)).ok_or(SearchError::NoPath(mode))
 }
 
 /// Per-thread search buffers, `reset` only where the last search wrote.

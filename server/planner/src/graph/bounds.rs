@@ -20,7 +20,8 @@
 
 use super::index::{self, EdgeFilter, SearchIndex};
 use super::mode::Mode;
-use super::query::{GOAL, Query};
+use super::query::Query;
+use super::terminal::GOAL;
 use crate::math::Vec3;
 
 pub(super) struct Bounds<'q> {

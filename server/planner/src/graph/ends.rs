@@ -11,7 +11,8 @@ use foldhash::HashMap;
 
 use super::bounds::Bounds;
 use super::mode::Mode;
-use super::query::{GOAL, Query, START, Terminal, slides_to};
+use super::query::{Query, slides_to};
+use super::terminal::{GOAL, START, Terminal};
 use super::{Graph, Node, Primitive};
 use crate::collision::Scratch;
 use crate::robot::Joints;

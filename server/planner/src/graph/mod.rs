@@ -37,6 +37,7 @@ pub mod mode;
 pub mod poses;
 pub mod query;
 pub mod search;
+mod terminal;
 pub mod world;
 
 use serde::{Deserialize, Serialize};

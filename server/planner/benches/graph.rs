@@ -46,8 +46,13 @@ fn query(c: &mut Criterion) {
     let q = connect();
     assert!(q.search(Mode::Combined, &HashSet::new()).is_ok());
     g.bench_function("connect_start_goal_combined", |b| b.iter(|| black_box(connect())));
+    // A search of a query searched before finds its deferred grasps checked:
+    // `search_*` time the search alone, `query_*` a fresh query's whole cost.
     g.bench_function("search_combined", |b| {
         b.iter(|| black_box(q.search(Mode::Combined, &HashSet::new()).unwrap()))
+    });
+    g.bench_function("query_combined", |b| {
+        b.iter(|| black_box(connect().search(Mode::Combined, &HashSet::new()).unwrap()))
     });
     // The same goal pitched 7° beyond its bouquet: off the grid, reached by a
     // slide and a pivot.
@@ -61,6 +66,9 @@ fn query(c: &mut Criterion) {
     g.bench_function("connect_off_grid_goal", |b| b.iter(|| black_box(connect())));
     g.bench_function("search_off_grid_goal", |b| {
         b.iter(|| black_box(q.search(Mode::Combined, &HashSet::new()).unwrap()))
+    });
+    g.bench_function("query_off_grid_goal", |b| {
+        b.iter(|| black_box(connect().search(Mode::Combined, &HashSet::new()).unwrap()))
     });
     g.finish();
 }

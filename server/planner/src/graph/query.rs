@@ -212,6 +212,10 @@ fn meeting_grasps(
     }
 }
 
+/// An end with at most this many grasps left after the cheap rejections is
+/// checked when connecting, not deferred.
+const EAGER_AT_MOST: usize = 64;
+
 /// How a query is connected ([`Query::with_options`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QueryOptions {
@@ -348,19 +352,30 @@ impl<'g> Query<'g> {
                 })
                 .collect()
         };
-        let deferred_start = if defer { deferred_at(0, start, &useful_start) } else { Vec::new() };
-        let deferred_goal: Vec<Deferred> = if defer {
+        // An end with few such grasps is checked now, in parallel, instead: that
+        // is cheap, and its exact set keeps the search's goal components and
+        // bounds tight (deferring the scenarios' few dozen made their searches
+        // explore components whose grasps then failed).
+        let mut deferred_start = if defer { deferred_at(0, start, &useful_start) } else { Vec::new() };
+        let mut deferred_goal: Vec<Deferred> = if defer {
             goals.iter().zip(&useful_goals).enumerate().flat_map(|(k, (g, u))| deferred_at(k, g, u)).collect()
         } else {
             Vec::new()
         };
-        let mut starts = if defer { Vec::new() } else { terminals(world, s, start, 0, true, &useful_start) };
+        for d in [&mut deferred_start, &mut deferred_goal] {
+            if d.len() <= EAGER_AT_MOST {
+                d.clear();
+            }
+        }
+        let eager = [deferred_start.is_empty(), deferred_goal.is_empty()];
+        let mut starts =
+            if eager[START] { terminals(world, s, start, 0, true, &useful_start) } else { Vec::new() };
         let mut stranded = [false; 2];
         if starts.is_empty() && deferred_start.is_empty() {
             starts = any_terminal(world, s, start, 0, true);
             stranded[0] = !starts.is_empty();
         }
-        let mut goal_list: Vec<Terminal> = if defer {
+        let mut goal_list: Vec<Terminal> = if !eager[GOAL] {
             Vec::new()
         } else {
             goals

@@ -126,10 +126,9 @@ impl Client {
             _loads: loads,
             _alive: alive,
         };
-        // What the servers carry now (publications come only with a change).
-        for s in client.server_status().await.unwrap_or_default() {
-            client.registry.heard(s);
-        }
+        // What the servers carry now (publications come only with a change):
+        // the replies are heard into the registry.
+        client.server_status().await.ok();
         Ok(client)
     }
 
@@ -220,7 +219,9 @@ impl Client {
         }
     }
 
-    /// Every server's load and served count for this cell.
+    /// Every server's load and served count for this cell (each reply is also
+    /// what this client knows of that server: a server seen here is asked by
+    /// its own key, not through the shared one).
     pub async fn server_status(&self) -> Result<Vec<ServerStatus>, ClientError> {
         let replies = self
             .session
@@ -233,6 +234,7 @@ impl Client {
             if let Ok(sample) = r.result()
                 && let Ok(s) = codec::decode::<ServerStatus>(&sample.payload().to_bytes())
             {
+                self.registry.heard(s.clone());
                 out.push(s);
             }
         }

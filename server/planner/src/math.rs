@@ -32,6 +32,20 @@ pub fn iso_from_wire(p: &repose_proto::Pose) -> Iso {
     )
 }
 
+/// Why a wire pose is not a pose: not finite, or its quaternion not unit
+/// (`iso_from_wire` normalises it, so a planner pose is checked in this form).
+pub fn wire_pose_error(p: &repose_proto::Pose) -> Option<String> {
+    let finite = p.p.iter().chain(&p.q).all(|x| x.is_finite());
+    let n = p.q.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !finite {
+        Some("not finite".into())
+    } else if (n - 1.0).abs() > 1e-6 {
+        Some(format!("quaternion norm {n:.6}, not 1"))
+    } else {
+        None
+    }
+}
+
 /// Converts a planner pose to the wire type (`q` scalar first, `w ≥ 0`).
 pub fn iso_to_wire(iso: &Iso) -> repose_proto::Pose {
     let q = iso.rotation.quaternion();

@@ -32,20 +32,6 @@ fn mode_to(m: Mode) -> proto::Mode {
     }
 }
 
-/// Why a wire pose is not a pose: not finite, or its quaternion not unit (the
-/// planner's pose type normalises it, so this is checked on the wire).
-fn pose_error(p: &proto::Pose) -> Option<String> {
-    let finite = p.p.iter().chain(&p.q).all(|x| x.is_finite());
-    let n = p.q.iter().map(|x| x * x).sum::<f64>().sqrt();
-    if !finite {
-        Some("not finite".into())
-    } else if (n - 1.0).abs() > 1e-6 {
-        Some(format!("quaternion norm {n:.6}, not 1"))
-    } else {
-        None
-    }
-}
-
 /// The planner's error on the wire, its text unchanged.
 fn to_wire(e: Why, request: &PlanRequest) -> PlanError {
     match e {
@@ -82,7 +68,8 @@ fn query_of(cell: &CellState, r: &PlanRequest, deadline: Instant) -> Result<Plan
         }
         None => {
             for (end, p) in [("start", &r.start), ("goal", &r.goal)] {
-                if let Some(e) = pose_error(p) {
+                // (Checked on the wire: the planner's pose type normalises it.)
+                if let Some(e) = repose_planner::math::wire_pose_error(p) {
                     return Err(PlanError::InvalidRequest(format!("{end}: {e}")));
                 }
             }

@@ -74,18 +74,11 @@ pub struct PlanOutcome {
     pub prepared: std::sync::Arc<Prepared>,
 }
 
-/// Why a pose is not a pose: not finite, or not a unit quaternion.
+/// Why a pose is not a pose: not finite, or not a unit quaternion
+/// ([`crate::math::wire_pose_error`] on its parts, as they are).
 fn pose_error(p: &Iso) -> Option<String> {
-    let (t, q) = (p.translation.vector, p.rotation.quaternion().coords);
-    let finite = t.iter().chain(q.iter()).all(|x| x.is_finite());
-    let n = q.norm();
-    if !finite {
-        Some("not finite".into())
-    } else if (n - 1.0).abs() > 1e-6 {
-        Some(format!("quaternion norm {n:.6}, not 1"))
-    } else {
-        None
-    }
+    let (t, q) = (p.translation.vector, p.rotation.quaternion());
+    crate::math::wire_pose_error(&repose_proto::Pose { p: [t.x, t.y, t.z], q: [q.w, q.i, q.j, q.k] })
 }
 
 impl Planner {

@@ -42,6 +42,11 @@ pub enum ClientError {
     Decode(#[from] codec::DecodeError),
 }
 
+/// How long a client waits before asking again a query nothing answered.
+const RETRY_PAUSE: Duration = Duration::from_millis(50);
+/// A query is asked again only with at least this much of its time left.
+const RETRY_MARGIN: Duration = Duration::from_millis(100);
+
 fn zenoh_error(e: impl std::fmt::Display) -> ClientError {
     ClientError::Zenoh(e.to_string())
 }
@@ -160,6 +165,31 @@ impl Client {
         }
     }
 
+    /// [`Client::get`], asked again every 50 ms while no queryable matches
+    /// (the query ends with no reply well before `timeout`): a fresh client
+    /// behind a router may not know the servers' queryables yet, as discovery is
+    /// eventually consistent. A query that was routed and timed out is not retried.
+    async fn get_patiently(
+        &self,
+        key: &str,
+        payload: Option<Vec<u8>>,
+        timeout: Duration,
+    ) -> Result<Vec<u8>, ClientError> {
+        let until = Instant::now() + timeout;
+        loop {
+            let answer =
+                self.get(key, payload.clone(), until.saturating_duration_since(Instant::now())).await;
+            match answer {
+                Err(ClientError::NoReply(..))
+                    if until.saturating_duration_since(Instant::now()) > RETRY_MARGIN =>
+                {
+                    tokio::time::sleep(RETRY_PAUSE).await;
+                }
+                answer => return answer,
+            }
+        }
+    }
+
     /// Plans on one server, chosen by load; a typed [`PlanError`] comes back as
     /// [`ClientError::Plan`]. A server that is gone, busy, or silent `per_try`
     /// past the deadline passes the query to another, until the deadline. While no server's
@@ -206,9 +236,9 @@ impl Client {
                 // still propagating through a router: discovery is eventually
                 // consistent): try everything again shortly, within the deadline.
                 None if matches!(answer, Err(ClientError::NoReply(..)))
-                    && deadline.saturating_duration_since(Instant::now()) > Duration::from_millis(100) =>
+                    && deadline.saturating_duration_since(Instant::now()) > RETRY_MARGIN =>
                 {
-                    tokio::time::sleep(Duration::from_millis(50)).await;
+                    tokio::time::sleep(RETRY_PAUSE).await;
                     tried.clear();
                 }
                 _ => {
@@ -244,7 +274,7 @@ impl Client {
 
     /// Sends raw bytes as a plan request (for fault tests: malformed input).
     pub async fn plan_raw(&self, bytes: Vec<u8>) -> Result<PlanReply, ClientError> {
-        let bytes = self.get(&keys::plan(&self.cell), Some(bytes), self.timeout).await?;
+        let bytes = self.get_patiently(&keys::plan(&self.cell), Some(bytes), self.timeout).await?;
         Ok(codec::decode(&bytes)?)
     }
 
@@ -307,13 +337,13 @@ impl Client {
     }
 
     pub async fn objects(&self) -> Result<ObjectList, ClientError> {
-        let bytes = self.get(&keys::objects(&self.cell), None, self.timeout).await?;
+        let bytes = self.get_patiently(&keys::objects(&self.cell), None, self.timeout).await?;
         Ok(codec::decode(&bytes)?)
     }
 
     /// The grasp database of (`gripper`, `object`).
     pub async fn grasps(&self, gripper: &str, object: &str) -> Result<GraspResource, ClientError> {
-        let bytes = self.get(&keys::grasps(gripper, object), None, self.timeout).await?;
+        let bytes = self.get_patiently(&keys::grasps(gripper, object), None, self.timeout).await?;
         let reply: GraspReply = codec::decode(&bytes)?;
         Ok(reply?)
     }
@@ -321,7 +351,11 @@ impl Client {
     /// Replaces the grasp database of (`gripper`, `object`) with `file`. Every
     /// server of the cell validates it and rebuilds the dependent graph; the call
     /// returns when all have answered, with the first server's acknowledgement,
-    /// or the first typed error any of them gave.
+    /// or the first typed error any of them gave. "All" is every server whose
+    /// status this client hears: until that many have answered (a fresh client
+    /// behind a router may not yet know every server's write queryable), the
+    /// write is sent again every 50 ms, within `timeout`. A write is idempotent:
+    /// a server that took it already finds the graph over it in its cache.
     pub async fn put_grasps(
         &self,
         gripper: &str,
@@ -340,7 +374,21 @@ impl Client {
     }
 
     async fn grasp_write(&self, key: &str, payload: Option<Vec<u8>>) -> Result<GraspResource, ClientError> {
-        let answers = self.get_all(key, payload, self.timeout).await?;
+        let until = Instant::now() + self.timeout;
+        let answers = loop {
+            let left = until.saturating_duration_since(Instant::now());
+            let expected = self.server_status().await.map_or(1, |s| s.len().max(1));
+            let answers = self.get_all(key, payload.clone(), left).await;
+            let short = match &answers {
+                Ok(a) => a.len() < expected,
+                Err(ClientError::NoReply(..)) => true,
+                Err(_) => false,
+            };
+            if !short || until.saturating_duration_since(Instant::now()) < RETRY_MARGIN {
+                break answers?;
+            }
+            tokio::time::sleep(RETRY_PAUSE).await;
+        };
         let mut first = None;
         for bytes in answers {
             let reply: GraspReply = codec::decode(&bytes)?;
@@ -354,7 +402,17 @@ impl Client {
     /// rebuilt on one and not yet on another shows as different digests).
     pub async fn listings(&self) -> Result<Vec<ObjectList>, ClientError> {
         let key = keys::objects(&self.cell);
-        let answers = self.get_all(&key, None, self.timeout).await?;
+        let until = Instant::now() + self.timeout;
+        let answers = loop {
+            match self.get_all(&key, None, until.saturating_duration_since(Instant::now())).await {
+                Err(ClientError::NoReply(..))
+                    if until.saturating_duration_since(Instant::now()) > RETRY_MARGIN =>
+                {
+                    tokio::time::sleep(RETRY_PAUSE).await;
+                }
+                answers => break answers?,
+            }
+        };
         answers.iter().map(|b| Ok(codec::decode(b)?)).collect()
     }
 

@@ -508,3 +508,82 @@ fn goals_off_the_pitch_grid_are_reached_exactly_and_optimally() {
     }
     assert!(solved >= 10, "{solved} off-grid goals solved");
 }
+
+/// The search's regrasp bound against the graph itself: for goals made of the
+/// grasp classes held at a few poses, the fewest releases on any path from each
+/// node to a node of a goal class, by a 0–1 breadth-first search over the
+/// graph's own (reversed) edges, is never below the class-level count the
+/// bound uses, and equals it wherever the class abstraction loses nothing (on
+/// the coarse stick graph and the default duck-board's, whose tasks need
+/// several regrasps).
+#[test]
+fn regrasp_counts_bound_the_releases_of_every_path() {
+    let (exact, compared, several) = regrasp_counts_against_paths(&fixture().graph);
+    assert!(exact * 10 >= compared * 9, "stick: the bound is exact at {exact} of {compared} nodes");
+    assert!(several > 0, "stick: some node is two regrasps or more from a goal");
+    let (exact, compared, several) = regrasp_counts_against_paths(&repose_tests::built("duckboard").graph);
+    eprintln!("duck-board: exact at {exact} of {compared} nodes, {several} two or more regrasps away");
+    assert!(exact * 10 >= compared * 9, "duck-board: the bound is exact at {exact} of {compared} nodes");
+    assert!(several * 50 >= compared, "duck-board: {several} of {compared} nodes two regrasps away or more");
+}
+
+/// Checks every node of `graph` (panics on a bound above a path's releases):
+/// the nodes where bound and path agree, those compared, those two or more
+/// releases from the goal.
+fn regrasp_counts_against_paths(graph: &Graph) -> (usize, usize, usize) {
+    use repose_planner::graph::index::RELEASED;
+    use repose_planner::graph::regrasps::NEVER;
+    use std::collections::VecDeque;
+    let index = graph.search_index();
+    let n = graph.nodes.len();
+    let mut reverse: Vec<Vec<(u32, bool)>> = vec![Vec::new(); n];
+    for v in 0..n as u32 {
+        for e in graph.out_edges(v) {
+            reverse[e.to as usize].push((v, e.primitive == Primitive::Release));
+        }
+    }
+    let (mut exact, mut compared, mut several) = (0, 0, 0);
+    for pose in (0..graph.poses.len()).step_by(graph.poses.len() / 5 + 1) {
+        let held = graph.pose_offsets[pose]..graph.pose_offsets[pose + 1];
+        let mut goal: Vec<u32> = held.map(|v| index.class(v)).filter(|&c| c != RELEASED).collect();
+        goal.sort_unstable();
+        goal.dedup();
+        if goal.is_empty() {
+            continue;
+        }
+        let bound = index.regrasps.distances(&goal);
+        let mut releases = vec![u32::MAX; n];
+        let mut queue = VecDeque::new();
+        for v in 0..n as u32 {
+            if goal.binary_search(&index.class(v)).is_ok() {
+                releases[v as usize] = 0;
+                queue.push_back(v);
+            }
+        }
+        while let Some(v) = queue.pop_front() {
+            let d = releases[v as usize];
+            for &(from, release) in &reverse[v as usize] {
+                let nd = d + release as u32;
+                if nd < releases[from as usize] {
+                    releases[from as usize] = nd;
+                    if release { queue.push_back(from) } else { queue.push_front(from) }
+                }
+            }
+        }
+        for v in 0..n as u32 {
+            let k = match index.class(v) {
+                RELEASED => bound.of_released(v),
+                c => bound.of_class(c),
+            };
+            let path = releases[v as usize];
+            if path == u32::MAX {
+                continue;
+            }
+            assert!(k != NEVER && k as u32 <= path, "node {v}: bound {k} regrasps, a path with {path}");
+            compared += 1;
+            exact += (k as u32 == path) as usize;
+            several += (path >= 2) as usize;
+        }
+    }
+    (exact, compared, several)
+}

@@ -92,6 +92,35 @@ impl Geometry {
         }
     }
 
+    /// The support value along `dir` (carrier frame): the largest `dir · p` over
+    /// the geometry's points. What [`Placed::support`] finds, without placing
+    /// the geometry first: a hand's lowest point over thousands of grasps
+    /// ([`crate::graph::build::World::rejected_cheaply`]) needs only this.
+    pub fn support_value(&self, dir: &Vec3) -> f64 {
+        match self {
+            Geometry::Capsule { a, b, radius } => {
+                a.coords.dot(dir).max(b.coords.dot(dir)) + radius * dir.norm()
+            }
+            Geometry::Sphere { center, radius } => center.coords.dot(dir) + radius * dir.norm(),
+            Geometry::Box { pose, half } => {
+                let d = pose.rotation.inverse() * dir;
+                pose.translation.vector.dot(dir)
+                    + half.x * d.x.abs()
+                    + half.y * d.y.abs()
+                    + half.z * d.z.abs()
+            }
+            Geometry::Cylinder { pose, radius, half_length } => {
+                let d = pose.rotation.inverse() * dir;
+                pose.translation.vector.dot(dir) + half_length * d.x.abs() + radius * d.y.hypot(d.z)
+            }
+            Geometry::Hull { pose, vertices, .. } => {
+                let d = pose.rotation.inverse() * dir;
+                let top = vertices.iter().map(|v| v.coords.dot(&d)).fold(f64::NEG_INFINITY, f64::max);
+                pose.translation.vector.dot(dir) + top
+            }
+        }
+    }
+
     /// Whether the point `p` (carrier frame) lies inside, within `tol`.
     pub fn contains(&self, p: &Pt3, tol: f64) -> bool {
         match self {
@@ -342,6 +371,41 @@ mod tests {
         // Point to segment.
         let p = Pt3::new(0.5, 0.0, 2.0);
         assert!((segment_distance(&p, &p, &o, &x) - 2.0).abs() < 1e-15);
+    }
+
+    /// Every kind's support value against parry's support point of the same
+    /// shape (placed at the carrier frame), along directions all round.
+    #[test]
+    fn support_value_matches_parry() {
+        let pose = Iso::new(Vec3::new(0.1, -0.2, 0.3), Vec3::new(0.4, -1.1, 0.7));
+        let points: Vec<parry3d::math::Vector> =
+            [[0.0, 0.0, 0.0], [0.1, 0.0, 0.02], [0.0, 0.07, 0.0], [0.01, 0.02, 0.05]]
+                .iter()
+                .map(|p| parry3d::math::Vector::new(p[0], p[1], p[2]))
+                .collect();
+        let hull = parry3d::shape::ConvexPolyhedron::from_convex_hull(&points).unwrap();
+        let vertices: Arc<[Pt3]> =
+            hull.points().iter().map(|p| Pt3::new(p.x as f64, p.y as f64, p.z as f64)).collect();
+        let shapes = [
+            Geometry::Capsule { a: Pt3::new(0.0, 0.1, 0.0), b: Pt3::new(0.2, -0.1, 0.05), radius: 0.03 },
+            Geometry::Sphere { center: Pt3::new(0.05, 0.0, -0.1), radius: 0.04 },
+            Geometry::Box { pose, half: Vec3::new(0.05, 0.02, 0.1) },
+            Geometry::Cylinder { pose, radius: 0.016, half_length: 0.3 },
+            Geometry::Hull { pose, hull: Arc::new(hull), vertices },
+        ];
+        for g in &shapes {
+            for k in 0..200 {
+                let (a, b) = (k as f64 * 0.37, k as f64 * 0.11);
+                let dir = Vec3::new(a.cos() * b.sin(), a.sin() * b.sin(), b.cos()) * (0.5 + (k % 3) as f64);
+                let theirs = g.placed(&Iso::identity()).with_parry(|p, shape| {
+                    let s = shape.as_support_map().expect("a convex shape");
+                    let d = vec_to_parry(&dir);
+                    crate::math::vec_from_parry(s.support_point(p, d)).dot(&dir)
+                });
+                let ours = g.support_value(&dir);
+                assert!((ours - theirs).abs() < 1e-5, "{g:?} along {dir}: {ours} vs parry's {theirs}");
+            }
+        }
     }
 
     #[test]

@@ -9,10 +9,11 @@
 //!   a pivot, and every yaw step a turning slide (the two edge sets are apart, so
 //!   the bounds add);
 //! * **grasp class**: a node whose class holds no goal grasp must release and
-//!   regrasp first, a released node must take a grasp. Releases and takes
-//!   neither move the object nor turn it, and every other edge keeps the class,
-//!   so this bound adds to the others (a lift keeps the class too: the cap
-//!   applies to the rest);
+//!   regrasp first, as many times as its class is class changes from the
+//!   goal's ([`super::regrasps`]); a released node must take a grasp. Releases
+//!   and takes neither move the object nor turn it, and every other edge keeps
+//!   the class, so this bound adds to the others (a lift keeps the class too:
+//!   the cap applies to the rest);
 //! * **lift cap**: where lifts are allowed, lift + place carry the object
 //!   anywhere, so no bound exceeds a transfer;
 //! * **components**: a node outside every component that holds a goal entry never
@@ -21,6 +22,7 @@
 use super::index::{self, EdgeFilter, SearchIndex};
 use super::mode::Mode;
 use super::query::Query;
+use super::regrasps::{ClassDistances, NEVER};
 use super::terminal::GOAL;
 use crate::math::Vec3;
 
@@ -36,7 +38,8 @@ pub(super) struct Bounds<'q> {
     step: f64,
     goal_pitches: Vec<f64>,
     goal_yaws: Vec<u16>,
-    goal_classes: Vec<u32>,
+    /// The fewest class changes from each class to the goal's.
+    changes: ClassDistances<'q>,
     goal_components: Vec<u32>,
     /// The bound of every virtual start state.
     pub start: f64,
@@ -77,7 +80,9 @@ impl<'q> Bounds<'q> {
         // no shape bound.
         let near_goal = &query.near_goal;
         let shaped = query.informed && !near_goal.iter().any(|near| near.is_empty());
-        let goal_pitches: Vec<f64> = if shaped {
+        // (Each distinct once: `h` takes the least over them per relaxation,
+        // and a goal's dozens of near poses share a pitch or two, a yaw or three.)
+        let mut goal_pitches: Vec<f64> = if shaped {
             near_goal
                 .iter()
                 .flatten()
@@ -86,19 +91,24 @@ impl<'q> Bounds<'q> {
         } else {
             Vec::new()
         };
-        let goal_yaws: Vec<u16> = if shaped {
+        goal_pitches.sort_by(f64::total_cmp);
+        goal_pitches.dedup();
+        let mut goal_yaws: Vec<u16> = if shaped {
             near_goal.iter().flatten().map(|&(p, _)| graph.poses[p as usize].yaw).collect()
         } else {
             Vec::new()
         };
-        // Deferred goal grasps count as goal grasps: some may fail their checks,
-        // and a bound over too many goals is only lower.
-        let goal_grasps =
-            query.goals.iter().map(|t| t.grasp).chain(query.deferred[GOAL].iter().map(|d| d.grasp));
+        goal_yaws.sort_unstable();
+        goal_yaws.dedup();
+        // Deferred goal grasps count as goal grasps unless checked and failed:
+        // some may fail yet, and a bound over too many goals is only lower.
+        let deferred = query.deferred[GOAL].iter().filter(|d| !d.failed()).map(|d| d.grasp);
+        let goal_grasps = query.goals.iter().map(|t| t.grasp).chain(deferred);
         let mut goal_classes: Vec<u32> =
             goal_grasps.filter_map(|g| index.grasp_class.get(g as usize).copied()).collect();
         goal_classes.sort_unstable();
         goal_classes.dedup();
+        let changes = index.regrasps.distances(&goal_classes);
         let mut b = Bounds {
             query,
             index,
@@ -110,7 +120,7 @@ impl<'q> Bounds<'q> {
             step: index::pitch_step(&graph.settings.costs),
             goal_pitches,
             goal_yaws,
-            goal_classes,
+            changes,
             goal_components,
             start: 0.0,
         };
@@ -148,12 +158,15 @@ impl<'q> Bounds<'q> {
         pitch + steps.map_or(0.0, |k| self.index.yaw_rate * k as f64)
     }
 
+    /// What changing class costs from `v` at least: a class change per change
+    /// of class to the goal's ([`ClassDistances`]); from a released node, a take
+    /// first.
     fn class(&self, v: u32) -> f64 {
-        match self.index.class(v) {
-            index::RELEASED => self.index.take,
-            c if self.goal_classes.binary_search(&c).is_ok() => 0.0,
-            _ => self.index.class_change,
-        }
+        let (changes, take) = match self.index.class(v) {
+            index::RELEASED => (self.changes.of_released(v), self.index.take),
+            c => (self.changes.of_class(c), 0.0),
+        };
+        if changes == NEVER { f64::INFINITY } else { take + changes as f64 * self.index.class_change }
     }
 
     /// The lower bound of vertex `v` (graph node or virtual state).

@@ -228,6 +228,14 @@ impl Ends {
             .then(|| (((v - self.sd) / self.branches) as usize, ((v - self.sd) % self.branches) as usize))
     }
 
+    /// Whether `v` is a deferred start grasp's branch whose back-out was asked
+    /// already (a screened start) and failed.
+    pub(super) fn backs_out_known_false(&self, query: &Query, v: u32) -> bool {
+        self.deferred_start(v).is_some_and(|(k, b)| {
+            query.deferred[START][k].backs_out.get().is_some_and(|ok| !ok.get(b).copied().unwrap_or(false))
+        })
+    }
+
     /// The start terminal state `v` (in `s0..g0`) stands for, if it exists: a
     /// checked one, or a deferred grasp's branch once checked.
     pub(super) fn start_terminal(&self, query: &Query, v: u32, scratch: &mut Scratch) -> Option<Terminal> {

@@ -2,9 +2,11 @@
 //! disk: it follows from the nodes and edges): the weakly connected components of
 //! each search mode, which narrow a query's grasps and prune its search, and what
 //! the A* bounds read: the least cost per metre of object motion, each node's
-//! pitch step and grasp class, and the least cost of changing class.
+//! pitch step and grasp class, the least cost of changing class, and which
+//! classes the released nodes join.
 
 use super::mode::{self, Mode};
+use super::regrasps::Regrasps;
 use super::{Graph, Node, Primitive};
 
 /// Which edges a search may use: its mode and whether lifted transfers are allowed.
@@ -64,6 +66,9 @@ pub struct SearchIndex {
     /// The least a path from a released node pays before anything holds the
     /// object again: its cheapest edge out to a holding node.
     pub take: f64,
+    /// Which classes each released node joins: how many class changes a node
+    /// is from a query's goal ([`Regrasps::distances`]).
+    pub regrasps: Regrasps,
     /// The graph's yaw steps (a full turn).
     pub yaws: u16,
     /// No edge turns the object by `k` yaw steps and changes the bouquet pitch by
@@ -146,6 +151,7 @@ impl SearchIndex {
             bits
         });
         let (grasp_class, class, class_change, take) = grasp_classes(graph);
+        let regrasps = Regrasps::new(graph, &class, grasp_class.len());
         let yaw = graph.nodes.iter().map(|n| match n {
             Node::Held { pose, .. } | Node::Released { pose } => graph.poses[*pose as usize].yaw,
             Node::Lifted { .. } => u16::MAX,
@@ -168,6 +174,7 @@ impl SearchIndex {
             grasp_class,
             class_change,
             take,
+            regrasps,
             yaws,
             yaw_rate,
         }

@@ -36,6 +36,7 @@ pub mod index;
 pub mod mode;
 pub mod poses;
 pub mod query;
+pub mod regrasps;
 pub mod search;
 mod terminal;
 pub mod world;

@@ -367,6 +367,7 @@ impl<'g> Query<'g> {
                 d.clear();
             }
         }
+
         let eager = [deferred_start.is_empty(), deferred_goal.is_empty()];
         let mut starts =
             if eager[START] { terminals(world, s, start, 0, true, &useful_start) } else { Vec::new() };

@@ -7,7 +7,7 @@ use super::{GraphError, GraphSettings};
 use crate::cell::Cell;
 use crate::collision::{CollisionModel, Geometry, Held, ObjectGeometry, Resting, Scratch};
 use crate::grasp::Grasp;
-use crate::math::{Iso, Pt3};
+use crate::math::{Iso, Pt3, Vec3};
 use crate::mechanics::Mechanics;
 use crate::robot::{Joints, RobotModel};
 
@@ -128,11 +128,20 @@ impl<'a> World<'a> {
         let top = self.collision.table_top;
         if (Pt3::from(tcp.translation.vector) - self.shoulder).norm() > self.reach {
             Some(CheapRejection::BeyondReach)
-        } else if self.hand_open.iter().any(|h| h.placed(tcp).lowest_point().z < top - 1e-3) {
+        } else if self.open_hand_bottom(tcp) < top - 1e-3 {
             Some(CheapRejection::HandBelowTable)
         } else {
             None
         }
+    }
+
+    /// The height of the open hand's lowest point with the TCP at `tcp`: each
+    /// part's support value along the world's down direction in the TCP frame
+    /// (no part placed: this runs for every grasp of both ends of a query).
+    fn open_hand_bottom(&self, tcp: &Iso) -> f64 {
+        let down = tcp.rotation.inverse() * -Vec3::z();
+        let depth = self.hand_open.iter().map(|h| h.support_value(&down)).fold(f64::NEG_INFINITY, f64::max);
+        tcp.translation.vector.z - depth
     }
 
     /// Why the grasps of the database do or do not hold the object at

@@ -1,0 +1,74 @@
+//! The task level of every request of a JSON file, in process: latency
+//! percentiles overall and per outcome, with no Zenoh in between (`repose
+//! bench --requests` measures the same requests through a server). What to
+//! profile a search change with:
+//!
+//! ```text
+//! repose-server capability --object duckboard --tasks 100 --seed 1 --export-requests out/bench/duckboard.json
+//! cargo run --release -p repose-planner --example task_level -- out/bench/duckboard.json 4
+//! ```
+//!
+//! Arguments: the requests file (an array of `PlanRequest`, one object), the
+//! rounds over it (default 3), and optionally a latency in ms above which each
+//! request is printed whole.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use repose_planner::graph::Mode;
+use repose_planner::math::iso_from_wire;
+use repose_planner::{Cell, PlanQuery, Planner};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let path = args.next().ok_or("usage: task_level REQUESTS.json [ROUNDS] [SLOW_MS]")?;
+    let rounds: usize = args.next().map_or(Ok(3), |s| s.parse())?;
+    let slow: f64 = args.next().map_or(Ok(f64::INFINITY), |s| s.parse())?;
+    let requests: Vec<repose_proto::PlanRequest> = serde_json::from_str(&std::fs::read_to_string(path)?)?;
+    let object = &requests.first().ok_or("no requests")?.object;
+    let planner = Planner::new(Cell::builtin())?;
+    let t = Instant::now();
+    planner.prepare(object)?;
+    eprintln!("{object}: graph built in {:.1} s", t.elapsed().as_secs_f64());
+    let mut by_outcome: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for _ in 0..rounds {
+        for r in &requests {
+            let query = PlanQuery {
+                mode: match r.mode {
+                    repose_proto::Mode::Combined => Mode::Combined,
+                    repose_proto::Mode::RegraspOnly => Mode::RegraspOnly,
+                    repose_proto::Mode::DroopOnly => Mode::DroopOnly,
+                },
+                lift: r.options.lift,
+                strict_roll: r.options.strict_roll,
+                motion: false,
+                ..PlanQuery::new(&r.object, iso_from_wire(&r.start), iso_from_wire(&r.goal))
+            };
+            let t = Instant::now();
+            let outcome = planner.plan(&query);
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            // The error's variant name alone (its text differs per request).
+            let key = match &outcome {
+                Ok(_) => "planned".to_string(),
+                Err(e) => format!("{e:?}").split(|c: char| !c.is_alphanumeric()).next().unwrap_or("").into(),
+            };
+            if ms > slow {
+                println!("{ms:.2} ms, {key}: {}", serde_json::to_string(r)?);
+            }
+            by_outcome.entry(key).or_default().push(ms);
+        }
+    }
+    let mut all: Vec<f64> = by_outcome.values().flatten().copied().collect();
+    println!("{:<18} {:>5} {:>8} {:>8} {:>8}", "outcome", "n", "p50 ms", "p90 ms", "p99 ms");
+    print_row("all", &mut all);
+    for (key, mut ms) in by_outcome {
+        print_row(&key, &mut ms);
+    }
+    Ok(())
+}
+
+fn print_row(key: &str, ms: &mut [f64]) {
+    ms.sort_by(f64::total_cmp);
+    let at = |p: f64| ms[((ms.len() - 1) as f64 * p).round() as usize];
+    println!("{key:<18} {:>5} {:>8.2} {:>8.2} {:>8.2}", ms.len(), at(0.5), at(0.9), at(0.99));
+}

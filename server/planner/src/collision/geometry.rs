@@ -92,31 +92,27 @@ impl Geometry {
         }
     }
 
-    /// The support value along `dir` (carrier frame): the largest `dir · p` over
-    /// the geometry's points. What [`Placed::support`] finds, without placing
-    /// the geometry first: a hand's lowest point over thousands of grasps
-    /// ([`crate::graph::build::World::rejected_cheaply`]) needs only this.
-    pub fn support_value(&self, dir: &Vec3) -> f64 {
+    /// This geometry reduced to its support function ([`SupportForm`]).
+    pub fn support_form(&self) -> SupportForm {
         match self {
             Geometry::Capsule { a, b, radius } => {
-                a.coords.dot(dir).max(b.coords.dot(dir)) + radius * dir.norm()
+                SupportForm::Capsule { a: a.coords, b: b.coords, radius: *radius }
             }
-            Geometry::Sphere { center, radius } => center.coords.dot(dir) + radius * dir.norm(),
-            Geometry::Box { pose, half } => {
-                let d = pose.rotation.inverse() * dir;
-                pose.translation.vector.dot(dir)
-                    + half.x * d.x.abs()
-                    + half.y * d.y.abs()
-                    + half.z * d.z.abs()
+            Geometry::Sphere { center, radius } => {
+                SupportForm::Capsule { a: center.coords, b: center.coords, radius: *radius }
             }
-            Geometry::Cylinder { pose, radius, half_length } => {
-                let d = pose.rotation.inverse() * dir;
-                pose.translation.vector.dot(dir) + half_length * d.x.abs() + radius * d.y.hypot(d.z)
-            }
+            Geometry::Box { pose, half } => SupportForm::Box {
+                center: pose.translation.vector,
+                axes: [0, 1, 2].map(|i| pose.rotation * (Vec3::ith(i, 1.0) * half[i])),
+            },
+            Geometry::Cylinder { pose, radius, half_length } => SupportForm::Cylinder {
+                center: pose.translation.vector,
+                axis: pose.rotation * Vec3::x(),
+                half_length: *half_length,
+                radius: *radius,
+            },
             Geometry::Hull { pose, vertices, .. } => {
-                let d = pose.rotation.inverse() * dir;
-                let top = vertices.iter().map(|v| v.coords.dot(&d)).fold(f64::NEG_INFINITY, f64::max);
-                pose.translation.vector.dot(dir) + top
+                SupportForm::Points(vertices.iter().map(|v| (pose * v).coords).collect())
             }
         }
     }
@@ -191,6 +187,54 @@ impl Geometry {
             Geometry::Hull { hull, vertices, .. } => ShapeRef::Hull(hull.clone(), vertices.clone()),
             Geometry::Capsule { .. } | Geometry::Sphere { .. } => {
                 unreachable!("handled as placed capsules")
+            }
+        }
+    }
+}
+
+/// A geometry's support function (the largest `dir · p` over its points) in the form
+/// cheapest to evaluate, everything in the carrier frame (no rotation per
+/// call): a query asks the open hand's lowest point of every grasp at both
+/// ends, thousands of times.
+#[derive(Debug, Clone)]
+pub enum SupportForm {
+    Capsule {
+        a: Vec3,
+        b: Vec3,
+        radius: f64,
+    },
+    /// Centre, and the three half-extent vectors.
+    Box {
+        center: Vec3,
+        axes: [Vec3; 3],
+    },
+    /// Centre, unit axis.
+    Cylinder {
+        center: Vec3,
+        axis: Vec3,
+        half_length: f64,
+        radius: f64,
+    },
+    /// A hull's vertices.
+    Points(Vec<Vec3>),
+}
+
+impl SupportForm {
+    /// The largest `dir · p` over the geometry's points.
+    #[inline]
+    pub fn value(&self, dir: &Vec3) -> f64 {
+        match self {
+            SupportForm::Capsule { a, b, radius } => a.dot(dir).max(b.dot(dir)) + radius * dir.norm(),
+            SupportForm::Box { center, axes } => {
+                center.dot(dir) + axes[0].dot(dir).abs() + axes[1].dot(dir).abs() + axes[2].dot(dir).abs()
+            }
+            SupportForm::Cylinder { center, axis, half_length, radius } => {
+                let along = axis.dot(dir);
+                let across = (dir.norm_squared() - along * along).max(0.0).sqrt();
+                center.dot(dir) + half_length * along.abs() + radius * across
+            }
+            SupportForm::Points(points) => {
+                points.iter().map(|p| p.dot(dir)).fold(f64::NEG_INFINITY, f64::max)
             }
         }
     }
@@ -373,10 +417,10 @@ mod tests {
         assert!((segment_distance(&p, &p, &o, &x) - 2.0).abs() < 1e-15);
     }
 
-    /// Every kind's support value against parry's support point of the same
+    /// Every kind's [`SupportForm`] against parry's support point of the same
     /// shape (placed at the carrier frame), along directions all round.
     #[test]
-    fn support_value_matches_parry() {
+    fn support_form_matches_parry() {
         let pose = Iso::new(Vec3::new(0.1, -0.2, 0.3), Vec3::new(0.4, -1.1, 0.7));
         let points: Vec<parry3d::math::Vector> =
             [[0.0, 0.0, 0.0], [0.1, 0.0, 0.02], [0.0, 0.07, 0.0], [0.01, 0.02, 0.05]]
@@ -402,7 +446,7 @@ mod tests {
                     let d = vec_to_parry(&dir);
                     crate::math::vec_from_parry(s.support_point(p, d)).dot(&dir)
                 });
-                let ours = g.support_value(&dir);
+                let ours = g.support_form().value(&dir);
                 assert!((ours - theirs).abs() < 1e-5, "{g:?} along {dir}: {ours} vs parry's {theirs}");
             }
         }

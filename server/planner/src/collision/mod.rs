@@ -16,7 +16,7 @@ use crate::cell::{Cell, ObjectSection, ShapeSpec};
 use crate::math::{Iso, Pt3, Vec3, iso_from_wire, iso_from_xyz_rpy};
 use crate::mesh::TriMesh;
 use crate::robot::{Joints, RobotModel};
-pub use geometry::{Geometry, Placed, overlaps, segment_distance, signed_distance};
+pub use geometry::{Geometry, Placed, SupportForm, overlaps, segment_distance, signed_distance};
 pub use resting::Resting;
 
 /// Why collision geometry could not be built.

@@ -5,7 +5,7 @@
 
 use super::{GraphError, GraphSettings};
 use crate::cell::Cell;
-use crate::collision::{CollisionModel, Geometry, Held, ObjectGeometry, Resting, Scratch};
+use crate::collision::{CollisionModel, Held, ObjectGeometry, Resting, Scratch, SupportForm};
 use crate::grasp::Grasp;
 use crate::math::{Iso, Pt3, Vec3};
 use crate::mechanics::Mechanics;
@@ -30,7 +30,8 @@ pub struct World<'a> {
     pub grasps: &'a [Grasp],
     /// Hand bodies (TCP frame) at each grasp's width are built on demand; the
     /// fully open hand is a conservative stand-in for the table pre-check.
-    hand_open: Vec<Geometry>,
+    /// The open hand's parts (TCP frame), as support functions.
+    hand_open: Vec<SupportForm>,
     /// Farthest TCP distance from the shoulder the arm reaches, metres.
     reach: f64,
     shoulder: Pt3,
@@ -80,7 +81,7 @@ impl<'a> World<'a> {
             hand_open: collision
                 .hand_geometry(robot, cell.spec.gripper.stroke[1])
                 .into_iter()
-                .map(|(_, g)| g)
+                .map(|(_, g)| g.support_form())
                 .collect(),
             reach: (dh.a2.abs() + dh.a3.abs()).hypot(dh.d4 + dh.d6) + dh.d5 + tcp,
             shoulder: robot.world_from_base * Pt3::new(0.0, 0.0, dh.d1),
@@ -100,10 +101,10 @@ impl<'a> World<'a> {
         limit: usize,
         scratch: &mut Scratch,
     ) -> Vec<Joints> {
-        let tcp = object_pose * g.object_from_tcp();
-        if self.cheap_rejection(&tcp).is_some() {
+        if self.cheap_rejection(object_pose, g).is_some() {
             return Vec::new();
         }
+        let tcp = object_pose * g.object_from_tcp();
         let held = Held { object: &self.object, tcp_from_object: tcp.inverse() * object_pose };
         let mut sols: Vec<Joints> = self.robot.ik_near(&tcp, &self.home).as_slice().to_vec();
         sols.sort_by(|a, b| {
@@ -119,29 +120,25 @@ impl<'a> World<'a> {
     /// Whether grasp `g` on the object at `object_pose` fails the cheap
     /// rejections of [`World::solve_branches`] (no IK or collision check made).
     pub fn rejected_cheaply(&self, object_pose: &Iso, g: &Grasp) -> bool {
-        self.cheap_rejection(&(object_pose * g.object_from_tcp())).is_some()
+        self.cheap_rejection(object_pose, g).is_some()
     }
 
-    /// Why a TCP pose is out of the question before any IK: beyond the reach
-    /// sphere about the shoulder, or the open hand below the table top.
-    fn cheap_rejection(&self, tcp: &Iso) -> Option<CheapRejection> {
-        let top = self.collision.table_top;
-        if (Pt3::from(tcp.translation.vector) - self.shoulder).norm() > self.reach {
-            Some(CheapRejection::BeyondReach)
-        } else if self.open_hand_bottom(tcp) < top - 1e-3 {
-            Some(CheapRejection::HandBelowTable)
-        } else {
-            None
+    /// Why grasp `g` on the object at `object_pose` is out of the question
+    /// before any IK: the TCP beyond the reach sphere about the shoulder, or
+    /// the open hand below the table top. Both from as little as they need
+    /// (the TCP's position; the world's down direction in the TCP frame, where
+    /// each part's lowest point is its support value): this runs for every
+    /// grasp of both ends of a query, and rejects most of them.
+    fn cheap_rejection(&self, object_pose: &Iso, g: &Grasp) -> Option<CheapRejection> {
+        let p = g.tcp.p;
+        let tcp = object_pose * Pt3::new(p[0], p[1], p[2]);
+        if (tcp - self.shoulder).norm() > self.reach {
+            return Some(CheapRejection::BeyondReach);
         }
-    }
-
-    /// The height of the open hand's lowest point with the TCP at `tcp`: each
-    /// part's support value along the world's down direction in the TCP frame
-    /// (no part placed: this runs for every grasp of both ends of a query).
-    fn open_hand_bottom(&self, tcp: &Iso) -> f64 {
-        let down = tcp.rotation.inverse() * -Vec3::z();
-        let depth = self.hand_open.iter().map(|h| h.support_value(&down)).fold(f64::NEG_INFINITY, f64::max);
-        tcp.translation.vector.z - depth
+        let rotation = g.object_from_tcp().rotation;
+        let down = rotation.inverse() * (object_pose.rotation.inverse() * -Vec3::z());
+        let depth = self.hand_open.iter().map(|h| h.value(&down)).fold(f64::NEG_INFINITY, f64::max);
+        (tcp.z - depth < self.collision.table_top - 1e-3).then_some(CheapRejection::HandBelowTable)
     }
 
     /// Why the grasps of the database do or do not hold the object at
@@ -155,7 +152,7 @@ impl<'a> World<'a> {
         let mut example = None;
         for g in self.grasps {
             let tcp = object_pose * g.object_from_tcp();
-            if let Some(r) = self.cheap_rejection(&tcp) {
+            if let Some(r) = self.cheap_rejection(object_pose, g) {
                 match r {
                     CheapRejection::BeyondReach => reach += 1,
                     CheapRejection::HandBelowTable => below += 1,

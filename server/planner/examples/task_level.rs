@@ -10,7 +10,7 @@
 //!
 //! Arguments: the requests file (an array of `PlanRequest`, one object), the
 //! rounds over it (default 3), and optionally a latency in ms above which each
-//! request is printed whole.
+//! request is printed whole; `--motion` anywhere plans the motion level too.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -20,8 +20,9 @@ use repose_planner::math::iso_from_wire;
 use repose_planner::{Cell, PlanQuery, Planner};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut args = std::env::args().skip(1);
-    let path = args.next().ok_or("usage: task_level REQUESTS.json [ROUNDS] [SLOW_MS]")?;
+    let motion = std::env::args().any(|a| a == "--motion");
+    let mut args = std::env::args().skip(1).filter(|a| a != "--motion");
+    let path = args.next().ok_or("usage: task_level REQUESTS.json [ROUNDS] [SLOW_MS] [--motion]")?;
     let rounds: usize = args.next().map_or(Ok(3), |s| s.parse())?;
     let slow: f64 = args.next().map_or(Ok(f64::INFINITY), |s| s.parse())?;
     let requests: Vec<repose_proto::PlanRequest> = serde_json::from_str(&std::fs::read_to_string(path)?)?;
@@ -41,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 },
                 lift: r.options.lift,
                 strict_roll: r.options.strict_roll,
-                motion: false,
+                motion,
                 ..PlanQuery::new(&r.object, iso_from_wire(&r.start), iso_from_wire(&r.goal))
             };
             let t = Instant::now();

@@ -28,7 +28,12 @@ impl Default for TransitSettings {
     fn default() -> Self {
         TransitSettings {
             seed: 1,
-            max_iterations: 3000,
+            // Of the 591 transits RRT-Connect found over `task_level`'s 200
+            // seeded tasks (100 stick, 100 duck-board, motion on), the slowest
+            // took 689 iterations and 99 % took under 140; a transit that fails
+            // runs them all, and the duck-board's fail often (its board is a
+            // wide obstacle), each a re-search: 3000 made its plans 250 ms.
+            max_iterations: 1000,
             step: 0.35,
             resolution: 0.03,
             shortcuts: 80,

@@ -306,7 +306,8 @@ fn duckboard_slide_droop_motion() {
 /// Seeded random tasks between graph poses (a stable start, any goal; the stick
 /// turned to a random roll, which is the same physical state): every plan that
 /// comes back passes every check above, the open hand clear of the object in
-/// every frame among them.
+/// every frame among them, and its motion planned again from nothing is the
+/// same (the transits a query remembers across re-searches are exact).
 fn random_tasks(object: &str, seed: u64, tasks: usize) -> usize {
     use rand::{Rng, SeedableRng};
     let b = repose_tests::built(object);
@@ -340,8 +341,26 @@ fn random_tasks(object: &str, seed: u64, tasks: usize) -> usize {
         }
         let query = repose_planner::graph::Query::new(&b.graph, &world, &start, &goal);
         let mode = repose_planner::graph::Mode::Combined;
-        if let Ok((_, t, _)) = motion::solve(&query, &world, mode, &MotionSettings::default(), 30) {
+        if let Ok((p, t, researches)) = motion::solve(&query, &world, mode, &MotionSettings::default(), 30) {
             check_plan(&format!("{object} task {k}"), object, &t, &goal, axisymmetric);
+            // Transits remembered across the re-searches are the ones planned
+            // afresh: the plan's motion again, with none remembered, is the same.
+            let settings = MotionSettings::default();
+            let fresh = motion::plan_motion(&world, &p, &settings).unwrap();
+            let differs = |a: &Trajectory, b: &Trajectory| {
+                (a.points.len() != b.points.len() || a.points != b.points).then(|| {
+                    a.points.iter().zip(&b.points).position(|(x, y)| x != y).unwrap_or(a.points.len())
+                })
+            };
+            assert_eq!(differs(&fresh, &t), None, "{object} task {k} ({researches} re-searches): frame");
+            // And planned twice with one memory, the second time from it alone.
+            let mut transits = motion::transit::Memo::default();
+            let once = motion::plan_motion_remembering(&world, &p, &settings, &mut transits).unwrap();
+            let remembered = transits.len();
+            assert!(remembered > 0, "{object} task {k}: no transit remembered");
+            let twice = motion::plan_motion_remembering(&world, &p, &settings, &mut transits).unwrap();
+            assert_eq!(transits.len(), remembered, "{object} task {k}: the second time planned anew");
+            assert_eq!(differs(&twice, &once), None, "{object} task {k}: from memory, frame");
             planned += 1;
         }
     }

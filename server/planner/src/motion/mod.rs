@@ -226,6 +226,8 @@ impl Trajectory {
 /// Untimed points of a segment under construction.
 struct Builder<'w> {
     world: &'w World<'w>,
+    /// The query's transits so far (kept across its re-searches).
+    transits: &'w mut transit::Memo,
     settings: MotionSettings,
     points: Vec<Waypoint>,
     cartesian_seconds: Vec<f64>,
@@ -305,11 +307,23 @@ pub fn ready(world: &World) -> Joints {
 /// The motion of `plan`, from the arm at `settings.start` (default [`ready`]) with
 /// the jaws open.
 pub fn plan_motion(world: &World, plan: &Plan, settings: &MotionSettings) -> Result<Trajectory, MotionError> {
+    plan_motion_remembering(world, plan, settings, &mut transit::Memo::default())
+}
+
+/// [`plan_motion`], with the transits of earlier plans of the same query
+/// (`transits`) reused and this plan's added.
+pub fn plan_motion_remembering(
+    world: &World,
+    plan: &Plan,
+    settings: &MotionSettings,
+    transits: &mut transit::Memo,
+) -> Result<Trajectory, MotionError> {
     let open = world.cell.spec.gripper.stroke[1];
     let home = settings.start.unwrap_or_else(|| ready(world));
     let start = iso_from_wire(&plan.steps[0].object);
     let mut b = Builder {
         world,
+        transits,
         settings: *settings,
         points: vec![Waypoint {
             t: 0.0,
@@ -443,7 +457,8 @@ fn branches_near(b: &Builder, tcp: &Iso, from: &Joints, node: &Joints) -> Vec<Jo
 
 /// The first IK branch at `tcp` (in [`branches_near`]'s order) that is free
 /// (`free_at`), whose straight leg (planned outward from it by `leg`) succeeds, and
-/// that a transit from `from` to the leg's far end reaches (checked by `free`):
+/// that a transit from `from` to the leg's far end reaches (checked by `free`,
+/// which depends on what `context` names: [`transit::connect_remembered`]):
 /// that leg and the transit path.
 fn reach_branch(
     b: &mut Builder,
@@ -452,7 +467,7 @@ fn reach_branch(
     node: &Joints,
     mut free_at: impl FnMut(&mut Builder, &Joints) -> bool,
     mut leg: impl FnMut(&mut Builder, &Joints) -> Result<Vec<Waypoint>, SegmentFailure>,
-    free: impl FnMut(&mut Builder, &Joints) -> bool + Clone,
+    (context, free): ([u64; 9], impl FnMut(&mut Builder, &Joints) -> bool + Clone),
 ) -> Result<(Vec<Waypoint>, Vec<Joints>), SegmentFailure> {
     let mut failure = SegmentFailure::NoTransit;
     for target in branches_near(b, tcp, from, node) {
@@ -470,7 +485,7 @@ fn reach_branch(
         b.cartesian_seconds.push(t.elapsed().as_secs_f64());
         let end = leg.last().expect("non-empty").joints;
         let t = std::time::Instant::now();
-        let path = transit::connect(b, from, &end, free.clone());
+        let path = transit::connect_remembered(b, from, &end, context, free.clone());
         b.transit_seconds.push(t.elapsed().as_secs_f64());
         match path {
             Ok(p) => return Ok((leg, p)),
@@ -496,7 +511,7 @@ fn take(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(), S
         node,
         |b, q| jaws_clear(b, q, object, g),
         |b, q| cartesian::straight(b, q, (&tcp, &back), object, Jaws::open(open)),
-        |b, q| free_with_resting(b, q, object, open),
+        (transit::resting_context(object, open), |b, q| free_with_resting(b, q, object, open)),
     )?;
     let dense = transit::densify(b, &path, |_| *object, b.open());
     let scale = b.settings.velocity_scale;
@@ -554,7 +569,7 @@ fn transfer(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(
         node,
         held,
         |b, q| cartesian::straight(b, q, (&tcp, &(up * tcp)), object, firm),
-        held,
+        (transit::held_context(g.id, g.width), held),
     )?;
     let dense = transit::densify(b, &path, |tcp| tcp * tcp_from_object, firm);
     // The grip holds the lifted object at every orientation it passes through.

@@ -4,7 +4,7 @@
 use std::collections::HashSet;
 use std::time::Instant;
 
-use super::{MotionError, MotionSettings, Trajectory, plan_motion};
+use super::{MotionError, MotionSettings, Trajectory, plan_motion_remembering, transit};
 use crate::graph::build::World;
 use crate::graph::{Mode, Plan, Query};
 
@@ -61,6 +61,7 @@ pub fn solve_timed(
     check: &mut TrajectoryCheck,
 ) -> Result<Solved, MotionError> {
     let mut blocked = HashSet::new();
+    let mut transits = transit::Memo::default();
     let mut last = None;
     let (mut search_ms, mut motion_ms) = (0.0, 0.0);
     let ms = |t: Instant| t.elapsed().as_secs_f64() * 1e3;
@@ -72,10 +73,11 @@ pub fn solve_timed(
         let plan = query.search(mode, &blocked)?;
         search_ms += ms(t);
         let t = Instant::now();
-        let checked = plan_motion(world, &plan, settings).and_then(|t| match check(&t) {
-            Ok(()) => Ok(t),
-            Err((frame, reason)) => Err(MotionError::Checked { frame, edge: t.edge_at(frame), reason }),
-        });
+        let checked =
+            plan_motion_remembering(world, &plan, settings, &mut transits).and_then(|t| match check(&t) {
+                Ok(()) => Ok(t),
+                Err((frame, reason)) => Err(MotionError::Checked { frame, edge: t.edge_at(frame), reason }),
+            });
         motion_ms += ms(t);
         match checked {
             Ok(trajectory) => return Ok(Solved { plan, trajectory, researches, search_ms, motion_ms }),

@@ -6,6 +6,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use std::collections::HashMap;
+
 use super::{Builder, Jaws, Motion, SegmentFailure, Waypoint};
 use crate::math::Iso;
 use crate::robot::Joints;
@@ -98,6 +100,65 @@ impl Tree {
         }
         out
     }
+}
+
+/// The transits one query has planned, with their outcomes, across its
+/// re-searches: a re-search's plan repeats most of the last one's segments, and
+/// RRT-Connect is seeded, so the same transit always ends the same way. (A take
+/// tries the IK branches in turn, and a failing branch's transit runs all its
+/// iterations: on 100 duck-board tasks one failed 103 times over.)
+#[derive(Default)]
+pub struct Memo(HashMap<Key, Result<Vec<Joints>, SegmentFailure>>);
+
+impl Memo {
+    /// How many transits are remembered.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+/// A transit: its ends, and what its collision check depends on.
+#[derive(PartialEq, Eq, Hash)]
+struct Key {
+    from: [u64; 6],
+    to: [u64; 6],
+    context: [u64; 9],
+}
+
+/// What a transit's collision check depends on, as bits: the object resting at
+/// `object` with the jaws at `width`.
+pub(super) fn resting_context(object: &Iso, width: f64) -> [u64; 9] {
+    let (t, q) = (object.translation.vector, object.rotation.quaternion());
+    let mut c = [1.0, width, t.x, t.y, t.z, q.w, q.i, q.j, q.k].map(f64::to_bits);
+    c[0] = 1;
+    c
+}
+
+/// The same, for the object held by grasp `grasp` at jaw `width`.
+pub(super) fn held_context(grasp: u32, width: f64) -> [u64; 9] {
+    [2, grasp as u64, width.to_bits(), 0, 0, 0, 0, 0, 0]
+}
+
+/// [`connect`], remembered in `b`'s [`Memo`] under `context` (which must name
+/// everything `free` depends on).
+pub(super) fn connect_remembered(
+    b: &mut Builder,
+    from: &Joints,
+    to: &Joints,
+    context: [u64; 9],
+    free: impl FnMut(&mut Builder, &Joints) -> bool,
+) -> Result<Vec<Joints>, SegmentFailure> {
+    let key = Key { from: from.map(f64::to_bits), to: to.map(f64::to_bits), context };
+    if let Some(known) = b.transits.0.get(&key) {
+        return known.clone();
+    }
+    let path = connect(b, from, to, free);
+    b.transits.0.insert(key, path.clone());
+    path
 }
 
 /// A collision-free joint path from `from` to `to` (both assumed free).

@@ -54,9 +54,24 @@ fn lerp(a: &Joints, b: &Joints, s: f64) -> Joints {
 
 type Free<'f> = dyn FnMut(&mut Builder, &Joints) -> bool + 'f;
 
+/// Whether the straight joint-space edge from `a` to `c` is free at every
+/// `resolution` step. The steps are checked far end first, then by halving
+/// (the midpoint, the quarters, …): the same points as in order, so the same
+/// answer, but a blocked edge, the common case of a transit that fails, is
+/// found blocked after a few checks rather than most of them.
 fn edge_free(b: &mut Builder, free: &mut Free, a: &Joints, c: &Joints) -> bool {
     let n = (max_norm(a, c) / b.settings.transit.resolution).ceil().max(1.0) as usize;
-    (1..=n).all(|k| free(b, &lerp(a, c, k as f64 / n as f64)))
+    bisection_order(n).all(|k| free(b, &lerp(a, c, k as f64 / n as f64)))
+}
+
+/// `1..=n`, each once: `n`, then the odd multiples of each power of two below
+/// it, largest power first.
+fn bisection_order(n: usize) -> impl Iterator<Item = usize> {
+    let top = n.next_power_of_two();
+    std::iter::once(n).chain(
+        std::iter::successors(Some(top), |&s| (s > 1).then_some(s / 2))
+            .flat_map(move |s| (s..n).step_by(2 * s)),
+    )
 }
 
 struct Tree {
@@ -285,4 +300,18 @@ pub(super) fn densify(
         out.extend(pts);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    /// Every step of an edge is checked exactly once, whatever its length.
+    #[test]
+    fn bisection_order_visits_each_step_once() {
+        for n in 1..200 {
+            let mut seen: Vec<usize> = super::bisection_order(n).collect();
+            assert_eq!(seen[0], n, "the far end first");
+            seen.sort_unstable();
+            assert_eq!(seen, (1..=n).collect::<Vec<_>>(), "n = {n}");
+        }
+    }
 }

@@ -2,11 +2,11 @@
 //! shortcutting, and densification of its straight joint-space edges into points
 //! within the Cartesian step limits.
 
+use std::collections::HashMap;
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-
-use std::collections::HashMap;
 
 use super::{Builder, Jaws, Motion, SegmentFailure, Waypoint};
 use crate::math::Iso;
@@ -148,9 +148,8 @@ struct Key {
 /// `object` with the jaws at `width`.
 pub(super) fn resting_context(object: &Iso, width: f64) -> [u64; 9] {
     let (t, q) = (object.translation.vector, object.rotation.quaternion());
-    let mut c = [1.0, width, t.x, t.y, t.z, q.w, q.i, q.j, q.k].map(f64::to_bits);
-    c[0] = 1;
-    c
+    let pose = [width, t.x, t.y, t.z, q.w, q.i, q.j, q.k].map(f64::to_bits);
+    std::array::from_fn(|i| if i == 0 { 1 } else { pose[i - 1] })
 }
 
 /// The same, for the object held by grasp `grasp` at jaw `width`.
@@ -159,7 +158,9 @@ pub(super) fn held_context(grasp: u32, width: f64) -> [u64; 9] {
 }
 
 /// [`connect`], remembered in `b`'s [`Memo`] under `context` (which must name
-/// everything `free` depends on).
+/// everything `free` depends on). A transit cut short by the request's
+/// deadline is remembered as failed too: the re-search loop stops on the
+/// deadline before it could ask again.
 pub(super) fn connect_remembered(
     b: &mut Builder,
     from: &Joints,

@@ -47,6 +47,28 @@ const RETRY_PAUSE: Duration = Duration::from_millis(50);
 /// A query is asked again only with at least this much of its time left.
 const RETRY_MARGIN: Duration = Duration::from_millis(100);
 
+/// `ask(time left)` until it answers, asked again every [`RETRY_PAUSE`] while
+/// it ends with no reply well before `timeout` (no queryable matched): a fresh
+/// client behind a router may not know the servers' queryables yet, as
+/// discovery is eventually consistent. A query that was routed and timed out
+/// is not asked again.
+async fn patiently<T, F: Future<Output = Result<T, ClientError>>>(
+    timeout: Duration,
+    mut ask: impl FnMut(Duration) -> F,
+) -> Result<T, ClientError> {
+    let until = Instant::now() + timeout;
+    loop {
+        match ask(until.saturating_duration_since(Instant::now())).await {
+            Err(ClientError::NoReply(..))
+                if until.saturating_duration_since(Instant::now()) > RETRY_MARGIN =>
+            {
+                tokio::time::sleep(RETRY_PAUSE).await;
+            }
+            answer => return answer,
+        }
+    }
+}
+
 fn zenoh_error(e: impl std::fmt::Display) -> ClientError {
     ClientError::Zenoh(e.to_string())
 }
@@ -165,29 +187,14 @@ impl Client {
         }
     }
 
-    /// [`Client::get`], asked again every 50 ms while no queryable matches
-    /// (the query ends with no reply well before `timeout`): a fresh client
-    /// behind a router may not know the servers' queryables yet, as discovery is
-    /// eventually consistent. A query that was routed and timed out is not retried.
+    /// [`Client::get`], asked again while no queryable matches ([`patiently`]).
     async fn get_patiently(
         &self,
         key: &str,
         payload: Option<Vec<u8>>,
         timeout: Duration,
     ) -> Result<Vec<u8>, ClientError> {
-        let until = Instant::now() + timeout;
-        loop {
-            let answer =
-                self.get(key, payload.clone(), until.saturating_duration_since(Instant::now())).await;
-            match answer {
-                Err(ClientError::NoReply(..))
-                    if until.saturating_duration_since(Instant::now()) > RETRY_MARGIN =>
-                {
-                    tokio::time::sleep(RETRY_PAUSE).await;
-                }
-                answer => return answer,
-            }
-        }
+        patiently(timeout, |left| self.get(key, payload.clone(), left)).await
     }
 
     /// Plans on one server, chosen by load; a typed [`PlanError`] comes back as
@@ -402,17 +409,7 @@ impl Client {
     /// rebuilt on one and not yet on another shows as different digests).
     pub async fn listings(&self) -> Result<Vec<ObjectList>, ClientError> {
         let key = keys::objects(&self.cell);
-        let until = Instant::now() + self.timeout;
-        let answers = loop {
-            match self.get_all(&key, None, until.saturating_duration_since(Instant::now())).await {
-                Err(ClientError::NoReply(..))
-                    if until.saturating_duration_since(Instant::now()) > RETRY_MARGIN =>
-                {
-                    tokio::time::sleep(RETRY_PAUSE).await;
-                }
-                answers => break answers?,
-            }
-        };
+        let answers = patiently(self.timeout, |left| self.get_all(&key, None, left)).await?;
         answers.iter().map(|b| Ok(codec::decode(b)?)).collect()
     }
 

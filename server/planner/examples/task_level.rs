@@ -54,6 +54,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Err(e) => format!("{e:?}").split(|c: char| !c.is_alphanumeric()).next().unwrap_or("").into(),
             };
             if ms > slow {
+                if let Ok(o) = &outcome {
+                    let t = o.timings;
+                    println!(
+                        "  connect {:.2} + search {:.2} + motion {:.2} ms, {} re-searches",
+                        t.connect_ms, t.search_ms, t.motion_ms, o.researches
+                    );
+                }
                 println!("{ms:.2} ms, {key}: {}", serde_json::to_string(r)?);
             }
             by_outcome.entry(key).or_default().push(ms);

@@ -39,7 +39,7 @@ pub fn build(
     world.mechanics = mechanics;
     let com = Pt3::from(object.com);
     let mut held = held_nodes(&world, db, &poses, &com, s);
-    let gates = Gates::of(&world, db, &poses, &held.nodes, s);
+    let gates = Gates::of(&world, db, &poses, &held.nodes, &com, s);
     let hubs = Hubs::add(&mut held, &gates, &world, db, &poses, &com);
     let near = Neighbourhoods::of(&points, &poses, db, &held.nodes, s);
     let layout = Layout {
@@ -189,10 +189,21 @@ fn held_nodes(world: &World, db: &GraspDb, poses: &[ObjectPose], com: &Pt3, s: &
 struct Gates {
     slides: Vec<bool>,
     backs_out: Vec<bool>,
+    /// The arm lifts the object straight up from the node (and so lowers it
+    /// onto it): without this a transfer's lift or descent fails at the motion
+    /// level, once per place the re-search tries.
+    lifts: Vec<bool>,
 }
 
 impl Gates {
-    fn of(world: &World, db: &GraspDb, poses: &[ObjectPose], nodes: &[Node], s: &GraphSettings) -> Gates {
+    fn of(
+        world: &World,
+        db: &GraspDb,
+        poses: &[ObjectPose],
+        nodes: &[Node],
+        com: &Pt3,
+        s: &GraphSettings,
+    ) -> Gates {
         let slides = nodes
             .par_iter()
             .map(|node| match node {
@@ -213,7 +224,18 @@ impl Gates {
                 _ => false,
             })
             .collect();
-        Gates { slides, backs_out }
+        let lifts = nodes
+            .par_iter()
+            .map_init(Scratch::default, |scratch, node| match node {
+                Node::Held { pose, grasp, joints } => {
+                    let (p, g) = (&poses[*pose as usize], &db.grasps[*grasp as usize]);
+                    world.mechanics.holds_lifted_anywhere(com, &g.grasp_point(), world.torsion(g)).is_ok()
+                        && world.lifts_clear(&p.iso(), g, joints, s, scratch)
+                }
+                _ => false,
+            })
+            .collect();
+        Gates { slides, backs_out, lifts }
     }
 }
 
@@ -347,7 +369,9 @@ impl Layout<'_> {
                 {
                     out.push(Edge { to: hub, cost: regrasp, primitive: Primitive::Release });
                 }
-                if let Some(&hub) = self.hubs.lifted.get(&grasp) {
+                if let Some(&hub) = self.hubs.lifted.get(&grasp)
+                    && self.gates.lifts[n as usize]
+                {
                     out.push(Edge { to: hub, cost: transfer, primitive: Primitive::Lift });
                 }
                 out
@@ -360,6 +384,7 @@ impl Layout<'_> {
             // Every node of this grasp (the object may be placed anywhere it reaches).
             Node::Lifted { grasp } => self.near.nodes_of_grasp[grasp as usize]
                 .iter()
+                .filter(|&&to| self.gates.lifts[to as usize])
                 .map(|&to| Edge { to, cost: transfer, primitive: Primitive::Place })
                 .collect(),
         }

@@ -17,7 +17,9 @@
 //!   (down) at every intermediate angle.
 //! * `Release` / `Regrasp`: node ↔ release hub of a flat pose.
 //! * `Lift` / `Place`: node ↔ lifted hub of its grasp, where the grasp holds the
-//!   object at any orientation with the safety factor.
+//!   object at any orientation with the safety factor, and the arm lifts it from
+//!   the node straight up by [`GraphSettings::lift_height`] (IK on the node's
+//!   branch, collision-free).
 //!
 //! Slide and droop edges are checked along their motion, not only at their ends:
 //! the arm at the edge's midpoint (IK continuous with each end, object attached)
@@ -83,6 +85,11 @@ pub struct GraphSettings {
     /// regrasp edges only if the hand can back out this far, jaws open, clear of
     /// the resting object (the motion level's depart and approach).
     pub approach_distance: f64,
+    /// How high a transfer lifts the object straight up before its transit,
+    /// metres (the motion level's [`crate::motion::MotionSettings::lift_height`],
+    /// which must not exceed it): a node gets lift and place edges only if the
+    /// arm lifts it that far.
+    pub lift_height: f64,
     /// Largest joint change from an edge's end configuration to its midpoint's,
     /// radians: more is a branch flip the motion level could not follow.
     pub max_half_edge_joint_change: f64,
@@ -133,6 +140,7 @@ impl Default for GraphSettings {
             },
             home: [0.0, -1.9, 1.9, -1.57, -1.57, 0.0],
             approach_distance: 0.05,
+            lift_height: 0.05,
             max_half_edge_joint_change: 1.2,
             max_branches: 1,
         }

@@ -228,14 +228,53 @@ impl<'a> World<'a> {
         let open = self.cell.spec.gripper.stroke[1];
         let tcp = object_pose * g.object_from_tcp();
         let resting = Resting { object: &self.object, pose: *object_pose };
+        self.leg_free(
+            q,
+            |f| tcp * Iso::translation(0.0, 0.0, -distance * f),
+            s,
+            |q| self.collision.is_free_beside(self.robot, q, open, &resting, scratch),
+        )
+    }
+
+    /// Whether the arm at `q`, holding the object at `object_pose` by `g`, lifts
+    /// it straight up by `s.lift_height` (the motion level's first leg of a
+    /// transfer, and its last one backwards): IK at half and full height on the
+    /// branch of `q`, the arm and object free there.
+    pub fn lifts_clear(
+        &self,
+        object_pose: &Iso,
+        g: &Grasp,
+        q: &Joints,
+        s: &GraphSettings,
+        scratch: &mut Scratch,
+    ) -> bool {
+        let tcp = object_pose * g.object_from_tcp();
+        let held = Held { object: &self.object, tcp_from_object: g.object_from_tcp().inverse() };
+        self.leg_free(
+            q,
+            |f| Iso::translation(0.0, 0.0, s.lift_height * f) * tcp,
+            s,
+            |q| self.collision.is_free(self.robot, q, g.width, Some(&held), scratch),
+        )
+    }
+
+    /// Whether a straight leg from the arm at `q` (the TCP at `tcp_at(f)` a
+    /// fraction `f` along it) is followed without a branch flip, `free` at the
+    /// half and the whole of it.
+    fn leg_free(
+        &self,
+        q: &Joints,
+        tcp_at: impl Fn(f64) -> Iso,
+        s: &GraphSettings,
+        mut free: impl FnMut(&Joints) -> bool,
+    ) -> bool {
         let mut prev = *q;
-        [0.5, 1.0].iter().all(|f| {
-            let back = tcp * Iso::translation(0.0, 0.0, -distance * f);
-            let Some(next) = self.nearest_ik(&back, &prev, s.max_half_edge_joint_change) else {
+        [0.5, 1.0].iter().all(|&f| {
+            let Some(next) = self.nearest_ik(&tcp_at(f), &prev, s.max_half_edge_joint_change) else {
                 return false;
             };
             prev = next;
-            self.collision.is_free_beside(self.robot, &next, open, &resting, scratch)
+            free(&next)
         })
     }
 

@@ -389,7 +389,11 @@ pub fn plan_motion_remembering(
                 };
                 let g = grasp(prev.grasp);
                 let target = place.joints.expect("a held step has joints");
-                transfer(&mut b, &iso_from_wire(&place.object), g, &target).map_err(|failure| {
+                // The lift is the same whatever the place: a lift that fails is
+                // the lift edge's failure, or each re-search would try the next
+                // place from the same unreachable height.
+                let lift = lift(&mut b, g).map_err(fail)?;
+                transfer(&mut b, lift, &iso_from_wire(&place.object), g, &target).map_err(|failure| {
                     MotionError::Segment {
                         step: k + 1,
                         primitive: Primitive::Place,
@@ -545,15 +549,28 @@ fn release(b: &mut Builder, g: &Grasp) -> Result<(), SegmentFailure> {
     Ok(())
 }
 
-/// Lift straight up, transit with the object held, lower onto `object` (at the
-/// graph node's configuration `node` or another branch nearer the arm).
-fn transfer(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> Result<(), SegmentFailure> {
+/// The straight lift of the held object by grasp `g` from where the arm is.
+fn lift(b: &mut Builder, g: &Grasp) -> Result<Vec<Waypoint>, SegmentFailure> {
     let up = Iso::translation(0.0, 0.0, b.settings.lift_height);
     let last = *b.last();
     let t = std::time::Instant::now();
     let firm = b.firm(g.width);
     let lift = cartesian::straight(b, &last.joints, (&last.tcp, &(up * last.tcp)), &last.object, firm)?;
     b.cartesian_seconds.push(t.elapsed().as_secs_f64());
+    Ok(lift)
+}
+
+/// After `lift`, transit with the object held by `g`, lower onto `object` (at
+/// the graph node's configuration `node` or another branch nearer the arm).
+fn transfer(
+    b: &mut Builder,
+    lift: Vec<Waypoint>,
+    object: &Iso,
+    g: &Grasp,
+    node: &Joints,
+) -> Result<(), SegmentFailure> {
+    let up = Iso::translation(0.0, 0.0, b.settings.lift_height);
+    let firm = b.firm(g.width);
     let from = lift.last().expect("non-empty").joints;
     let tcp_from_object = g.object_from_tcp().inverse();
     let tcp = object * g.object_from_tcp();

@@ -10,7 +10,9 @@
 //!
 //! Arguments: the requests file (an array of `PlanRequest`, one object), the
 //! rounds over it (default 3), and optionally a latency in ms above which each
-//! request is printed whole; `--motion` anywhere plans the motion level too.
+//! request is printed whole (with its stages and re-searches when planned);
+//! `--motion` anywhere plans the motion level too. The last rows split the
+//! planned requests' latencies by stage.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -32,6 +34,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     planner.prepare(object)?;
     eprintln!("{object}: graph built in {:.1} s", t.elapsed().as_secs_f64());
     let mut by_outcome: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    // The planned requests' stages: connect, search, motion.
+    let mut stages: [Vec<f64>; 3] = Default::default();
     for _ in 0..rounds {
         for r in &requests {
             let query = PlanQuery {
@@ -53,6 +57,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Ok(_) => "planned".to_string(),
                 Err(e) => format!("{e:?}").split(|c: char| !c.is_alphanumeric()).next().unwrap_or("").into(),
             };
+            if let Ok(o) = &outcome {
+                let t = o.timings;
+                for (stage, ms) in stages.iter_mut().zip([t.connect_ms, t.search_ms, t.motion_ms]) {
+                    stage.push(ms);
+                }
+            }
             if ms > slow {
                 if let Ok(o) = &outcome {
                     let t = o.timings;
@@ -71,6 +81,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     print_row("all", &mut all);
     for (key, mut ms) in by_outcome {
         print_row(&key, &mut ms);
+    }
+    for (name, ms) in ["  connect", "  search", "  motion"].iter().zip(&mut stages) {
+        if !ms.is_empty() {
+            print_row(name, ms);
+        }
     }
     Ok(())
 }

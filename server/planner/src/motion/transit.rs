@@ -30,12 +30,17 @@ impl Default for TransitSettings {
     fn default() -> Self {
         TransitSettings {
             seed: 1,
-            // Of the 591 transits RRT-Connect found over `task_level`'s 200
-            // seeded tasks (100 stick, 100 duck-board, motion on), the slowest
-            // took 689 iterations and 99 % took under 140; a transit that fails
-            // runs them all, and the duck-board's fail often (its board is a
-            // wide obstacle), each a re-search: 3000 made its plans 250 ms.
-            max_iterations: 1000,
+            // A transit that fails runs every iteration, and the duck-board's
+            // fail often (its board is a wide obstacle; the two ends in IK
+            // branches no path joins), each a re-search: 3000 made its plans
+            // 250 ms. With the lift gate, of the 116 transits RRT-Connect
+            // found over `task_level`'s 200 seeded tasks (100 stick, 100
+            // duck-board, motion on, capped at 5000), the slowest took 670
+            // iterations, 2 (both duck-board) took over 400, none of the
+            // stick's over 300; the 54 that failed on the duck-board's 19
+            // planned tasks failed at 20,000 as well. At 400 the same tasks
+            // plan (re-searching past the two), in 9.7 ms p50, not 16.
+            max_iterations: 400,
             step: 0.35,
             resolution: 0.03,
             shortcuts: 80,

@@ -57,6 +57,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Ok(_) => "planned".to_string(),
                 Err(e) => format!("{e:?}").split(|c: char| !c.is_alphanumeric()).next().unwrap_or("").into(),
             };
+            if let Ok(o) = &outcome
+                && std::env::var_os("EXPORT_TIMING").is_some()
+                && o.trajectory.is_some()
+            {
+                let t = Instant::now();
+                let json = serde_json::to_string(&planner.replay(o)?)?;
+                let script = planner.urscript(o, "x")?;
+                let jt = serde_json::to_string(&planner.joint_trajectory(o))?;
+                eprintln!(
+                    "export {:.2} ms: replay {} B, urscript {} B, joint trajectory {} B",
+                    t.elapsed().as_secs_f64() * 1e3,
+                    json.len(),
+                    script.len(),
+                    jt.len()
+                );
+            }
             if let Ok(o) = &outcome {
                 let t = o.timings;
                 for (stage, ms) in stages.iter_mut().zip([t.connect_ms, t.search_ms, t.motion_ms]) {

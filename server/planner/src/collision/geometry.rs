@@ -4,7 +4,8 @@
 //! Capsule pairs (the whole arm) are tested in closed form, `f64`; any pair
 //! involving another shape goes to parry's `contact` (`f32`, GJK/EPA or a
 //! specialised routine). Both report a signed distance, so penetration depth is
-//! the same quantity everywhere.
+//! the same quantity everywhere. The yes/no test ([`overlaps`]) also answers
+//! capsule–box and box–box pairs in closed form ([`super::closed_form`]).
 
 use std::sync::Arc;
 
@@ -344,14 +345,25 @@ pub fn overlaps(x: &Placed, y: &Placed, margin: f64) -> bool {
     if margin != 0.0 {
         return signed_distance(x, y, margin).is_some_and(|d| d < margin);
     }
-    if let (Placed::Capsule { a: a1, b: b1, radius: r1 }, Placed::Capsule { a: a2, b: b2, radius: r2 }) =
-        (x, y)
-    {
-        return segment_distance(a1, b1, a2, b2) < r1 + r2;
+    use super::closed_form::{boxes_overlap, segment_box_distance2};
+    match (x, y) {
+        (Placed::Capsule { a: a1, b: b1, radius: r1 }, Placed::Capsule { a: a2, b: b2, radius: r2 }) => {
+            segment_distance(a1, b1, a2, b2) < r1 + r2
+        }
+        (Placed::Capsule { a, b, radius }, Placed::Shape { pose, geometry: ShapeRef::Box(half) })
+        | (Placed::Shape { pose, geometry: ShapeRef::Box(half) }, Placed::Capsule { a, b, radius }) => {
+            segment_box_distance2(a, b, pose, half) < radius * radius
+        }
+        (
+            Placed::Shape { pose: pa, geometry: ShapeRef::Box(ha) },
+            Placed::Shape { pose: pb, geometry: ShapeRef::Box(hb) },
+        ) => boxes_overlap(pa, ha, pb, hb),
+        _ => x.with_parry(|p1, s1| {
+            y.with_parry(|p2, s2| {
+                parry3d::query::intersection_test(p1, s1, p2, s2).is_ok_and(|r| r.intersecting)
+            })
+        }),
     }
-    x.with_parry(|p1, s1| {
-        y.with_parry(|p2, s2| parry3d::query::intersection_test(p1, s1, p2, s2).is_ok_and(|r| r.intersecting))
-    })
 }
 
 /// Distance between segments `p1q1` and `p2q2` (Ericson, *Real-Time Collision

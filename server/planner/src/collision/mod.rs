@@ -7,6 +7,7 @@
 //! measured rather than forbidden: the report carries its penetration depth, and
 //! only depth beyond [`CollisionSettings::contact_tolerance`] is a collision.
 
+mod closed_form;
 pub mod geometry;
 mod resting;
 

@@ -53,7 +53,7 @@ fn the_python_client_against_a_server() {
         .unwrap();
     let log = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "the Python client's tests failed:\n{log}");
-    assert!(log.contains("Ran 5 tests") && log.trim_end().ends_with("OK"), "{log}");
+    assert!(log.contains("Ran 6 tests") && log.trim_end().ends_with("OK"), "{log}");
     server.stop();
     std::fs::remove_dir_all(&cache).ok();
 }

@@ -19,6 +19,7 @@ A server's typed error is raised as :class:`PlanError` with its variant name
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional
 
@@ -30,6 +31,11 @@ __all__ = ["Client", "Plan", "PlanError", "ReposeError", "NoReply", "pose", "PRO
 PROTOCOL_VERSION = 4
 
 MODES = ("Combined", "DroopOnly", "RegraspOnly")
+
+#: Seconds before a query nothing answered is asked again.
+RETRY_PAUSE = 0.05
+#: A query is asked again only with more than this many seconds of its time left.
+RETRY_MARGIN = 0.1
 
 
 class ReposeError(Exception):
@@ -134,9 +140,17 @@ class Client:
 
     def _ask(self, selector: str, payload: Optional[Dict[str, Any]] = None, timeout: Optional[float] = None,
              every: bool = False) -> List[Any]:
-        """One query in JSON; the decoded answers (all of them with ``every``)."""
+        """One query in JSON; the decoded answers (all of them with ``every``).
+
+        A query that ends with no answer while more than ``RETRY_MARGIN`` of
+        its time is left (no queryable matched) is asked again after
+        ``RETRY_PAUSE``, as the Rust client does: a fresh session behind a
+        router may not know the servers' queryables yet, since Zenoh's
+        discovery is eventually consistent. A plan request is safe to send
+        again: no server took it."""
         wait = self.timeout if timeout is None else timeout
-        kwargs: Dict[str, Any] = {"timeout": wait}
+        until = time.monotonic() + wait
+        kwargs: Dict[str, Any] = {}
         if payload is None:
             selector += ("&" if "?" in selector else "?") + "format=json"
         else:
@@ -144,16 +158,19 @@ class Client:
             kwargs["encoding"] = zenoh.Encoding.APPLICATION_JSON
         if every:
             kwargs["consolidation"] = zenoh.ConsolidationMode.NONE
-        answers = []
-        for reply in self._session.get(selector, **kwargs):
-            if reply.ok is None:
-                raise ReposeError(f"error reply to {selector}: {reply.err.payload.to_bytes()!r}")
-            answers.append(json.loads(reply.ok.payload.to_bytes()))
-            if not every:
-                break
-        if not answers:
-            raise NoReply(f"no server answered {selector} within {wait} s")
-        return answers
+        while True:
+            answers = []
+            for reply in self._session.get(selector, timeout=max(until - time.monotonic(), 0.001), **kwargs):
+                if reply.ok is None:
+                    raise ReposeError(f"error reply to {selector}: {reply.err.payload.to_bytes()!r}")
+                answers.append(json.loads(reply.ok.payload.to_bytes()))
+                if not every:
+                    break
+            if answers:
+                return answers
+            if until - time.monotonic() <= RETRY_MARGIN:
+                raise NoReply(f"no server answered {selector} within {wait} s")
+            time.sleep(RETRY_PAUSE)
 
     def plan_request(self, request: Dict[str, Any]) -> Plan:
         """Sends a ``PlanRequest`` as JSON (``proto/schema/plan-request.json``)."""

@@ -12,6 +12,7 @@ import os
 import pathlib
 import subprocess
 import sys
+import time
 import unittest
 
 from repose_client import Client, PlanError, pose
@@ -91,6 +92,44 @@ class ClientTest(unittest.TestCase):
         self.assertEqual(len(servers), 1)
         conforms(servers[0], "server-status.json")
         self.assertGreaterEqual(servers[0]["workers"], 1)
+
+    def test_asks_again_until_a_queryable_matches(self):
+        # A cell no server serves yet: its listing appears 0.5 s after the first
+        # ask, declared by another real session on the same server. A client
+        # that gave up on the first empty reply would raise NoReply at once.
+        import threading
+        import zenoh
+        from repose_client import NoReply
+
+        conf = zenoh.Config()
+        conf.insert_json5("mode", '"client"')
+        conf.insert_json5("connect/endpoints", json.dumps([ENDPOINT]))
+        conf.insert_json5("scouting/multicast/enabled", "false")
+        late = zenoh.open(conf)
+        listing = {"cell": "late-cell", "objects": []}
+
+        def answer(query):
+            query.reply(query.key_expr, json.dumps(listing).encode())
+
+        declared = []
+        timer = threading.Timer(0.5, lambda: declared.append(late.declare_queryable("repose/late-cell/objects", answer)))
+        try:
+            with Client(connect=ENDPOINT, cell="late-cell", timeout=10.0) as c:
+                t = time.monotonic()
+                timer.start()
+                self.assertEqual(c.objects(), listing)
+                self.assertGreater(time.monotonic() - t, 0.45)
+            # Nothing ever answers: NoReply, once the whole timeout has passed.
+            with Client(connect=ENDPOINT, cell="no-such-cell", timeout=0.6) as c:
+                t = time.monotonic()
+                with self.assertRaises(NoReply):
+                    c.objects()
+                self.assertGreater(time.monotonic() - t, 0.45)
+        finally:
+            timer.cancel()
+            for q in declared:
+                q.undeclare()
+            late.close()
 
     def test_command_line(self):
         run = lambda *a: subprocess.run(

@@ -184,7 +184,6 @@ impl CellState {
         let t = Instant::now();
         let (db, uploaded) = self.grasp_db(object)?;
         let (graph, source) = self.graph(object, &db, fetch)?;
-        graph.search_index();
         let prepared = Prepared::new(&self.planner, db, graph)?;
         // The flag first: a listing between the two lines says "uploaded" of the
         // old database at worst, never of a new one that is not.

@@ -62,6 +62,9 @@ impl Prepared {
         let section =
             planner.cell.object(&db.object).ok_or_else(|| GraphError::UnknownObject(db.object.clone()))?;
         let geometry = ObjectGeometry::from_section(section)?;
+        // The search index (components, bounds) is built here, not by the first
+        // query: that query would take 40 ms more (the duck-board's).
+        graph.search_index();
         Ok(Prepared { db, graph, geometry })
     }
 

@@ -61,16 +61,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 && std::env::var_os("EXPORT_TIMING").is_some()
                 && o.trajectory.is_some()
             {
+                let ms = |t: Instant| t.elapsed().as_secs_f64() * 1e3;
                 let t = Instant::now();
-                let json = serde_json::to_string(&planner.replay(o)?)?;
+                let replay = planner.replay(o)?;
+                let t_replay = ms(t);
+                let t = Instant::now();
+                let json = serde_json::to_string(&replay)?;
+                let t_json = ms(t);
+                let t = Instant::now();
                 let script = planner.urscript(o, "x")?;
-                let jt = serde_json::to_string(&planner.joint_trajectory(o))?;
+                let t_script = ms(t);
+                let t = Instant::now();
+                let jt = planner.joint_trajectory(o);
+                let t_jt = ms(t);
                 eprintln!(
-                    "export {:.2} ms: replay {} B, urscript {} B, joint trajectory {} B",
-                    t.elapsed().as_secs_f64() * 1e3,
+                    "export: replay {t_replay:.2} + its JSON {t_json:.2} ms ({} B), URScript {t_script:.2} ms ({} B), joint trajectory {t_jt:.2} ms ({} points)",
                     json.len(),
                     script.len(),
-                    jt.len()
+                    jt.map_or(0, |j| j.points.len()),
                 );
             }
             if let Ok(o) = &outcome {

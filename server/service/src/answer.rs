@@ -137,10 +137,14 @@ fn result_of(
     let (replay_json, urscript, viewer_html, points, duration_s) = match &outcome.trajectory {
         Some(tr) => {
             let replay = planner.replay(outcome)?;
-            let json = serde_json::to_string(&replay)
-                .map_err(|e| Why::Export(repose_planner::export::ExportError::Json(e)))?;
-            let script =
-                planner.urscript(outcome, &format!("{name}: {} {:?}", outcome.object, plan.primitives()))?;
+            // The replay's JSON and the URScript side by side: together they
+            // were 1.5 ms of a duck-board plan's reply.
+            let (json, script) = rayon::join(
+                || serde_json::to_string(&replay),
+                || planner.urscript(outcome, &format!("{name}: {} {:?}", outcome.object, plan.primitives())),
+            );
+            let json = json.map_err(|e| Why::Export(repose_planner::export::ExportError::Json(e)))?;
+            let script = script?;
             let viewer = if options.viewer { planner.viewer(outcome, &replay, name)? } else { String::new() };
             (json, script, viewer, tr.points.len() as u32, tr.duration())
         }

@@ -61,8 +61,9 @@ pub fn program(cell: &Cell, trajectory: &Trajectory, description: &str) -> Strin
         let _ = writeln!(s, "  rq_close_and_wait()");
     };
     let _ = writeln!(s, "  rq_move_and_wait_mm({:.1})", mm(first.width));
-    let q = |j: &[f64; 6]| j.iter().map(|a| format!("{a:.6}")).collect::<Vec<_>>().join(", ");
-    let _ = writeln!(s, "  movej([{}], a=1.0, v=0.5)", q(&first.joints));
+    let _ = write!(s, "  movej([");
+    joints(&mut s, &first.joints);
+    let _ = writeln!(s, "], a=1.0, v=0.5)");
     let (mut grip, mut force) = (first.grip, first.force);
     for w in pts.windows(2) {
         let (a, b) = (&w[0], &w[1]);
@@ -85,16 +86,71 @@ pub fn program(cell: &Cell, trajectory: &Trajectory, description: &str) -> Strin
             (grip, force) = (b.grip, b.force);
             continue;
         }
-        let _ = writeln!(
-            s,
-            "  servoj([{}], t={:.4}, lookahead_time=0.1, gain=300)",
-            q(&b.joints),
-            (b.t - a.t).max(0.002)
-        );
+        s.push_str("  servoj([");
+        joints(&mut s, &b.joints);
+        s.push_str("], t=");
+        fixed(&mut s, (b.t - a.t).max(0.002), 4);
+        s.push_str(", lookahead_time=0.1, gain=300)\n");
     }
     let _ = writeln!(s, "  stopj(2.0)");
     let _ = writeln!(s, "  textmsg(\"repose: done\")");
     let _ = writeln!(s, "end");
     let _ = writeln!(s, "repose_plan()");
     s
+}
+
+/// The six joint angles, comma-separated, in radians to 6 decimals. Written as
+/// integers of micro-radians: std's `{:.6}` took three quarters of the
+/// program's time (1.3 ms for a duck-board plan of 1,500 points), and a plan's
+/// reply waits for it.
+fn joints(s: &mut String, q: &[f64; 6]) {
+    for (i, a) in q.iter().enumerate() {
+        if i > 0 {
+            s.push_str(", ");
+        }
+        fixed(s, *a, 6);
+    }
+}
+
+/// `a` to `decimals` decimals (at most 9; the last digit may differ from
+/// std's exact decimal rounding by one where `a` is within 1e-9 of a tie).
+fn fixed(s: &mut String, a: f64, decimals: u32) {
+    let scale = 10u64.pow(decimals);
+    let n = (a * scale as f64).round();
+    if !n.is_finite() || n.abs() >= 1e15 {
+        let _ = write!(s, "{a:.*}", decimals as usize);
+        return;
+    }
+    let n = n as i64;
+    if n < 0 {
+        s.push('-');
+    }
+    let u = n.unsigned_abs();
+    let _ = write!(s, "{}.{:0w$}", u / scale, u % scale, w = decimals as usize);
+}
+
+#[cfg(test)]
+mod tests {
+    /// The same text as std's `{:.6}` and `{:.4}` on angles and durations
+    /// (away from exact ties, which these never hit), negative and small ones
+    /// included.
+    #[test]
+    fn fixed_matches_std() {
+        let mut x = 0.123_456_789_f64;
+        for k in 0..20_000 {
+            // A deterministic spread over ±2π and down to micro-radians.
+            x = (x * 7.3 + 0.618).fract();
+            let a = (x - 0.5) * 4.0 * std::f64::consts::PI / (1 + k % 7 * 1000) as f64;
+            for d in [6, 4] {
+                let mut ours = String::new();
+                super::fixed(&mut ours, a, d);
+                let std = format!("{a:.*}", d as usize);
+                // std writes a tiny negative as "-0.000000".
+                assert_eq!(ours.trim_start_matches('-'), std.trim_start_matches('-'), "{a}");
+                if a.abs() >= 0.5 * 10f64.powi(-(d as i32)) {
+                    assert_eq!(ours, std, "{a}");
+                }
+            }
+        }
+    }
 }

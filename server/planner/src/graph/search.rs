@@ -357,7 +357,7 @@ fn astar(
     let mut heap = BinaryHeap::new();
     best[source as usize].cost = 0.0;
     touched.push(source);
-    let unblocked = blocked.is_empty();
+    let blocked = Blocked::of(blocked);
     heap.push(Item { f: bounds.start, g: 0.0, node: source });
     let mut reached = None;
     let mut scratch = Scratch::default();
@@ -403,19 +403,20 @@ fn astar(
                 }
             }
         };
+        let blocked = blocked.from(node);
         if node < n {
             for e in graph.out_edges(node) {
                 if edge_allowed(e.primitive, mode)
                     && (lift || !matches!(e.primitive, Primitive::Lift | Primitive::Place))
                     && index.allowed(mode, e.to)
-                    && (unblocked || !blocked.contains(&(node, e.to)))
+                    && !blocked.contains(e.to)
                 {
                     relax(e.to, e.cost as f64, e.primitive, &mut heap);
                 }
             }
             if let Some(list) = ends.into_goal.get(&node) {
                 for &(to, w, p) in list {
-                    if !blocked.contains(&(node, to)) {
+                    if !blocked.contains(to) {
                         relax(to, w, p, &mut heap);
                     }
                 }
@@ -428,14 +429,14 @@ fn astar(
                 && let Some(t) = ends.start_terminal(query, node, &mut scratch)
             {
                 for (to, w, p) in ends.start_edges(query, &t, mode, lift) {
-                    if index.allowed(mode, to) && !blocked.contains(&(node, to)) {
+                    if index.allowed(mode, to) && !blocked.contains(to) {
                         relax(to, w, p, &mut heap);
                     }
                 }
             }
         } else if let Some(list) = ends.virtual_out.get(&node) {
             for &(to, w, p) in list {
-                if (to >= n || index.allowed(mode, to)) && !blocked.contains(&(node, to)) {
+                if (to >= n || index.allowed(mode, to)) && !blocked.contains(to) {
                     relax(to, w, p, &mut heap);
                 }
             }
@@ -450,6 +451,35 @@ fn astar(
         return Ok(Searched::Screen(GOAL));
     }
     result.map(|(steps, cost)| Searched::Found(steps, cost)).ok_or(SearchError::NoPath(mode))
+}
+
+/// The blocked edges of one search, by the node they leave: a re-search
+/// relaxes every edge of every node it pops, and hashing each with std's
+/// SipHash was 5 % of the duck-board's planned tasks.
+struct Blocked(foldhash::HashMap<u32, Vec<u32>>);
+
+impl Blocked {
+    fn of(blocked: &HashSet<(u32, u32)>) -> Blocked {
+        let mut by_node: foldhash::HashMap<u32, Vec<u32>> = foldhash::HashMap::default();
+        for &(from, to) in blocked {
+            by_node.entry(from).or_default().push(to);
+        }
+        Blocked(by_node)
+    }
+
+    /// The nodes the edges out of `node` may not reach.
+    fn from(&self, node: u32) -> BlockedFrom<'_> {
+        BlockedFrom(if self.0.is_empty() { &[] } else { self.0.get(&node).map_or(&[], Vec::as_slice) })
+    }
+}
+
+/// [`Blocked::from`] one node: a handful at most.
+struct BlockedFrom<'a>(&'a [u32]);
+
+impl BlockedFrom<'_> {
+    fn contains(&self, to: u32) -> bool {
+        !self.0.is_empty() && self.0.contains(&to)
+    }
 }
 
 /// Per-thread search buffers, `reset` only where the last search wrote.

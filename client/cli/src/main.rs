@@ -582,6 +582,13 @@ async fn fuzz_bench(client: &Client, scenario: &str, n: usize) -> Result<()> {
 }
 
 fn main() -> std::process::ExitCode {
+    // A closed pipe (`repose bench | head`) ends the program quietly, as it does
+    // any Unix tool: Rust ignores SIGPIPE, and `println!` would panic instead.
+    #[cfg(unix)]
+    // SAFETY: restoring the default action of one signal, before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let rt =
         tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().expect("runtime");

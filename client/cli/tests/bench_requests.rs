@@ -91,6 +91,26 @@ fn exported_random_tasks_rest_on_the_table_and_are_all_answered() {
     }
     assert_eq!(total, n, "{stdout}");
     assert!(answers.contains("planned"), "the stick plans most random tasks: {stdout}");
+
+    // Into a pipe already closed (`repose bench | head` once `head` is done):
+    // the program ends quietly by SIGPIPE, as a Unix tool does, not by a panic.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_repose"))
+        .args(["--connect", &server.endpoint, "bench", "--task-only", "--clients", "1", "--queries", "2"])
+        .arg("--requests")
+        .arg(&file)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{:?}: {stderr}", out.status);
+    }
     drop(server);
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -164,6 +164,13 @@ fn runtime() -> Result<tokio::runtime::Runtime> {
 }
 
 fn main() -> std::process::ExitCode {
+    // A closed pipe (`repose-server capability | head`) ends the program quietly, as it does
+    // any Unix tool: Rust ignores SIGPIPE, and `println!` would panic instead.
+    #[cfg(unix)]
+    // SAFETY: restoring the default action of one signal, before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     zenoh::init_log_from_env_or("error");
     let cli = Cli::parse();
     let result = match cli.command {

@@ -18,13 +18,13 @@ fn solve(name: &str) {
     let settings = graph.settings;
     let world = b.world();
     let (start, goal) = scenario.poses(cell, &settings).unwrap();
-    let query = scenario.query(&graph, &world, &start, &goal);
+    let query = scenario.query(graph, &world, &start, &goal);
     let plan = query.search(scenario.mode.into(), &HashSet::new()).unwrap_or_else(|e| panic!("{name}: {e}"));
     // Optimal on the full default graph: A* with every bound gives the cost of
     // plain Dijkstra over the same connected query (these plans regrasp, droop and
     // slide across yaws, so every bound is at work).
     let dijkstra = scenario
-        .query(&graph, &world, &start, &goal)
+        .query(graph, &world, &start, &goal)
         .uninformed()
         .search(scenario.mode.into(), &HashSet::new())
         .unwrap_or_else(|e| panic!("{name}: Dijkstra: {e}"));

@@ -77,6 +77,13 @@ pub fn vec_from_parry(v: parry3d::math::Vector) -> Vec3 {
     Vec3::new(v.x as f64, v.y as f64, v.z as f64)
 }
 
+/// Interpolates two poses: position linearly, orientation by slerp.
+pub fn interpolate(a: &Iso, b: &Iso, s: f64) -> Iso {
+    let p = a.translation.vector.lerp(&b.translation.vector, s);
+    let r = a.rotation.try_slerp(&b.rotation, s, 1e-12).unwrap_or(a.rotation);
+    Iso::from_parts(p.into(), r)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -109,11 +116,4 @@ mod tests {
         let got = vec_from_parry(p * vec_to_parry(&v));
         assert!((got - expect.coords).norm() < 1e-6);
     }
-}
-
-/// Interpolates two poses: position linearly, orientation by slerp.
-pub fn interpolate(a: &Iso, b: &Iso, s: f64) -> Iso {
-    let p = a.translation.vector.lerp(&b.translation.vector, s);
-    let r = a.rotation.try_slerp(&b.rotation, s, 1e-12).unwrap_or(a.rotation);
-    Iso::from_parts(p.into(), r)
 }

@@ -175,6 +175,8 @@ pub struct Server {
     workers: Vec<std::thread::JoinHandle<()>>,
 }
 
+// The refusal is the reply itself, sent at once: boxing it would only move it.
+#[allow(clippy::result_large_err)]
 fn queued(tx: &SyncSender<Job>, job: Job, queue: usize, load: &Load) -> Result<(), PlanReply> {
     // Counted before the send: a worker may take the job at once.
     load.queued.fetch_add(1, Ordering::Relaxed);

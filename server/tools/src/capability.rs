@@ -86,7 +86,11 @@ pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64, near: Option<f64>)
             );
             // Any roll of an axisymmetric object: the same physical state.
             let roll = |rng: &mut rand_chacha::ChaCha8Rng| {
-                let r = if object.axisymmetric() { rng.random_range(-3.14..3.14f64) } else { 0.0 };
+                let r = if object.axisymmetric() {
+                    rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
+                } else {
+                    0.0
+                };
                 Iso::rotation(repose_planner::math::Vec3::x() * r)
             };
             let (start, goal) = (start * roll(&mut rng), goal * roll(&mut rng));

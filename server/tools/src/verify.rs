@@ -55,7 +55,7 @@ pub fn run(args: &VerifyArgs) -> ExitCode {
     code
 }
 
-fn verify_file(file: &PathBuf, model: &Model, args: &VerifyArgs) -> Result<Report, VerifyError> {
+fn verify_file(file: &std::path::Path, model: &Model, args: &VerifyArgs) -> Result<Report, VerifyError> {
     let replay = Replay::load(file)?;
     let report = Report::make(&replay, model, args.sweep)?;
     let json = || serde_json::to_string_pretty(&report).expect("a report serialises");

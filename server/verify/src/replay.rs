@@ -235,7 +235,7 @@ impl Replay {
         if !dims_ok {
             return bad("object.shape".into(), "dimensions must be positive");
         }
-        if !(self.gripper.max_width > 0.0) {
+        if self.gripper.max_width.partial_cmp(&0.0).is_none_or(|o| o.is_le()) {
             return bad("gripper.max_width".into(), "must be positive");
         }
         if !self.pad_size().iter().all(|s| *s > 0.0) {
@@ -255,10 +255,10 @@ impl Replay {
             if !(f.width >= 0.0 && f.width <= self.gripper.max_width + 1e-3) {
                 return bad(at("width"), "must lie within 0..gripper.max_width");
             }
-            if let Some(force) = f.force {
-                if !(force >= 0.0 && force.is_finite()) {
-                    return bad(at("force"), "must be non-negative");
-                }
+            if let Some(force) = f.force
+                && !(force >= 0.0 && force.is_finite())
+            {
+                return bad(at("force"), "must be non-negative");
             }
         }
         Ok(())

@@ -367,7 +367,7 @@ fn astar(
     while let Some(Item { g: cost, node, .. }) = heap.pop() {
         // The clock is read every 256 pops (~70 µs of search).
         pops = pops.wrapping_add(1);
-        if pops % 256 == 0 && query.deadline.is_some_and(|d| std::time::Instant::now() > d) {
+        if pops.is_multiple_of(256) && query.deadline.is_some_and(|d| std::time::Instant::now() > d) {
             late = true;
             break;
         }

@@ -298,6 +298,7 @@ impl<'a> World<'a> {
     /// Whether the arm at `qa` (an edge's start) reaches the TCP pose `tcp` midway
     /// along the edge without a branch flip and is free there, holding the object
     /// at `object`.
+    #[allow(clippy::too_many_arguments)]
     pub fn midway_free(
         &self,
         tcp: &Iso,

@@ -51,7 +51,8 @@ pub fn validate(cell: &Cell, db: &GraspDb) -> Result<(), InvalidGrasps> {
         let [n, m] = g.normals.map(Vec3::from);
         for c in [&p, &q] {
             let d = surface.distance(c);
-            if !(d.abs() <= 1e-4) {
+            // (A NaN distance fails too.)
+            if d.abs().partial_cmp(&1e-4).is_none_or(|o| o.is_gt()) {
                 return Err(fail(format!("contact {c:?} is {d} m off the surface")));
             }
         }

@@ -112,13 +112,15 @@ pub fn time_path(q: &[Joints], v_max: &Joints, a_max: &Joints, scale: f64) -> Ve
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::{PI, TAU};
 
     /// Along a straight joint path the profile starts and ends at rest, never
     /// exceeds the velocity limits, and its mean accelerations between points
     /// stay within the limits; a short path never reaches full speed.
     #[test]
     fn trapezoid_respects_velocity_and_acceleration() {
-        let v = [3.14, 3.14, 3.14, 6.28, 6.28, 6.28];
+        // The UR3's limits: 180 °/s on the first three joints, 360 °/s on the wrist.
+        let v = [PI, PI, PI, TAU, TAU, TAU];
         let a = [2.0; 6];
         for (len, scale) in [(2.0, 0.5), (0.05, 0.5), (1.0, 0.1)] {
             let q: Vec<Joints> = (0..=400)
@@ -155,7 +157,8 @@ mod tests {
     /// acceleration of every joint stays within its limit through the bend.
     #[test]
     fn a_bend_is_taken_within_the_acceleration_limits() {
-        let v = [3.14, 3.14, 3.14, 6.28, 6.28, 6.28];
+        // The UR3's limits: 180 °/s on the first three joints, 360 °/s on the wrist.
+        let v = [PI, PI, PI, TAU, TAU, TAU];
         let a = [2.0; 6];
         let out = (0..=100).map(|k| [0.0, 0.0, 0.0, 0.0, 0.0, 0.8 * k as f64 / 100.0]);
         let back =
@@ -171,9 +174,9 @@ mod tests {
             })
             .collect();
         for w in vel.windows(2) {
-            for i in 0..6 {
-                let acc = (w[1].1[i] - w[0].1[i]).abs() / (w[1].0 - w[0].0);
-                assert!(acc <= a[i] * 1.05, "joint {i}: {acc} rad/s² at t = {:.2}", w[0].0);
+            for (i, (limit, (v0, v1))) in a.iter().zip(w[0].1.iter().zip(&w[1].1)).enumerate() {
+                let acc = (v1 - v0).abs() / (w[1].0 - w[0].0);
+                assert!(acc <= limit * 1.05, "joint {i}: {acc} rad/s² at t = {:.2}", w[0].0);
             }
         }
     }

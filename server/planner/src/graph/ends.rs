@@ -58,7 +58,7 @@ pub(super) struct Ends {
     /// Edges out of the source and the checked start terminals.
     pub(super) virtual_out: HashMap<u32, Vec<Edge>>,
     /// Edges from graph nodes into the goal states.
-    pub(super) into_goal: HashMap<u32, Vec<Edge>>,
+    pub(super) into_goal: IntoGoal,
     /// State `d0 + e` is deferred goal grasp `.0` entered from graph node `.1`
     /// by `.2`: a state per edge, since whether the edge exists (which branch
     /// the grasp is reached in) is known only once the grasp is checked.
@@ -123,14 +123,14 @@ impl Ends {
                 }
             }
         }
-        let mut into_goal: HashMap<u32, Vec<Edge>> = HashMap::default();
+        let mut into_goal = IntoGoal::builder();
         for (j, t) in goals.iter().enumerate() {
             let v = g0 + j as u32;
             for (node, cost) in grasp_nodes(t, &query.near_goal[t.variant as usize]) {
-                into_goal.entry(node).or_default().push((v, cost, Primitive::Slide));
+                into_goal.push(node, (v, cost, Primitive::Slide));
             }
             if lift && let Some(&hub) = lifted_hub.get(&t.grasp) {
-                into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
+                into_goal.push(hub, (v, c.transfer / 2.0, Primitive::Place));
             }
         }
         // Into a deferred goal grasp from every node it is held in at a near pose
@@ -142,17 +142,13 @@ impl Ends {
             let of_variant = |k: &usize| deferred[*k].variant as usize == variant && !deferred[*k].failed();
             let ks: Vec<usize> = (0..deferred.len()).filter(of_variant).collect();
             walk_held(query, &ks, GOAL, near, |k, node, cost| {
-                into_goal.entry(node).or_default().push((
-                    d0 + goal_edges.len() as u32,
-                    cost,
-                    Primitive::Slide,
-                ));
+                into_goal.push(node, (d0 + goal_edges.len() as u32, cost, Primitive::Slide));
                 goal_edges.push((k as u32, node, Primitive::Slide));
             });
             for k in ks {
                 if lift && let Some(&hub) = lifted_hub.get(&deferred[k].grasp) {
                     let v = d0 + goal_edges.len() as u32;
-                    into_goal.entry(hub).or_default().push((v, c.transfer / 2.0, Primitive::Place));
+                    into_goal.push(hub, (v, c.transfer / 2.0, Primitive::Place));
                     goal_edges.push((k as u32, hub, Primitive::Place));
                 }
             }
@@ -167,7 +163,7 @@ impl Ends {
             total,
             branches,
             virtual_out,
-            into_goal,
+            into_goal: into_goal.build(),
             goal_edges,
             start_bounds: Vec::new(),
         }
@@ -335,5 +331,52 @@ fn walk_held(
                 f(candidate[grasp as usize] as usize, node, cost);
             }
         }
+    }
+}
+
+/// The edges from graph nodes into the goal's states, by node: one sorted list
+/// and a range per node. (A `Vec` per node cost a stick query thousands of
+/// allocations: it joins ~3,000 deferred goal grasps to the graph.)
+pub(super) struct IntoGoal {
+    ranges: HashMap<u32, (u32, u32)>,
+    edges: Vec<Edge>,
+}
+
+/// [`IntoGoal`] as it is gathered.
+pub(super) struct IntoGoalBuilder(Vec<(u32, Edge)>);
+
+impl IntoGoal {
+    fn builder() -> IntoGoalBuilder {
+        IntoGoalBuilder(Vec::new())
+    }
+
+    /// The edges from graph node `node` into the goal, in the order gathered.
+    pub(super) fn get(&self, node: &u32) -> Option<&[Edge]> {
+        self.ranges.get(node).map(|&(a, b)| &self.edges[a as usize..b as usize])
+    }
+
+    /// The graph nodes with an edge into the goal.
+    pub(super) fn keys(&self) -> impl Iterator<Item = &u32> + '_ {
+        self.ranges.keys()
+    }
+}
+
+impl IntoGoalBuilder {
+    fn push(&mut self, node: u32, edge: Edge) {
+        self.0.push((node, edge));
+    }
+
+    fn build(mut self) -> IntoGoal {
+        // Stable: a node's edges keep their order, and with it the search's
+        // ties.
+        self.0.sort_by_key(|&(node, _)| node);
+        let mut ranges: HashMap<u32, (u32, u32)> = HashMap::default();
+        let mut edges = Vec::with_capacity(self.0.len());
+        for (node, edge) in self.0 {
+            let k = edges.len() as u32;
+            ranges.entry(node).or_insert((k, k)).1 = k + 1;
+            edges.push(edge);
+        }
+        IntoGoal { ranges, edges }
     }
 }

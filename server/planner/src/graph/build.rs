@@ -40,7 +40,7 @@ pub fn build(
     let com = Pt3::from(object.com);
     let mut held = held_nodes(&world, db, &poses, &com, s);
     let gates = Gates::of(&world, db, &poses, &held.nodes, &com, s);
-    let hubs = Hubs::add(&mut held, &gates, &world, db, &poses, &com);
+    let hubs = Hubs::add(&mut held, &gates, db, &poses);
     let near = Neighbourhoods::of(&points, &poses, db, &held.nodes, s);
     let layout = Layout {
         s,
@@ -189,9 +189,11 @@ fn held_nodes(world: &World, db: &GraspDb, poses: &[ObjectPose], com: &Pt3, s: &
 struct Gates {
     slides: Vec<bool>,
     backs_out: Vec<bool>,
-    /// The arm lifts the object straight up from the node (and so lowers it
-    /// onto it): without this a transfer's lift or descent fails at the motion
-    /// level, once per place the re-search tries.
+    /// Per grasp: a firm grip holds the object lifted at any orientation.
+    holds_lifted: Vec<bool>,
+    /// The node's grasp holds lifted, and the arm lifts the object straight up
+    /// from the node (and so lowers it onto it): without this a transfer's lift
+    /// or descent fails at the motion level, once per place the re-search tries.
     lifts: Vec<bool>,
 }
 
@@ -224,18 +226,22 @@ impl Gates {
                 _ => false,
             })
             .collect();
+        let holds_lifted: Vec<bool> = db
+            .grasps
+            .iter()
+            .map(|g| world.mechanics.holds_lifted_anywhere(com, &g.grasp_point(), world.torsion(g)).is_ok())
+            .collect();
         let lifts = nodes
             .par_iter()
             .map_init(Scratch::default, |scratch, node| match node {
                 Node::Held { pose, grasp, joints } => {
                     let (p, g) = (&poses[*pose as usize], &db.grasps[*grasp as usize]);
-                    world.mechanics.holds_lifted_anywhere(com, &g.grasp_point(), world.torsion(g)).is_ok()
-                        && world.lifts_clear(&p.iso(), g, joints, s, scratch)
+                    holds_lifted[*grasp as usize] && world.lifts_clear(&p.iso(), g, joints, s, scratch)
                 }
                 _ => false,
             })
             .collect();
-        Gates { slides, backs_out, lifts }
+        Gates { slides, backs_out, holds_lifted, lifts }
     }
 }
 
@@ -247,14 +253,7 @@ struct Hubs {
 }
 
 impl Hubs {
-    fn add(
-        held: &mut Nodes,
-        gates: &Gates,
-        world: &World,
-        db: &GraspDb,
-        poses: &[ObjectPose],
-        com: &Pt3,
-    ) -> Hubs {
+    fn add(held: &mut Nodes, gates: &Gates, db: &GraspDb, poses: &[ObjectPose]) -> Hubs {
         let mut released = HashMap::new();
         for (p, pose) in poses.iter().enumerate() {
             let range = held.pose_offsets[p] as usize..held.pose_offsets[p + 1] as usize;
@@ -264,8 +263,8 @@ impl Hubs {
             }
         }
         let mut lifted = HashMap::new();
-        for g in &db.grasps {
-            if world.mechanics.holds_lifted_anywhere(com, &g.grasp_point(), world.torsion(g)).is_ok() {
+        for (g, &holds) in db.grasps.iter().zip(&gates.holds_lifted) {
+            if holds {
                 lifted.insert(g.id, held.nodes.len() as u32);
                 held.nodes.push(Node::Lifted { grasp: g.id });
             }

@@ -1,10 +1,12 @@
 //! The service layer: a Zenoh session, the queryables of [`repose_proto::keys`],
 //! planning on worker threads behind a bounded queue, graceful shutdown.
 //!
-//! Planning never runs on the async executor: a query is decoded, checked and put
-//! on a bounded queue (full → `ServerBusy`), a worker thread plans and sends the
-//! reply back through a oneshot channel. Bad bytes get a typed error and the
-//! server keeps serving.
+//! Planning never runs on the async executor: a plan query is decoded and checked
+//! in the queryable's callback and put on a bounded queue (full → `ServerBusy`);
+//! a worker thread plans and replies to the query itself. (Through a channel to an
+//! async task and a oneshot back, each query crossed two threads more: about
+//! 0.1 ms of a 0.4 ms round trip.) Bad bytes get a typed error and the server
+//! keeps serving.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -17,7 +19,6 @@ use repose_proto::{
     GraspError, GraspReply, GraspResource, ObjectInfo, ObjectList, PlanError, PlanReply, PlanRequest,
     PrecomputeReply, PrecomputeRequest, Precomputed, Prepared, Progress, codec, keys,
 };
-use tokio::sync::oneshot;
 
 use crate::load::Load;
 use crate::state::{CellState, Source};
@@ -123,46 +124,81 @@ pub fn zenoh_config(s: &ServeSettings) -> Result<zenoh::Config> {
 struct Job {
     request: PlanRequest,
     received: Instant,
-    reply: oneshot::Sender<PlanReply>,
+    query: zenoh::query::Query,
+    format: codec::Format,
 }
 
-/// Answers plan queries from `plans` through the workers' queue; counts each
-/// answer in `load.served`.
-fn serve_plans(
-    plans: zenoh::query::Queryable<zenoh::handlers::FifoChannelHandler<zenoh::query::Query>>,
+/// What a plan queryable does with each query, on Zenoh's own thread: decode,
+/// check and queue it, never plan. A refusal (bad bytes, too large, busy) is sent
+/// from the async runtime, so that the callback never waits on the network.
+fn plan_callback(
     jobs: SyncSender<Job>,
     queue: usize,
     limit: usize,
     load: Arc<Load>,
-) {
-    tokio::spawn(async move {
-        while let Ok(q) = plans.recv_async().await {
-            let (jobs, load) = (jobs.clone(), load.clone());
-            tokio::spawn(async move {
-                let format = wire::format_of(&q);
-                let bytes = q.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
-                let decoded = if bytes.len() > limit {
-                    Err(PlanError::TooLarge { bytes: bytes.len() as u64, limit: limit as u64 })
-                } else {
-                    format.decode::<PlanRequest>(&bytes).map_err(|e| PlanError::InvalidRequest(e.to_string()))
-                };
-                let reply: PlanReply = match decoded {
-                    Err(e) => Err(e),
-                    Ok(request) => {
-                        let (reply, rx) = oneshot::channel();
-                        match queued(&jobs, Job { request, received: Instant::now(), reply }, queue, &load) {
-                            Err(r) => r,
-                            Ok(()) => {
-                                rx.await.unwrap_or_else(|_| Err(PlanError::Internal("worker lost".into())))
-                            }
-                        }
+    runtime: tokio::runtime::Handle,
+) -> impl Fn(zenoh::query::Query) + Send + Sync + 'static {
+    move |query| {
+        let format = wire::format_of(&query);
+        let decoded = {
+            let bytes = query.payload().map(|p| p.to_bytes()).unwrap_or_default();
+            if bytes.len() > limit {
+                Err(PlanError::TooLarge { bytes: bytes.len() as u64, limit: limit as u64 })
+            } else {
+                format.decode::<PlanRequest>(&bytes).map_err(|e| PlanError::InvalidRequest(e.to_string()))
+            }
+        };
+        let refused: PlanReply = match decoded {
+            Err(e) => Err(e),
+            Ok(request) => {
+                match queued(&jobs, Job { request, received: Instant::now(), query, format }, queue, &load) {
+                    Ok(()) => return,
+                    Err((refusal, job)) => {
+                        let load = load.clone();
+                        runtime.spawn(async move {
+                            load.served.fetch_add(1, Ordering::Relaxed);
+                            wire::reply(&job.query, job.query.key_expr().clone(), job.format, &refusal).await;
+                        });
+                        return;
                     }
-                };
-                load.served.fetch_add(1, Ordering::Relaxed);
-                wire::reply(&q, q.key_expr().clone(), format, &reply).await;
-            });
-        }
-    });
+                }
+            }
+        };
+        let load = load.clone();
+        runtime.spawn(async move {
+            load.served.fetch_add(1, Ordering::Relaxed);
+            wire::reply(&query, query.key_expr().clone(), format, &refused).await;
+        });
+    }
+}
+
+/// One worker: takes jobs off the queue until it closes, plans each and answers
+/// its query from this thread.
+fn work(rx: &std::sync::Mutex<std::sync::mpsc::Receiver<Job>>, c: &CellState, load: &Load) {
+    loop {
+        let job = rx.lock().expect("queue").recv();
+        let Ok(job) = job else { break };
+        load.queued.fetch_sub(1, Ordering::Relaxed);
+        load.in_flight.fetch_add(1, Ordering::Relaxed);
+        let waited = job.received.elapsed();
+        let deadline = Duration::from_millis(job.request.deadline_ms as u64);
+        let reply: PlanReply = if waited > deadline {
+            Err(PlanError::DeadlineExceeded(job.request.deadline_ms))
+        } else {
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                crate::answer::plan(c, &job.request, waited.as_secs_f64() * 1e3)
+            }))
+            .unwrap_or_else(|_| Err(PlanError::Internal("the planner panicked".into())));
+            if job.received.elapsed() > deadline {
+                Err(PlanError::DeadlineExceeded(job.request.deadline_ms))
+            } else {
+                r
+            }
+        };
+        load.served.fetch_add(1, Ordering::Relaxed);
+        wire::reply_now(&job.query, job.query.key_expr().clone(), job.format, &reply);
+        load.in_flight.fetch_sub(1, Ordering::Relaxed);
+    }
 }
 
 /// A running server.
@@ -170,14 +206,17 @@ pub struct Server {
     pub cell: Arc<CellState>,
     session: zenoh::Session,
     jobs: SyncSender<Job>,
+    /// The plan queryables (shared and own): undeclared when dropped.
+    plans: Vec<zenoh::query::Queryable<()>>,
     /// The liveliness token `repose/servers/<id>`, held while serving.
     _alive: zenoh::liveliness::LivelinessToken,
     workers: Vec<std::thread::JoinHandle<()>>,
 }
 
-// The refusal is the reply itself, sent at once: boxing it would only move it.
+// The refusal is the reply itself, sent at once, with the job it refuses (its
+// query is still to be answered): boxing them would only move them.
 #[allow(clippy::result_large_err)]
-fn queued(tx: &SyncSender<Job>, job: Job, queue: usize, load: &Load) -> Result<(), PlanReply> {
+fn queued(tx: &SyncSender<Job>, job: Job, queue: usize, load: &Load) -> Result<(), (PlanReply, Job)> {
     // Counted before the send: a worker may take the job at once.
     load.queued.fetch_add(1, Ordering::Relaxed);
     let sent = tx.try_send(job);
@@ -186,8 +225,8 @@ fn queued(tx: &SyncSender<Job>, job: Job, queue: usize, load: &Load) -> Result<(
     }
     match sent {
         Ok(()) => Ok(()),
-        Err(TrySendError::Full(_)) => Err(Err(PlanError::ServerBusy(queue as u32))),
-        Err(TrySendError::Disconnected(_)) => Err(Err(PlanError::Internal("shutting down".into()))),
+        Err(TrySendError::Full(job)) => Err((Err(PlanError::ServerBusy(queue as u32)), job)),
+        Err(TrySendError::Disconnected(job)) => Err((Err(PlanError::Internal("shutting down".into())), job)),
     }
 }
 
@@ -235,42 +274,30 @@ impl Server {
                 let (rx, c, load) = (rx.clone(), cell.clone(), load.clone());
                 std::thread::Builder::new()
                     .name(format!("repose-worker-{i}"))
-                    .spawn(move || {
-                        loop {
-                            let job = rx.lock().expect("queue").recv();
-                            let Ok(job) = job else { break };
-                            load.queued.fetch_sub(1, Ordering::Relaxed);
-                            load.in_flight.fetch_add(1, Ordering::Relaxed);
-                            let waited = job.received.elapsed();
-                            let deadline = Duration::from_millis(job.request.deadline_ms as u64);
-                            let reply = if waited > deadline {
-                                Err(PlanError::DeadlineExceeded(job.request.deadline_ms))
-                            } else {
-                                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                                    crate::answer::plan(&c, &job.request, waited.as_secs_f64() * 1e3)
-                                }))
-                                .unwrap_or_else(|_| Err(PlanError::Internal("the planner panicked".into())));
-                                if job.received.elapsed() > deadline {
-                                    Err(PlanError::DeadlineExceeded(job.request.deadline_ms))
-                                } else {
-                                    r
-                                }
-                            };
-                            let _ = job.reply.send(reply);
-                            load.in_flight.fetch_sub(1, Ordering::Relaxed);
-                        }
-                    })
+                    .spawn(move || work(&rx, &c, &load))
                     .expect("spawn a worker")
             })
             .collect();
 
         // Plan queries: on the shared key (complete: one server takes each) and on
         // this server's own, which clients choose by load (see `crate::load`).
-        let shared = session.declare_queryable(keys::plan(&name)).complete(true).await.map_err(anyhow_z)?;
-        let own = session.declare_queryable(keys::server_plan(&name, &id)).await.map_err(anyhow_z)?;
-        for plans in [shared, own] {
-            serve_plans(plans, tx.clone(), s.queue, s.limits.request_bytes, load.clone());
-        }
+        let callback = || {
+            let runtime = tokio::runtime::Handle::current();
+            plan_callback(tx.clone(), s.queue, s.limits.request_bytes, load.clone(), runtime)
+        };
+        let plans = vec![
+            session
+                .declare_queryable(keys::plan(&name))
+                .complete(true)
+                .callback(callback())
+                .await
+                .map_err(anyhow_z)?,
+            session
+                .declare_queryable(keys::server_plan(&name, &id))
+                .callback(callback())
+                .await
+                .map_err(anyhow_z)?,
+        ];
         crate::load::announce(&session, load.clone(), &id, &name, s.workers.max(1)).await?;
 
         // Precompute: objects made ready on request, one request at a time.
@@ -344,13 +371,14 @@ impl Server {
 
         let token = session.liveliness().declare_token(keys::server(&id)).await.map_err(anyhow_z)?;
         tracing::info!("{name}: serving as {id}");
-        Ok(Server { cell, session, jobs: tx, workers, _alive: token })
+        Ok(Server { cell, session, jobs: tx, plans, workers, _alive: token })
     }
 
     /// Stops taking queries, lets the workers finish, closes the session.
     pub async fn shutdown(self) -> Result<()> {
-        let Server { session, jobs, workers, _alive, .. } = self;
+        let Server { session, jobs, plans, workers, _alive, .. } = self;
         drop(_alive);
+        drop(plans);
         session.close().await.map_err(anyhow_z)?;
         drop(jobs);
         for w in workers {

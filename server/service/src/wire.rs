@@ -7,6 +7,7 @@
 
 use repose_proto::codec::Format;
 use serde::Serialize;
+use zenoh::Wait;
 use zenoh::bytes::Encoding;
 use zenoh::query::Query;
 
@@ -24,10 +25,32 @@ where
     K: TryInto<zenoh::key_expr::KeyExpr<'static>>,
     K::Error: Into<zenoh::Error>,
 {
-    let bytes = format.encode(value);
-    let answer = q.reply(key, bytes);
-    let _ = match format {
-        Format::Json => answer.encoding(Encoding::APPLICATION_JSON).await,
-        Format::Bincode => answer.await,
-    };
+    let _ = answer(q, key, format, value).await;
+}
+
+/// [`reply`] from a thread that may block (a worker): sent before it returns.
+pub fn reply_now<K, T: Serialize>(q: &Query, key: K, format: Format, value: &T)
+where
+    K: TryInto<zenoh::key_expr::KeyExpr<'static>>,
+    K::Error: Into<zenoh::Error>,
+{
+    let _ = answer(q, key, format, value).wait();
+}
+
+/// The reply to `q`, encoded and marked with its format, still to be sent.
+fn answer<'q, K, T: Serialize>(
+    q: &'q Query,
+    key: K,
+    format: Format,
+    value: &T,
+) -> zenoh::query::ReplyBuilder<'q, 'static, zenoh::query::ReplyBuilderPut>
+where
+    K: TryInto<zenoh::key_expr::KeyExpr<'static>>,
+    K::Error: Into<zenoh::Error>,
+{
+    let answer = q.reply(key, format.encode(value));
+    match format {
+        Format::Json => answer.encoding(Encoding::APPLICATION_JSON),
+        Format::Bincode => answer,
+    }
 }

@@ -15,7 +15,6 @@
 
 // Components are looked up once per way in at each end (tens of thousands on
 // the stick): std's SipHash was a tenth of connecting a query.
-use foldhash::HashSet;
 use std::sync::OnceLock;
 
 use super::build::World;
@@ -198,12 +197,15 @@ fn meeting_grasps(
     let at_start = ways_in(near_start, useful_start);
     let at_goals: Vec<Vec<(u32, u32)>> =
         near_goals.iter().zip(useful_goals.iter()).map(|(near, useful)| ways_in(near, useful)).collect();
-    let start_components: HashSet<u32> = at_start.iter().map(|w| w.0).collect();
-    let goal_components: HashSet<u32> = at_goals.iter().flatten().map(|w| w.0).collect();
-    let keep = |ways: &[(u32, u32)], useful: &mut [bool], other: &HashSet<u32>| {
+    // Components are named by a root node: one bit per node, since a stick's
+    // goal has tens of thousands of ways in, and hashing them was 8 % of its query.
+    let nodes = graph.nodes.len();
+    let start_components = NodeSet::of(nodes, at_start.iter().map(|w| w.0));
+    let goal_components = NodeSet::of(nodes, at_goals.iter().flatten().map(|w| w.0));
+    let keep = |ways: &[(u32, u32)], useful: &mut [bool], other: &NodeSet| {
         useful.iter_mut().for_each(|u| *u = false);
         for &(c, g) in ways {
-            if other.contains(&c) {
+            if other.contains(c) {
                 useful[g as usize] = true;
             }
         }
@@ -211,6 +213,23 @@ fn meeting_grasps(
     keep(&at_start, useful_start, &goal_components);
     for (ways, useful) in at_goals.iter().zip(useful_goals.iter_mut()) {
         keep(ways, useful, &start_components);
+    }
+}
+
+/// A set of graph nodes, one bit each.
+struct NodeSet(Vec<u64>);
+
+impl NodeSet {
+    fn of(nodes: usize, members: impl Iterator<Item = u32>) -> NodeSet {
+        let mut bits = vec![0u64; nodes.div_ceil(64)];
+        for m in members {
+            bits[m as usize / 64] |= 1 << (m % 64);
+        }
+        NodeSet(bits)
+    }
+
+    fn contains(&self, m: u32) -> bool {
+        self.0[m as usize / 64] & (1 << (m % 64)) != 0
     }
 }
 
@@ -343,9 +362,7 @@ impl<'g> Query<'g> {
         let defer = informed && !direct;
         let deferred_at = |k: usize, pose: &Iso, useful: &[bool]| -> Vec<Deferred> {
             world
-                .grasps
-                .iter()
-                .filter(|g| useful[g.id as usize] && !world.rejected_cheaply(pose, g))
+                .not_rejected_cheaply(pose, world.grasps.iter().filter(|g| useful[g.id as usize]))
                 .map(|g| Deferred {
                     variant: k as u16,
                     grasp: g.id,

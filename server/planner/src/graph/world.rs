@@ -10,11 +10,39 @@ use crate::grasp::Grasp;
 use crate::math::{Iso, Pt3, Vec3};
 use crate::mechanics::Mechanics;
 use crate::robot::{Joints, RobotModel};
+use nalgebra::Matrix3;
+use std::borrow::Cow;
 
 /// See [`World::cheap_rejection`].
 enum CheapRejection {
     BeyondReach,
     HandBelowTable,
+}
+
+/// A grasp's TCP as the cheap rejections read it, made once per database: its
+/// position in the object frame, and the matrix that turns object-frame
+/// directions into TCP-frame ones. (Made from the stored quaternion for each of
+/// a query's ~6,000 cheap rejections, they were a third of their cost.)
+#[derive(Debug, Clone, Copy)]
+pub struct GraspFrame {
+    tcp: Pt3,
+    tcp_from_object: Matrix3<f64>,
+}
+
+impl GraspFrame {
+    /// The frames of `grasps`, in their order.
+    pub fn of(grasps: &[Grasp]) -> Vec<GraspFrame> {
+        grasps
+            .iter()
+            .map(|g| {
+                let f = g.object_from_tcp();
+                GraspFrame {
+                    tcp: Pt3::from(f.translation.vector),
+                    tcp_from_object: f.rotation.inverse().to_rotation_matrix().into_inner(),
+                }
+            })
+            .collect()
+    }
 }
 
 /// How far beyond the contacts the open pads must clear a resting object, metres
@@ -28,6 +56,8 @@ pub struct World<'a> {
     pub collision: &'a CollisionModel,
     pub object: ObjectGeometry,
     pub grasps: &'a [Grasp],
+    /// [`GraspFrame::of`] `grasps`.
+    frames: Cow<'a, [GraspFrame]>,
     /// Hand bodies (TCP frame) at each grasp's width are built on demand; the
     /// fully open hand is a conservative stand-in for the table pre-check.
     /// The open hand's parts (TCP frame), as support functions.
@@ -53,20 +83,24 @@ impl<'a> World<'a> {
         home: Joints,
     ) -> Result<World<'a>, GraphError> {
         let section = cell.object(object).ok_or_else(|| GraphError::UnknownObject(object.to_owned()))?;
-        Ok(Self::with_geometry(cell, robot, collision, ObjectGeometry::from_section(section)?, grasps, home))
+        let geometry = ObjectGeometry::from_section(section)?;
+        let frames = Cow::Owned(GraspFrame::of(grasps));
+        Ok(Self::with_geometry(cell, robot, collision, geometry, (grasps, frames), home))
     }
 
-    /// As [`World::new`], with the object's geometry made once beforehand (a
-    /// mesh object's hull is computed from its file: a server keeps it per
-    /// object rather than reading the mesh per query).
+    /// As [`World::new`], with the object's geometry and the grasps' frames
+    /// ([`GraspFrame::of`] them) made once beforehand (a mesh object's hull is
+    /// computed from its file: a server keeps it per object rather than
+    /// reading the mesh per query).
     pub fn with_geometry(
         cell: &'a Cell,
         robot: &'a RobotModel,
         collision: &'a CollisionModel,
         object: ObjectGeometry,
-        grasps: &'a [Grasp],
+        (grasps, frames): (&'a [Grasp], Cow<'a, [GraspFrame]>),
         home: Joints,
     ) -> World<'a> {
+        assert_eq!(grasps.len(), frames.len(), "a frame per grasp");
         let dh = &cell.spec.robot.ur_dh;
         let tcp = robot.flange_from_tcp.translation.vector.norm();
         let section = cell.object(&object.name).expect("the object's geometry comes from its cell");
@@ -78,6 +112,7 @@ impl<'a> World<'a> {
             collision,
             object,
             grasps,
+            frames,
             hand_open: collision
                 .hand_geometry(robot, cell.spec.gripper.stroke[1])
                 .into_iter()
@@ -130,15 +165,36 @@ impl<'a> World<'a> {
     /// each part's lowest point is its support value): this runs for every
     /// grasp of both ends of a query, and rejects most of them.
     fn cheap_rejection(&self, object_pose: &Iso, g: &Grasp) -> Option<CheapRejection> {
-        let p = g.tcp.p;
-        let tcp = object_pose * Pt3::new(p[0], p[1], p[2]);
+        self.cheap_rejection_down(object_pose, &Self::down_in(object_pose), g)
+    }
+
+    /// The world's down direction in the object frame at `object_pose`.
+    fn down_in(object_pose: &Iso) -> Vec3 {
+        object_pose.rotation.inverse() * -Vec3::z()
+    }
+
+    /// [`World::cheap_rejection`] with `down` ([`World::down_in`] the pose) made once
+    /// for all the grasps asked at one pose.
+    fn cheap_rejection_down(&self, object_pose: &Iso, down: &Vec3, g: &Grasp) -> Option<CheapRejection> {
+        let frame = &self.frames[g.id as usize];
+        let tcp = object_pose * frame.tcp;
         if (tcp - self.shoulder).norm() > self.reach {
             return Some(CheapRejection::BeyondReach);
         }
-        let rotation = g.object_from_tcp().rotation;
-        let down = rotation.inverse() * (object_pose.rotation.inverse() * -Vec3::z());
+        let down = frame.tcp_from_object * down;
         let depth = self.hand_open.iter().map(|h| h.value(&down)).fold(f64::NEG_INFINITY, f64::max);
         (tcp.z - depth < self.collision.table_top - 1e-3).then_some(CheapRejection::HandBelowTable)
+    }
+
+    /// The grasps of `grasps` at `object_pose` that pass the cheap rejections
+    /// of [`World::solve_branches`] (no IK or collision check made).
+    pub fn not_rejected_cheaply<'g>(
+        &'g self,
+        object_pose: &'g Iso,
+        grasps: impl Iterator<Item = &'g Grasp> + 'g,
+    ) -> impl Iterator<Item = &'g Grasp> + 'g {
+        let down = Self::down_in(object_pose);
+        grasps.filter(move |g| self.cheap_rejection_down(object_pose, &down, g).is_none())
     }
 
     /// Why the grasps of the database do or do not hold the object at
@@ -352,5 +408,79 @@ impl<'a> World<'a> {
                 .total_cmp(&crate::robot::ur::max_joint_change(b, from))
         })?;
         (crate::robot::ur::max_joint_change(best, from) <= bound).then_some(*best)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::CollisionSettings;
+    use crate::math::iso_to_wire;
+
+    /// The cheap rejections made from the grasps' frames, against the same
+    /// predicate computed another way: the open hand's bodies placed at the
+    /// world TCP pose, their lowest points against the table top, and the TCP's
+    /// distance from the shoulder.
+    #[test]
+    fn cheap_rejections_match_the_placed_hand() {
+        let cell = Cell::builtin();
+        let robot = RobotModel::from_cell(&cell).unwrap();
+        let collision = CollisionModel::new(&cell, &robot, CollisionSettings::default()).unwrap();
+        let mut seed = 7u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let grasps: Vec<Grasp> = (0..400)
+            .map(|id| {
+                let tcp = Iso::new(
+                    Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 0.3,
+                    Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 6.0,
+                );
+                Grasp {
+                    id,
+                    family: 0,
+                    rotation: 0,
+                    tcp: iso_to_wire(&tcp),
+                    width: 0.03,
+                    contacts: [[0.0; 3]; 2],
+                    normals: [[0.0; 3]; 2],
+                    lever: [0.0; 3],
+                    quality: 1.0,
+                }
+            })
+            .collect();
+        let world = World::new(&cell, &robot, &collision, "stick", &grasps, [0.0; 6]).unwrap();
+        let hand = collision.hand_geometry(&robot, cell.spec.gripper.stroke[1]);
+        let dh = &cell.spec.robot.ur_dh;
+        let shoulder = robot.world_from_base * Pt3::new(0.0, 0.0, dh.d1);
+        let (mut kept, mut below, mut beyond) = (0, 0, 0);
+        for _ in 0..50 {
+            let pose = Iso::new(
+                Vec3::new(0.1 + 0.8 * next(), 0.6 * next() - 0.3, 0.1 * next()),
+                Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 4.0,
+            );
+            let survivors: Vec<u32> =
+                world.not_rejected_cheaply(&pose, grasps.iter()).map(|g| g.id).collect();
+            for g in &grasps {
+                let tcp = pose * g.object_from_tcp();
+                let far = (Pt3::from(tcp.translation.vector) - shoulder).norm() > world.reach;
+                let lowest =
+                    hand.iter().map(|(_, h)| h.placed(&tcp).lowest_point().z).fold(f64::INFINITY, f64::min);
+                let low = lowest < collision.table_top - 1e-3;
+                let margin = (lowest - (collision.table_top - 1e-3)).abs();
+                if margin < 1e-9 {
+                    continue;
+                }
+                assert_eq!(survivors.contains(&g.id), !far && !low, "grasp {} at {pose}", g.id);
+                match (far, low) {
+                    (true, _) => beyond += 1,
+                    (false, true) => below += 1,
+                    (false, false) => kept += 1,
+                }
+            }
+        }
+        // Each outcome is exercised.
+        assert!(kept > 500 && below > 500 && beyond > 500, "kept {kept}, below {below}, beyond {beyond}");
     }
 }

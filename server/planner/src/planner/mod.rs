@@ -25,6 +25,7 @@ pub use plan::{PlanOutcome, PlanQuery, Timings};
 use crate::cell::Cell;
 use crate::collision::{CollisionModel, CollisionSettings, ObjectGeometry};
 use crate::graph::build::World;
+use crate::graph::world::GraspFrame;
 use crate::graph::{Graph, GraphError, GraphSettings};
 use crate::grasp::AnnotationSettings;
 use crate::grasp::db::GraspDb;
@@ -51,6 +52,8 @@ pub struct Prepared {
     pub db: GraspDb,
     pub graph: Graph,
     pub geometry: ObjectGeometry,
+    /// The grasps' frames for the cheap rejections ([`GraspFrame::of`] `db.grasps`).
+    frames: Vec<GraspFrame>,
 }
 
 impl Prepared {
@@ -65,7 +68,8 @@ impl Prepared {
         // The search index (components, bounds) is built here, not by the first
         // query: that query would take 40 ms more (the duck-board's).
         graph.search_index();
-        Ok(Prepared { db, graph, geometry })
+        let frames = GraspFrame::of(&db.grasps);
+        Ok(Prepared { db, graph, geometry, frames })
     }
 
     /// Annotates the grasps of `object` and builds its graph with the object's
@@ -144,7 +148,7 @@ impl Planner {
             &self.robot,
             &self.collision,
             prepared.geometry.clone(),
-            &prepared.db.grasps,
+            (&prepared.db.grasps, std::borrow::Cow::Borrowed(&prepared.frames)),
             prepared.graph.settings.home,
         )
     }

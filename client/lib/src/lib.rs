@@ -170,6 +170,17 @@ impl Client {
         payload: Option<Vec<u8>>,
         timeout: Duration,
     ) -> Result<Vec<u8>, ClientError> {
+        Ok(self.get_payload(key, payload, timeout).await?.to_bytes().into_owned())
+    }
+
+    /// [`Client::get`], the reply's payload as Zenoh holds it (decoding a
+    /// contiguous one needs no copy: a plan with its motion is a megabyte).
+    async fn get_payload(
+        &self,
+        key: &str,
+        payload: Option<Vec<u8>>,
+        timeout: Duration,
+    ) -> Result<zenoh::bytes::ZBytes, ClientError> {
         let mut q = self.session.get(key).timeout(timeout);
         if let Some(p) = payload {
             q = q.payload(p);
@@ -177,7 +188,7 @@ impl Client {
         let replies = q.await.map_err(zenoh_error)?;
         match replies.recv_async().await {
             Ok(reply) => match reply.result() {
-                Ok(sample) => Ok(sample.payload().to_bytes().into_owned()),
+                Ok(sample) => Ok(sample.payload().clone()),
                 Err(e) => Err(ClientError::Zenoh(format!(
                     "error reply: {}",
                     String::from_utf8_lossy(&e.payload().to_bytes())
@@ -222,17 +233,19 @@ impl Client {
                 Some(id) => {
                     self.registry.outstanding(id, 1);
                     let answer = tokio::select! {
-                        answer = self.get(&key, Some(payload.clone()), wait) => answer,
+                        answer = self.get_payload(&key, Some(payload.clone()), wait) => answer,
                         () = self.registry.departed(id) => Err(ClientError::NoReply(key.clone(), wait)),
                     };
                     self.registry.outstanding(id, -1);
                     answer
                 }
-                None => self.get(&key, Some(payload.clone()), wait).await,
+                None => self.get_payload(&key, Some(payload.clone()), wait).await,
             };
+            // Decoded once: a plan with its motion is a megabyte.
+            let answer = answer.and_then(|bytes| Ok(codec::decode::<PlanReply>(&bytes.to_bytes())?));
             let retry = match &answer {
                 Err(ClientError::NoReply(..) | ClientError::Zenoh(_)) => true,
-                Ok(bytes) => matches!(codec::decode::<PlanReply>(bytes), Ok(Err(PlanError::ServerBusy(_)))),
+                Ok(reply) => matches!(reply, Err(PlanError::ServerBusy(_))),
                 Err(_) => false,
             };
             match server {
@@ -248,10 +261,7 @@ impl Client {
                     tokio::time::sleep(RETRY_PAUSE).await;
                     tried.clear();
                 }
-                _ => {
-                    let reply: PlanReply = codec::decode(&answer?)?;
-                    return Ok(reply?);
-                }
+                _ => return Ok(answer??),
             }
         }
     }

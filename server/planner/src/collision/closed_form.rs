@@ -1,7 +1,8 @@
 //! Closed-form yes/no tests for the pairs the motion level checks most: an arm
 //! capsule or a hand box against a box (the duck-board resting on the table, or
-//! held). parry answers these by GJK in `f32`; these are exact in `f64` and a
-//! few times cheaper, and `tests` hold them to parry on random pairs.
+//! held), and the arm's base cylinder against a capsule or a box. parry answers
+//! these by GJK in `f32`; these are exact in `f64` and a few times cheaper, and
+//! `tests` hold them to parry on random pairs.
 
 use crate::math::{Iso, Pt3, Vec3};
 
@@ -94,6 +95,78 @@ pub fn boxes_overlap(pa: &Iso, ha: &Vec3, pb: &Iso, hb: &Vec3) -> bool {
         }
     }
     true
+}
+
+/// Whether the capsule `a`–`b` of `radius` overlaps the cylinder of `cylinder`
+/// radius and `half_length` along its local x at `pose`, when two cylinders
+/// decide it: the capsule's segment meets one of the two the cylinder grown by
+/// `radius` radially or axially (the grown cylinder's Minkowski sum with a ball
+/// holds both: yes), or misses the one grown both ways (which holds that sum:
+/// no). `None` between, where only the rounded rim decides. (The UR3's base
+/// cylinder is checked against the arm's capsules over a million times in a
+/// hundred duck-board motion plans.)
+pub fn capsule_cylinder_overlap(
+    (a, b, radius): (&Pt3, &Pt3, f64),
+    pose: &Iso,
+    cylinder: f64,
+    half_length: f64,
+) -> Option<bool> {
+    let p0 = pose.inverse_transform_point(a).coords;
+    let d = pose.inverse_transform_point(b).coords - p0;
+    let meets = |r: f64, h: f64| segment_meets_cylinder(&p0, &d, r, h);
+    if meets(cylinder + radius, half_length) || meets(cylinder, half_length + radius) {
+        Some(true)
+    } else if !meets(cylinder + radius, half_length + radius) {
+        Some(false)
+    } else {
+        None
+    }
+}
+
+/// Whether the segment `p0 + t d`, `t` in [0, 1], meets the solid cylinder of
+/// radius `r` and half length `h` about the x axis: the segment clipped to the
+/// slab |x| ≤ h, then the least of its squared distance from the axis there
+/// (a quadratic in `t`).
+fn segment_meets_cylinder(p0: &Vec3, d: &Vec3, r: f64, h: f64) -> bool {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    if d.x == 0.0 {
+        if p0.x.abs() > h {
+            return false;
+        }
+    } else {
+        let (ta, tb) = ((-h - p0.x) / d.x, (h - p0.x) / d.x);
+        t0 = t0.max(ta.min(tb));
+        t1 = t1.min(ta.max(tb));
+        if t0 > t1 {
+            return false;
+        }
+    }
+    let qa = d.y * d.y + d.z * d.z;
+    let qb = 2.0 * (p0.y * d.y + p0.z * d.z);
+    let qc = p0.y * p0.y + p0.z * p0.z;
+    let t = if qa > 0.0 { (-qb / (2.0 * qa)).clamp(t0, t1) } else { t0 };
+    (qa * t + qb) * t + qc < r * r
+}
+
+/// Whether the box of half extents `half` at `box_pose` overlaps the cylinder
+/// of `radius` and `half_length` along its local x at `pose`, when two boxes
+/// decide it: the box inscribed in the cylinder (square section of side
+/// `radius·√2`) overlaps it (yes), or the box that bounds the cylinder does not
+/// (no). `None` between.
+pub fn box_cylinder_overlap(
+    (box_pose, half): (&Iso, &Vec3),
+    pose: &Iso,
+    radius: f64,
+    half_length: f64,
+) -> Option<bool> {
+    let inner = radius * std::f64::consts::FRAC_1_SQRT_2;
+    if boxes_overlap(box_pose, half, pose, &Vec3::new(half_length, inner, inner)) {
+        Some(true)
+    } else if !boxes_overlap(box_pose, half, pose, &Vec3::new(half_length, radius, radius)) {
+        Some(false)
+    } else {
+        None
+    }
 }
 
 #[cfg(test)]
@@ -196,5 +269,86 @@ mod tests {
             }
         }
         assert!(hits > 500 && misses > 500, "both outcomes sampled: {hits} / {misses}");
+    }
+
+    /// The cylinder pre-tests against parry's distance between a capsule or a
+    /// box and a cylinder: each decided answer agrees (clear of touching), and
+    /// most pairs near the cylinder are decided.
+    #[test]
+    fn cylinder_pretests_match_parry() {
+        use parry3d::shape::Cylinder;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        // parry's cylinder runs along its local y, ours along x.
+        let y_to_x = Iso::rotation(Vec3::z() * std::f64::consts::FRAC_PI_2);
+        let (mut decided, mut rim, mut yes, mut no) = (0, 0, 0, 0);
+        for k in 0..6000 {
+            let pose = random_pose(&mut rng, 0.1);
+            let (radius, half_length) = (rng.random_range(0.01..0.1), rng.random_range(0.01..0.2));
+            let cylinder = Cylinder::new(half_length as f32, radius as f32);
+            let (ours, theirs, depth) = if k % 2 == 0 {
+                let a = Pt3::from(Vec3::from_fn(|_, _| rng.random_range(-0.3..0.3)));
+                let b = if rng.random_bool(0.1) {
+                    a
+                } else {
+                    Pt3::from(Vec3::from_fn(|_, _| rng.random_range(-0.3..0.3)))
+                };
+                let r = rng.random_range(0.0..0.06);
+                let capsule = Capsule::new(vec_to_parry(&a.coords), vec_to_parry(&b.coords), r as f32);
+                let distance = parry3d::query::distance(
+                    &parry3d::math::Pose::IDENTITY,
+                    &capsule,
+                    &to_parry(&(pose * y_to_x)),
+                    &cylinder,
+                )
+                .expect("supported")
+                .distance as f64;
+                let depth = -parry3d::query::contact(
+                    &parry3d::math::Pose::IDENTITY,
+                    &capsule,
+                    &to_parry(&(pose * y_to_x)),
+                    &cylinder,
+                    0.0,
+                )
+                .expect("supported")
+                .map_or(0.0, |c| c.dist as f64);
+                (capsule_cylinder_overlap((&a, &b, r), &pose, radius, half_length), distance, depth)
+            } else {
+                let box_pose = random_pose(&mut rng, 0.15);
+                let half = Vec3::from_fn(|_, _| rng.random_range(0.005..0.15));
+                let distance = parry3d::query::distance(
+                    &to_parry(&box_pose),
+                    &Cuboid::new(vec_to_parry(&half)),
+                    &to_parry(&(pose * y_to_x)),
+                    &cylinder,
+                )
+                .expect("supported")
+                .distance as f64;
+                let depth = -parry3d::query::contact(
+                    &to_parry(&box_pose),
+                    &Cuboid::new(vec_to_parry(&half)),
+                    &to_parry(&(pose * y_to_x)),
+                    &cylinder,
+                    0.0,
+                )
+                .expect("supported")
+                .map_or(0.0, |c| c.dist as f64);
+                (box_cylinder_overlap((&box_pose, &half), &pose, radius, half_length), distance, depth)
+            };
+            match ours {
+                Some(overlap) => {
+                    decided += 1;
+                    if theirs > 1e-4 {
+                        assert!(!overlap, "pair {k}: apart by {theirs}, said overlapping");
+                        no += 1;
+                    } else if theirs == 0.0 && depth > 1e-4 {
+                        assert!(overlap, "pair {k}: {depth} deep, said apart");
+                        yes += 1;
+                    }
+                }
+                None => rim += 1,
+            }
+        }
+        assert!(yes > 500 && no > 500, "both outcomes sampled: {yes} / {no}");
+        assert!(decided > 4 * rim, "{decided} decided, {rim} left to the rim");
     }
 }

@@ -345,7 +345,31 @@ pub fn overlaps(x: &Placed, y: &Placed, margin: f64) -> bool {
     if margin != 0.0 {
         return signed_distance(x, y, margin).is_some_and(|d| d < margin);
     }
-    use super::closed_form::{boxes_overlap, segment_box_distance2};
+    use super::closed_form::{
+        box_cylinder_overlap, boxes_overlap, capsule_cylinder_overlap, segment_box_distance2,
+    };
+    let decided = match (x, y) {
+        (
+            Placed::Capsule { a, b, radius },
+            Placed::Shape { pose, geometry: ShapeRef::Cylinder { radius: rc, half_length } },
+        )
+        | (
+            Placed::Shape { pose, geometry: ShapeRef::Cylinder { radius: rc, half_length } },
+            Placed::Capsule { a, b, radius },
+        ) => capsule_cylinder_overlap((a, b, *radius), pose, *rc, *half_length),
+        (
+            Placed::Shape { pose: pb, geometry: ShapeRef::Box(half) },
+            Placed::Shape { pose, geometry: ShapeRef::Cylinder { radius, half_length } },
+        )
+        | (
+            Placed::Shape { pose, geometry: ShapeRef::Cylinder { radius, half_length } },
+            Placed::Shape { pose: pb, geometry: ShapeRef::Box(half) },
+        ) => box_cylinder_overlap((pb, half), pose, *radius, *half_length),
+        _ => None,
+    };
+    if let Some(overlap) = decided {
+        return overlap;
+    }
     match (x, y) {
         (Placed::Capsule { a: a1, b: b1, radius: r1 }, Placed::Capsule { a: a2, b: b2, radius: r2 }) => {
             segment_distance(a1, b1, a2, b2) < r1 + r2

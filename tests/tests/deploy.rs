@@ -224,3 +224,21 @@ fn two_servers_behind_zenohd_with_tls_and_access_control() {
     router.stop(&rt);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The deployment files size their links as the library's own sessions do
+/// (`repose_client::large_messages`): a router or a server left at Zenoh's two
+/// queued batches would take a megabyte's reply at half the speed.
+#[test]
+fn deployment_links_sized_as_the_library() {
+    let mut ours = zenoh::Config::default();
+    repose_client::large_messages(&mut ours).unwrap();
+    let defaults = zenoh::Config::default();
+    for key in ["transport/link/tx/queue/size/data", "transport/link/rx/buffer_size"] {
+        assert_ne!(ours.get_json(key).unwrap(), defaults.get_json(key).unwrap(), "{key} is Zenoh's default");
+        for file in ["router.json5", "server.json5", "client.json5"] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy").join(file);
+            let c = zenoh::Config::from_file(&path).unwrap();
+            assert_eq!(c.get_json(key).unwrap(), ours.get_json(key).unwrap(), "{file}: {key}");
+        }
+    }
+}

@@ -125,6 +125,10 @@ class Client:
             conf.insert_json5("mode", '"client"')
             conf.insert_json5("connect/endpoints", json.dumps([connect]))
             conf.insert_json5("scouting/multicast/enabled", "false")
+            # Replies of a megabyte (a plan with its motion), as the Rust
+            # client: 16 batches queued, not 2, and a 2 MiB receive buffer.
+            conf.insert_json5("transport/link/tx/queue/size/data", "16")
+            conf.insert_json5("transport/link/rx/buffer_size", "2097152")
         self.cell = cell
         self.timeout = timeout
         self._session = zenoh.open(conf)

@@ -118,6 +118,8 @@ pub fn zenoh_config(s: &ServeSettings) -> Result<zenoh::Config> {
         let list: Vec<String> = s.peers.iter().map(|p| format!("\"{p}\"")).collect();
         c.insert_json5("connect/endpoints", &format!("[{}]", list.join(","))).map_err(e)?;
     }
+    // Replies of a megabyte: see `large_messages`.
+    repose_client::large_messages(&mut c).map_err(|e| anyhow::anyhow!("zenoh config: {e}"))?;
     Ok(c)
 }
 

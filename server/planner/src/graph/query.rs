@@ -361,11 +361,12 @@ impl<'g> Query<'g> {
         // informed search only; a direct slide needs its terminals' joints).
         let defer = informed && !direct;
         let deferred_at = |k: usize, pose: &Iso, useful: &[bool]| -> Vec<Deferred> {
+            let ids = (0..useful.len() as u32).filter(|&g| useful[g as usize]);
             world
-                .not_rejected_cheaply(pose, world.grasps.iter().filter(|g| useful[g.id as usize]))
-                .map(|g| Deferred {
+                .not_rejected_cheaply(pose, ids)
+                .map(|grasp| Deferred {
                     variant: k as u16,
-                    grasp: g.id,
+                    grasp,
                     checked: OnceLock::new(),
                     backs_out: OnceLock::new(),
                 })

@@ -165,7 +165,7 @@ impl<'a> World<'a> {
     /// each part's lowest point is its support value): this runs for every
     /// grasp of both ends of a query, and rejects most of them.
     fn cheap_rejection(&self, object_pose: &Iso, g: &Grasp) -> Option<CheapRejection> {
-        self.cheap_rejection_down(object_pose, &Self::down_in(object_pose), g)
+        self.cheap_rejection_down(object_pose, &Self::down_in(object_pose), g.id)
     }
 
     /// The world's down direction in the object frame at `object_pose`.
@@ -174,9 +174,11 @@ impl<'a> World<'a> {
     }
 
     /// [`World::cheap_rejection`] with `down` ([`World::down_in`] the pose) made once
-    /// for all the grasps asked at one pose.
-    fn cheap_rejection_down(&self, object_pose: &Iso, down: &Vec3, g: &Grasp) -> Option<CheapRejection> {
-        let frame = &self.frames[g.id as usize];
+    /// for all the grasps asked at one pose; the grasp by its id, its frame
+    /// alone read (the grasps themselves are 200 bytes each, a query's ends
+    /// ask thousands).
+    fn cheap_rejection_down(&self, object_pose: &Iso, down: &Vec3, grasp: u32) -> Option<CheapRejection> {
+        let frame = &self.frames[grasp as usize];
         let tcp = object_pose * frame.tcp;
         if (tcp - self.shoulder).norm() > self.reach {
             return Some(CheapRejection::BeyondReach);
@@ -186,15 +188,15 @@ impl<'a> World<'a> {
         (tcp.z - depth < self.collision.table_top - 1e-3).then_some(CheapRejection::HandBelowTable)
     }
 
-    /// The grasps of `grasps` at `object_pose` that pass the cheap rejections
-    /// of [`World::solve_branches`] (no IK or collision check made).
+    /// The grasps (ids) of `grasps` at `object_pose` that pass the cheap
+    /// rejections of [`World::solve_branches`] (no IK or collision check made).
     pub fn not_rejected_cheaply<'g>(
         &'g self,
         object_pose: &'g Iso,
-        grasps: impl Iterator<Item = &'g Grasp> + 'g,
-    ) -> impl Iterator<Item = &'g Grasp> + 'g {
+        grasps: impl Iterator<Item = u32> + 'g,
+    ) -> impl Iterator<Item = u32> + 'g {
         let down = Self::down_in(object_pose);
-        grasps.filter(move |g| self.cheap_rejection_down(object_pose, &down, g).is_none())
+        grasps.filter(move |&g| self.cheap_rejection_down(object_pose, &down, g).is_none())
     }
 
     /// Why the grasps of the database do or do not hold the object at
@@ -461,7 +463,7 @@ mod tests {
                 Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 4.0,
             );
             let survivors: Vec<u32> =
-                world.not_rejected_cheaply(&pose, grasps.iter()).map(|g| g.id).collect();
+                world.not_rejected_cheaply(&pose, grasps.iter().map(|g| g.id)).collect();
             for g in &grasps {
                 let tcp = pose * g.object_from_tcp();
                 let far = (Pt3::from(tcp.translation.vector) - shoulder).norm() > world.reach;

@@ -370,7 +370,10 @@ impl IntoGoalBuilder {
         // Stable: a node's edges keep their order, and with it the search's
         // ties.
         self.0.sort_by_key(|&(node, _)| node);
-        let mut ranges: HashMap<u32, (u32, u32)> = HashMap::default();
+        // Sized once: grown from empty, its rehashes were 3 % of a stick query.
+        let nodes = 1 + self.0.windows(2).filter(|w| w[0].0 != w[1].0).count();
+        let mut ranges: HashMap<u32, (u32, u32)> =
+            HashMap::with_capacity_and_hasher(nodes, Default::default());
         let mut edges = Vec::with_capacity(self.0.len());
         for (node, edge) in self.0 {
             let k = edges.len() as u32;

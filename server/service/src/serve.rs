@@ -150,26 +150,19 @@ fn plan_callback(
                 format.decode::<PlanRequest>(&bytes).map_err(|e| PlanError::InvalidRequest(e.to_string()))
             }
         };
-        let refused: PlanReply = match decoded {
-            Err(e) => Err(e),
+        let (query, refusal): (_, PlanReply) = match decoded {
+            Err(e) => (query, Err(e)),
             Ok(request) => {
                 match queued(&jobs, Job { request, received: Instant::now(), query, format }, queue, &load) {
                     Ok(()) => return,
-                    Err((refusal, job)) => {
-                        let load = load.clone();
-                        runtime.spawn(async move {
-                            load.served.fetch_add(1, Ordering::Relaxed);
-                            wire::reply(&job.query, job.query.key_expr().clone(), job.format, &refusal).await;
-                        });
-                        return;
-                    }
+                    Err((refusal, job)) => (job.query, refusal),
                 }
             }
         };
         let load = load.clone();
         runtime.spawn(async move {
             load.served.fetch_add(1, Ordering::Relaxed);
-            wire::reply(&query, query.key_expr().clone(), format, &refused).await;
+            wire::reply(&query, query.key_expr().clone(), format, &refusal).await;
         });
     }
 }

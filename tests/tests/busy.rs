@@ -1,7 +1,7 @@
 //! A server whose queue is full refuses at once with `ServerBusy` (typed, the
 //! queue's size in it) and keeps serving: one worker and a queue of one, 24
-//! plans with their motion asked at the same time on the shared key, raw (the
-//! client's own failover would hide the refusals).
+//! plans with their motion and physics check asked at the same time on the
+//! shared key, raw (the client's own failover would hide the refusals).
 
 use std::sync::Arc;
 
@@ -17,7 +17,11 @@ fn a_full_queue_refuses_at_once_and_the_server_keeps_serving() {
     let (server, _) = Server::start_with(&cache, &["stick"], &[], &["--workers", "1", "--queue", "1"]);
     rt.block_on(async {
         let c = Arc::new(Client::connect(&server.endpoint, "ur3-2f85").await.unwrap());
-        let bytes = codec::encode(&PlanRequest::scenario("stick-one-transition"));
+        // Each plan with the physics check too: the worker is busy for a second
+        // or so, far longer than the asks take to arrive.
+        let mut request = PlanRequest::scenario("stick-one-transition");
+        request.options.verify = true;
+        let bytes = codec::encode(&request);
         let asks: Vec<_> = (0..24)
             .map(|_| {
                 let (c, bytes) = (c.clone(), bytes.clone());

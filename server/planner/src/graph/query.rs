@@ -13,8 +13,6 @@
 //! checks a few dozen grasps instead of the hundreds a pose with lifts allowed
 //! has; one that fails checks them all, to say why.
 
-// Components are looked up once per way in at each end (tens of thousands on
-// the stick): std's SipHash was a tenth of connecting a query.
 use std::sync::OnceLock;
 
 use super::build::World;

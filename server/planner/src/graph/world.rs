@@ -152,12 +152,6 @@ impl<'a> World<'a> {
             .collect()
     }
 
-    /// Whether grasp `g` on the object at `object_pose` fails the cheap
-    /// rejections of [`World::solve_branches`] (no IK or collision check made).
-    pub fn rejected_cheaply(&self, object_pose: &Iso, g: &Grasp) -> bool {
-        self.cheap_rejection(object_pose, g).is_some()
-    }
-
     /// Why grasp `g` on the object at `object_pose` is out of the question
     /// before any IK: the TCP beyond the reach sphere about the shoulder, or
     /// the open hand below the table top. Both from as little as they need

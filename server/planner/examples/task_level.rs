@@ -12,7 +12,8 @@
 //! rounds over it (default 3), and optionally a latency in ms above which each
 //! request is printed whole (with its stages and re-searches when planned);
 //! `--motion` anywhere plans the motion level too. The last rows split the
-//! planned requests' latencies by stage.
+//! planned requests' latencies by stage. With `REPOSE_CACHE=out/cache` (a
+//! server's cache) the graph is loaded from there instead of built.
 
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -31,8 +32,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let object = &requests.first().ok_or("no requests")?.object;
     let planner = Planner::new(Cell::builtin())?;
     let t = Instant::now();
-    planner.prepare(object)?;
-    eprintln!("{object}: graph built in {:.1} s", t.elapsed().as_secs_f64());
+    match std::env::var_os("REPOSE_CACHE") {
+        // A server's cache (`serve --cache`, default `out/cache`): its own
+        // grasp database and the graph over it, loaded instead of built.
+        Some(dir) => {
+            let dir = std::path::Path::new(&dir);
+            let cell = &planner.cell;
+            let db = repose_planner::grasp::db::GraspDb::load(
+                &dir.join(format!("grasps/{}.{object}.own.grasps", cell.spec.name)),
+                None,
+            )?;
+            let settings =
+                repose_planner::graph::GraphSettings::for_object(cell.object(object).ok_or("object")?);
+            let digest = repose_planner::graph::build::graph_digest(cell, &db.digest, object, &settings)?;
+            let graph = repose_planner::graph::Graph::load(&dir.join(format!("graphs/{digest}.graph")))?;
+            planner.install(repose_planner::Prepared::new(&planner, db, graph)?);
+            eprintln!("{object}: graph loaded in {:.1} s", t.elapsed().as_secs_f64());
+        }
+        None => {
+            planner.prepare(object)?;
+            eprintln!("{object}: graph built in {:.1} s", t.elapsed().as_secs_f64());
+        }
+    }
     let mut by_outcome: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     // The planned requests' stages: connect, search, motion.
     let mut stages: [Vec<f64>; 3] = Default::default();

@@ -241,6 +241,16 @@ impl SupportForm {
     }
 }
 
+/// The axis-aligned box (centre, half extents) holding every point of
+/// `parts`, each side from a support value: exact, since a support value along
+/// an axis is the extent along it.
+pub fn bounding_box(parts: &[SupportForm]) -> (Vec3, Vec3) {
+    let extent = |d: Vec3| parts.iter().map(|p| p.value(&d)).fold(f64::NEG_INFINITY, f64::max);
+    let (hi, lo) =
+        (Vec3::from_fn(|i, _| extent(Vec3::ith(i, 1.0))), Vec3::from_fn(|i, _| -extent(Vec3::ith(i, -1.0))));
+    ((hi + lo) / 2.0, (hi - lo) / 2.0)
+}
+
 /// The non-capsule shapes, without their local pose.
 #[derive(Debug, Clone)]
 pub enum ShapeRef {

@@ -21,6 +21,7 @@
 
 use super::index::{self, EdgeFilter, SearchIndex};
 use super::mode::Mode;
+use super::node_set::NodeSet;
 use super::query::Query;
 use super::regrasps::{ClassDistances, NEVER};
 use super::terminal::GOAL;
@@ -40,7 +41,8 @@ pub(super) struct Bounds<'q> {
     goal_yaws: Vec<u16>,
     /// The fewest class changes from each class to the goal's.
     changes: ClassDistances<'q>,
-    goal_components: Vec<u32>,
+    /// The components (named by their root node) that hold a goal entry.
+    goal_components: NodeSet,
     /// The bound of every virtual start state.
     pub start: f64,
 }
@@ -57,10 +59,10 @@ impl<'q> Bounds<'q> {
     ) -> Bounds<'q> {
         let graph = query.graph;
         let index = graph.search_index();
-        let mut goal_components: Vec<u32> =
-            entries.filter(|&k| index.allowed(mode, k)).map(|k| index.component(filter, k)).collect();
-        goal_components.sort_unstable();
-        goal_components.dedup();
+        let goal_components = NodeSet::of(
+            graph.nodes.len(),
+            entries.filter(|&k| index.allowed(mode, k)).map(|k| index.component(filter, k)),
+        );
         let mut targets: Vec<Vec3> = Vec::new();
         for g in &query.goal_variants {
             if targets.iter().all(|t| (t - g.translation.vector).norm() > 1e-9) {
@@ -140,7 +142,7 @@ impl<'q> Bounds<'q> {
     /// Whether graph node `v` is in a component that holds a goal entry.
     #[inline]
     pub fn leads_to_goal(&self, v: u32) -> bool {
-        self.goal_components.binary_search(&self.index.component(self.filter, v)).is_ok()
+        self.goal_components.contains(self.index.component(self.filter, v))
     }
 
     fn to_goal(&self, p: &Vec3) -> f64 {

@@ -11,6 +11,7 @@ use foldhash::HashMap;
 
 use super::bounds::Bounds;
 use super::mode::Mode;
+use super::node_set::NodeSet;
 use super::query::{Query, slides_to};
 use super::terminal::{GOAL, START, Terminal};
 use super::{Graph, Node, Primitive};
@@ -163,7 +164,7 @@ impl Ends {
             total,
             branches,
             virtual_out,
-            into_goal: into_goal.build(),
+            into_goal: into_goal.build(n as usize),
             goal_edges,
             start_bounds: Vec::new(),
         }
@@ -338,6 +339,9 @@ fn walk_held(
 /// and a range per node. (A `Vec` per node cost a stick query thousands of
 /// allocations: it joins ~3,000 deferred goal grasps to the graph.)
 pub(super) struct IntoGoal {
+    /// The nodes with edges into the goal: asked first, since the search asks
+    /// of every node it pops and most have none.
+    entries: NodeSet,
     ranges: HashMap<u32, (u32, u32)>,
     edges: Vec<Edge>,
 }
@@ -352,6 +356,9 @@ impl IntoGoal {
 
     /// The edges from graph node `node` into the goal, in the order gathered.
     pub(super) fn get(&self, node: &u32) -> Option<&[Edge]> {
+        if !self.entries.contains(*node) {
+            return None;
+        }
         self.ranges.get(node).map(|&(a, b)| &self.edges[a as usize..b as usize])
     }
 
@@ -366,20 +373,22 @@ impl IntoGoalBuilder {
         self.0.push((node, edge));
     }
 
-    fn build(mut self) -> IntoGoal {
+    /// The edges gathered, from nodes below `nodes`.
+    fn build(mut self, nodes: usize) -> IntoGoal {
         // Stable: a node's edges keep their order, and with it the search's
         // ties.
         self.0.sort_by_key(|&(node, _)| node);
         // Sized once: grown from empty, its rehashes were 3 % of a stick query.
-        let nodes = 1 + self.0.windows(2).filter(|w| w[0].0 != w[1].0).count();
+        let entered = 1 + self.0.windows(2).filter(|w| w[0].0 != w[1].0).count();
         let mut ranges: HashMap<u32, (u32, u32)> =
-            HashMap::with_capacity_and_hasher(nodes, Default::default());
+            HashMap::with_capacity_and_hasher(entered, Default::default());
         let mut edges = Vec::with_capacity(self.0.len());
         for (node, edge) in self.0 {
             let k = edges.len() as u32;
             ranges.entry(node).or_insert((k, k)).1 = k + 1;
             edges.push(edge);
         }
-        IntoGoal { ranges, edges }
+        let entries = NodeSet::of(nodes, ranges.keys().copied());
+        IntoGoal { entries, ranges, edges }
     }
 }

@@ -229,6 +229,14 @@ impl SearchIndex {
         bits[node as usize / 64] >> (node % 64) & 1 == 1
     }
 
+    /// Brings in what [`super::bounds::Bounds::h`] reads of graph node `v`
+    /// under `filter` (its component and its record) ahead of the read.
+    #[inline]
+    pub(super) fn prefetch(&self, filter: EdgeFilter, v: u32) {
+        super::prefetch::prefetch_at(&self.components[filter.slot()], v as usize);
+        super::prefetch::prefetch_at(&self.keys, v as usize);
+    }
+
     pub fn component(&self, filter: EdgeFilter, node: u32) -> u32 {
         self.components[filter.slot()][node as usize]
     }

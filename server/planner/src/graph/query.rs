@@ -18,6 +18,7 @@ use std::sync::OnceLock;
 use super::build::World;
 use super::index::EdgeFilter;
 use super::mode::{Mode, node_allowed};
+use super::node_set::NodeSet;
 use super::terminal::{Deferred, any_terminal, branches, terminals};
 use super::terminal::{GOAL, START, Terminal};
 use super::{Graph, Node};
@@ -211,23 +212,6 @@ fn meeting_grasps(
     keep(&at_start, useful_start, &goal_components);
     for (ways, useful) in at_goals.iter().zip(useful_goals.iter_mut()) {
         keep(ways, useful, &start_components);
-    }
-}
-
-/// A set of graph nodes, one bit each.
-struct NodeSet(Vec<u64>);
-
-impl NodeSet {
-    fn of(nodes: usize, members: impl Iterator<Item = u32>) -> NodeSet {
-        let mut bits = vec![0u64; nodes.div_ceil(64)];
-        for m in members {
-            bits[m as usize / 64] |= 1 << (m % 64);
-        }
-        NodeSet(bits)
-    }
-
-    fn contains(&self, m: u32) -> bool {
-        self.0[m as usize / 64] & (1 << (m % 64)) != 0
     }
 }
 

@@ -13,6 +13,7 @@ use super::build::World;
 use super::ends::Ends;
 use super::index::EdgeFilter;
 use super::mode::{Mode, edge_allowed};
+use super::prefetch::prefetch_at;
 use super::query::Query;
 use super::terminal::{GOAL, START, Terminal};
 use super::{Graph, Node, Primitive};
@@ -100,19 +101,32 @@ impl Plan {
     }
 }
 
-/// A heap entry: `f` = cost so far `g` + the heuristic's lower bound to the goal.
-#[derive(Clone, Copy, PartialEq)]
+/// A heap entry: `f` = cost so far `g` + the heuristic's lower bound to the
+/// goal. Both are non-negative, so their bit patterns order as they do: the
+/// heap compares integers (`f64::total_cmp` on each was a third of its pops).
+#[derive(Clone, Copy, PartialEq, Eq)]
 struct Item {
-    f: f64,
-    g: f64,
+    f: u64,
+    g: u64,
     node: u32,
 }
-impl Eq for Item {}
+
+impl Item {
+    fn new(f: f64, g: f64, node: u32) -> Item {
+        debug_assert!(f.is_sign_positive() && g.is_sign_positive(), "f {f}, g {g}");
+        Item { f: f.to_bits(), g: g.to_bits(), node }
+    }
+
+    fn g(&self) -> f64 {
+        f64::from_bits(self.g)
+    }
+}
+
 impl Ord for Item {
     fn cmp(&self, o: &Self) -> Ordering {
         // Ties toward the deeper state: a deferred start grasp whose bound
         // equals the plan's cost is then never checked.
-        o.f.total_cmp(&self.f).then(self.g.total_cmp(&o.g)).then(self.node.cmp(&o.node))
+        o.f.cmp(&self.f).then(self.g.cmp(&o.g)).then(self.node.cmp(&o.node))
     }
 }
 impl PartialOrd for Item {
@@ -348,6 +362,7 @@ fn astar(
     let graph = query.graph;
     let index = graph.search_index();
     let (n, source, g0) = (ends.source, ends.source, ends.g0);
+    let filter = EdgeFilter { mode, lift };
     // Costs and back-pointers in per-thread buffers reused across queries: a
     // search touches a small part of a graph of half a million nodes, and
     // clearing two node-sized arrays per query cost more than the search.
@@ -358,13 +373,14 @@ fn astar(
     best[source as usize].cost = 0.0;
     touched.push(source);
     let blocked = Blocked::of(blocked);
-    heap.push(Item { f: bounds.start, g: 0.0, node: source });
+    heap.push(Item::new(bounds.start, 0.0, source));
     let mut reached = None;
     let mut scratch = Scratch::default();
     let (mut screen_goal, mut goal_failures) = (false, 0);
     let mut pops = 0u32;
     let mut late = false;
-    while let Some(Item { g: cost, node, .. }) = heap.pop() {
+    while let Some(item) = heap.pop() {
+        let (cost, node) = (item.g(), item.node);
         // The clock is read every 256 pops (~70 µs of search).
         pops = pops.wrapping_add(1);
         if pops.is_multiple_of(256) && query.deadline.is_some_and(|d| std::time::Instant::now() > d) {
@@ -389,6 +405,15 @@ fn astar(
             }
             continue;
         }
+        if node < n {
+            // Everything the relaxations will read of the neighbours, asked for
+            // at once (the misses overlap).
+            for e in graph.out_edges(node) {
+                prefetch_at(best, e.to as usize);
+                prefetch_at(&graph.offsets, e.to as usize);
+                index.prefetch(filter, e.to);
+            }
+        }
         let mut relax = |to: u32, w: f64, p: Primitive, heap: &mut BinaryHeap<Item>| {
             let nc = cost + w;
             let b = &mut best[to as usize];
@@ -399,7 +424,11 @@ fn astar(
                 *b = Best { cost: nc, from: Some((node, p)) };
                 let f = nc + ends.h(to, bounds);
                 if f.is_finite() {
-                    heap.push(Item { f, g: nc, node: to });
+                    // Its edges, for when it is popped (often next: ties go deeper).
+                    if let Some(&first) = graph.offsets.get(to as usize) {
+                        prefetch_at(&graph.edges, first as usize);
+                    }
+                    heap.push(Item::new(f, nc, to));
                 }
             }
         };

@@ -26,6 +26,8 @@ enum CheapRejection {
 #[derive(Debug, Clone, Copy)]
 pub struct GraspFrame {
     tcp: Pt3,
+    /// `|tcp|²`.
+    tcp_norm2: f64,
     tcp_from_object: Matrix3<f64>,
 }
 
@@ -38,10 +40,36 @@ impl GraspFrame {
                 let f = g.object_from_tcp();
                 GraspFrame {
                     tcp: Pt3::from(f.translation.vector),
+                    tcp_norm2: f.translation.vector.norm_squared(),
                     tcp_from_object: f.rotation.inverse().to_rotation_matrix().into_inner(),
                 }
             })
             .collect()
+    }
+}
+
+/// What one object pose gives every grasp's cheap rejections, in the object
+/// frame: the shoulder seen from the object's origin, and the world's up.
+struct AtPose {
+    /// `R⁻¹ (p − shoulder)`, with `R`, `p` the pose's rotation and position:
+    /// `|tcp − shoulder|² = |t|² + 2 t·shoulder + |p − shoulder|²` for a TCP at `t`.
+    shoulder: Vec3,
+    shoulder_norm2: f64,
+    /// `R⁻¹ z`: a TCP at `t` is at height `t·up + p.z`.
+    up: Vec3,
+    z: f64,
+}
+
+impl AtPose {
+    fn new(pose: &Iso, shoulder: &Pt3) -> AtPose {
+        let from_shoulder = pose.translation.vector - shoulder.coords;
+        let inverse = pose.rotation.inverse();
+        AtPose {
+            shoulder: inverse * from_shoulder,
+            shoulder_norm2: from_shoulder.norm_squared(),
+            up: inverse * Vec3::z(),
+            z: pose.translation.vector.z,
+        }
     }
 }
 
@@ -62,6 +90,8 @@ pub struct World<'a> {
     /// fully open hand is a conservative stand-in for the table pre-check.
     /// The open hand's parts (TCP frame), as support functions.
     hand_open: Vec<SupportForm>,
+    /// The box (centre, half extents; TCP axes) holding every part of `hand_open`.
+    hand_box: (Vec3, Vec3),
     /// Farthest TCP distance from the shoulder the arm reaches, metres.
     reach: f64,
     shoulder: Pt3,
@@ -104,7 +134,13 @@ impl<'a> World<'a> {
         let dh = &cell.spec.robot.ur_dh;
         let tcp = robot.flange_from_tcp.translation.vector.norm();
         let section = cell.object(&object.name).expect("the object's geometry comes from its cell");
+        let hand_open: Vec<SupportForm> = collision
+            .hand_geometry(robot, cell.spec.gripper.stroke[1])
+            .into_iter()
+            .map(|(_, g)| g.support_form())
+            .collect();
         World {
+            hand_box: crate::collision::geometry::bounding_box(&hand_open),
             mechanics: Mechanics::new(cell, section, Default::default()),
             torsion: (0..grasps.len()).map(|_| std::sync::OnceLock::new()).collect(),
             cell,
@@ -113,11 +149,7 @@ impl<'a> World<'a> {
             object,
             grasps,
             frames,
-            hand_open: collision
-                .hand_geometry(robot, cell.spec.gripper.stroke[1])
-                .into_iter()
-                .map(|(_, g)| g.support_form())
-                .collect(),
+            hand_open,
             reach: (dh.a2.abs() + dh.a3.abs()).hypot(dh.d4 + dh.d6) + dh.d5 + tcp,
             shoulder: robot.world_from_base * Pt3::new(0.0, 0.0, dh.d1),
             home,
@@ -159,27 +191,31 @@ impl<'a> World<'a> {
     /// each part's lowest point is its support value): this runs for every
     /// grasp of both ends of a query, and rejects most of them.
     fn cheap_rejection(&self, object_pose: &Iso, g: &Grasp) -> Option<CheapRejection> {
-        self.cheap_rejection_down(object_pose, &Self::down_in(object_pose), g.id)
+        self.cheap_rejection_at(&AtPose::new(object_pose, &self.shoulder), g.id)
     }
 
-    /// The world's down direction in the object frame at `object_pose`.
-    fn down_in(object_pose: &Iso) -> Vec3 {
-        object_pose.rotation.inverse() * -Vec3::z()
-    }
-
-    /// [`World::cheap_rejection`] with `down` ([`World::down_in`] the pose) made once
-    /// for all the grasps asked at one pose; the grasp by its id, its frame
-    /// alone read (the grasps themselves are 200 bytes each, a query's ends
-    /// ask thousands).
-    fn cheap_rejection_down(&self, object_pose: &Iso, down: &Vec3, grasp: u32) -> Option<CheapRejection> {
+    /// [`World::cheap_rejection`] with `at` ([`AtPose::new`]) made once for all
+    /// the grasps asked at one pose; the grasp by its id, its frame alone read
+    /// (the grasps themselves are 200 bytes each, a query's ends ask ~6,500).
+    /// In the object frame, both tests take a few multiplications: the TCP's
+    /// squared distance from the shoulder and its height are dot products with
+    /// the pose's own vectors, and the open hand's bounding box clears most
+    /// grasps of the table before its parts are asked.
+    fn cheap_rejection_at(&self, at: &AtPose, grasp: u32) -> Option<CheapRejection> {
         let frame = &self.frames[grasp as usize];
-        let tcp = object_pose * frame.tcp;
-        if (tcp - self.shoulder).norm() > self.reach {
+        let t = frame.tcp.coords;
+        if frame.tcp_norm2 + 2.0 * t.dot(&at.shoulder) + at.shoulder_norm2 > self.reach * self.reach {
             return Some(CheapRejection::BeyondReach);
         }
-        let down = frame.tcp_from_object * down;
+        let tcp_z = t.dot(&at.up) + at.z;
+        let down = frame.tcp_from_object * -at.up;
+        let floor = self.collision.table_top - 1e-3;
+        let (c, h) = &self.hand_box;
+        if tcp_z - (c.dot(&down) + h.dot(&down.abs())) >= floor {
+            return None;
+        }
         let depth = self.hand_open.iter().map(|h| h.value(&down)).fold(f64::NEG_INFINITY, f64::max);
-        (tcp.z - depth < self.collision.table_top - 1e-3).then_some(CheapRejection::HandBelowTable)
+        (tcp_z - depth < floor).then_some(CheapRejection::HandBelowTable)
     }
 
     /// The grasps (ids) of `grasps` at `object_pose` that pass the cheap
@@ -189,8 +225,8 @@ impl<'a> World<'a> {
         object_pose: &'g Iso,
         grasps: impl Iterator<Item = u32> + 'g,
     ) -> impl Iterator<Item = u32> + 'g {
-        let down = Self::down_in(object_pose);
-        grasps.filter(move |&g| self.cheap_rejection_down(object_pose, &down, g).is_none())
+        let at = AtPose::new(object_pose, &self.shoulder);
+        grasps.filter(move |&g| self.cheap_rejection_at(&at, g).is_none())
     }
 
     /// Why the grasps of the database do or do not hold the object at

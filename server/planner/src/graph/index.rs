@@ -128,7 +128,8 @@ impl SearchIndex {
         }
         // Float slack: the bound must never overestimate.
         rate *= 1.0 - 1e-6;
-        let components = FILTERS.par_iter().map(|f| components(graph, f)).collect();
+        let components =
+            FILTERS.par_iter().map(|f| super::huge_pages::copied(components(graph, f))).collect();
         let lifted_hub = graph
             .nodes
             .iter()
@@ -167,7 +168,7 @@ impl SearchIndex {
         let yaw_rate = yaw_rate(graph, &keys, yaws, pitch_step(&s.costs));
         SearchIndex {
             components,
-            keys,
+            keys: super::huge_pages::copied(keys),
             rate,
             lifted_hub,
             allowed,

@@ -34,6 +34,7 @@
 mod bounds;
 pub mod build;
 mod ends;
+mod huge_pages;
 pub mod index;
 pub mod mode;
 mod node_set;
@@ -289,7 +290,15 @@ impl Graph {
     }
 
     pub fn load(path: &std::path::Path) -> Result<Graph, crate::codec::CodecError> {
-        crate::codec::read_framed(&FORMAT, path)
+        crate::codec::read_framed(&FORMAT, path).map(Graph::in_huge_pages)
+    }
+
+    /// The graph with its large arrays moved where [`huge_pages`] puts them.
+    pub fn in_huge_pages(mut self) -> Graph {
+        self.nodes = huge_pages::copied(std::mem::take(&mut self.nodes));
+        self.offsets = huge_pages::copied(std::mem::take(&mut self.offsets));
+        self.edges = huge_pages::copied(std::mem::take(&mut self.edges));
+        self
     }
 }
 

@@ -539,7 +539,7 @@ impl SearchBuffers {
         }
         self.touched.clear();
         if self.best.len() < n {
-            self.best.resize(n, Best::UNREACHED);
+            self.best = super::huge_pages::filled(n, Best::UNREACHED);
         }
     }
 }

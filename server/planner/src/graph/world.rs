@@ -101,6 +101,9 @@ pub struct World<'a> {
     /// Each grasp's pad torsional friction per newton, m, computed when first
     /// asked ([`World::torsion`]): a query uses few of the database's grasps.
     torsion: Vec<std::sync::OnceLock<f64>>,
+    /// The outward normals (object frame) of the object's stable placements'
+    /// supports, found when first asked ([`World::stable_normals`]).
+    stable_normals: std::sync::OnceLock<Vec<Vec3>>,
 }
 
 impl<'a> World<'a> {
@@ -143,6 +146,7 @@ impl<'a> World<'a> {
             hand_box: crate::collision::geometry::bounding_box(&hand_open),
             mechanics: Mechanics::new(cell, section, Default::default()),
             torsion: (0..grasps.len()).map(|_| std::sync::OnceLock::new()).collect(),
+            stable_normals: std::sync::OnceLock::new(),
             cell,
             robot,
             collision,
@@ -216,6 +220,18 @@ impl<'a> World<'a> {
         }
         let depth = self.hand_open.iter().map(|h| h.value(&down)).fold(f64::NEG_INFINITY, f64::max);
         (tcp_z - depth < floor).then_some(CheapRejection::HandBelowTable)
+    }
+
+    /// The support normals (object frame) of the object's stable placements:
+    /// computed once per world, since a slide asks at every point of its path
+    /// whether the object rests flat there.
+    pub fn stable_normals(&self) -> &[Vec3] {
+        self.stable_normals.get_or_init(|| {
+            let Some(section) = self.cell.object(&self.object.name) else { return Vec::new() };
+            crate::placement::stable_placements(section, &Default::default())
+                .map(|ps| ps.iter().map(|p| Vec3::from(p.normal)).collect())
+                .unwrap_or_default()
+        })
     }
 
     /// The grasps (ids) of `grasps` at `object_pose` that pass the cheap

@@ -437,14 +437,9 @@ pub fn plan_motion_remembering(
 /// normal of a placement points straight down (within 1°) and the object touches
 /// the table.
 pub(crate) fn rests_stably(world: &World, pose: &Iso) -> bool {
-    let Some(section) = world.cell.object(&world.object.name) else { return false };
-    let Ok(placements) = crate::placement::stable_placements(section, &Default::default()) else {
-        return false;
-    };
     let down = pose.rotation.inverse() * -Vec3::z();
     let gap = world.object.geometry.placed(pose).lowest_point().z - world.collision.table_top;
-    gap.abs() < 1e-3
-        && placements.iter().any(|p| angle_between(&Vec3::from(p.normal), &down) < 1f64.to_radians())
+    gap.abs() < 1e-3 && world.stable_normals().iter().any(|n| angle_between(n, &down) < 1f64.to_radians())
 }
 
 /// The angle between the directions `a` and `b`.

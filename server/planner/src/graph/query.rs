@@ -51,11 +51,22 @@ fn near_poses(graph: &Graph, world: &World, pose: &Iso) -> Vec<(u32, f64)> {
     // An end resting flat has no pivot; a tilted one pivots about its lowest point.
     let contact = (crate::droop::pitch_of(pose).abs() > 1e-6)
         .then(|| world.object.geometry.placed(pose).lowest_point());
+    // No pose farther than a slide plus what a pivot of less than a step about
+    // the contact moves the object's origin (its arc's chord) is one: most of
+    // the graph's poses are passed over on their position alone.
+    let s = &graph.settings;
+    let at = pose.translation.vector;
+    let pivot = contact.map_or(0.0, |c| (at - c.coords).norm() * s.pitch_step_deg.to_radians());
+    let within = 1.5 * s.grid_spacing + pivot + 1e-6;
     graph
         .poses
         .iter()
         .enumerate()
         .filter_map(|(i, p)| {
+            let w = &p.world;
+            if (Vec3::new(w[0], w[1], w[2]) - at).norm_squared() > within * within {
+                return None;
+            }
             let iso = p.iso();
             let slide =
                 c.slide + c.slide_per_metre * (iso.translation.vector - pose.translation.vector).norm();

@@ -405,21 +405,7 @@ impl Client {
     }
 
     async fn grasp_write(&self, key: &str, payload: Option<Vec<u8>>) -> Result<GraspResource, ClientError> {
-        let until = Instant::now() + self.timeout;
-        let answers = loop {
-            let left = until.saturating_duration_since(Instant::now());
-            let expected = self.server_status().await.map_or(1, |s| s.len().max(1));
-            let answers = self.get_all(key, payload.clone(), left).await;
-            let short = match &answers {
-                Ok(a) => a.len() < expected,
-                Err(ClientError::NoReply(..)) => true,
-                Err(_) => false,
-            };
-            if !short || until.saturating_duration_since(Instant::now()) < RETRY_MARGIN {
-                break answers?;
-            }
-            tokio::time::sleep(RETRY_PAUSE).await;
-        };
+        let answers = self.get_every_server(key, payload).await?;
         let mut first = None;
         for bytes in answers {
             let reply: GraspReply = codec::decode(&bytes)?;
@@ -432,9 +418,34 @@ impl Client {
     /// Every server's listing of the cell's objects (one per server; a graph
     /// rebuilt on one and not yet on another shows as different digests).
     pub async fn listings(&self) -> Result<Vec<ObjectList>, ClientError> {
-        let key = keys::objects(&self.cell);
-        let answers = patiently(self.timeout, |left| self.get_all(&key, None, left)).await?;
+        let answers = self.get_every_server(&keys::objects(&self.cell), None).await?;
         answers.iter().map(|b| Ok(codec::decode(b)?)).collect()
+    }
+
+    /// One query that every running server (as many as answer their status)
+    /// must answer: asked again, while time is left, when fewer did. A
+    /// server still busy with a rebuild, or one whose reply a router dropped,
+    /// would otherwise go missing from a write's or a listing's answers.
+    async fn get_every_server(
+        &self,
+        key: &str,
+        payload: Option<Vec<u8>>,
+    ) -> Result<Vec<Vec<u8>>, ClientError> {
+        let until = Instant::now() + self.timeout;
+        loop {
+            let left = until.saturating_duration_since(Instant::now());
+            let expected = self.server_status().await.map_or(1, |s| s.len().max(1));
+            let answers = self.get_all(key, payload.clone(), left).await;
+            let short = match &answers {
+                Ok(a) => a.len() < expected,
+                Err(ClientError::NoReply(..)) => true,
+                Err(_) => false,
+            };
+            if !short || until.saturating_duration_since(Instant::now()) < RETRY_MARGIN {
+                return answers;
+            }
+            tokio::time::sleep(RETRY_PAUSE).await;
+        }
     }
 
     /// One query answered by every matching server: all replies' bytes (none

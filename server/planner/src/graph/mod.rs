@@ -290,10 +290,12 @@ impl Graph {
     }
 
     pub fn load(path: &std::path::Path) -> Result<Graph, crate::codec::CodecError> {
-        crate::codec::read_framed(&FORMAT, path).map(Graph::in_huge_pages)
+        crate::codec::read_framed(&FORMAT, path)
     }
 
-    /// The graph with its large arrays moved where [`huge_pages`] puts them.
+    /// The graph with its large arrays moved where [`huge_pages`] puts them
+    /// (`Prepared::new` does it for every graph it serves: built, cached or
+    /// fetched from a peer).
     pub fn in_huge_pages(mut self) -> Graph {
         self.nodes = huge_pages::copied(std::mem::take(&mut self.nodes));
         self.offsets = huge_pages::copied(std::mem::take(&mut self.offsets));

@@ -65,6 +65,9 @@ impl Prepared {
         let section =
             planner.cell.object(&db.object).ok_or_else(|| GraphError::UnknownObject(db.object.clone()))?;
         let geometry = ObjectGeometry::from_section(section)?;
+        // Here, where every served graph passes (built, from the cache, from a
+        // peer): the search reads these arrays at random.
+        let graph = graph.in_huge_pages();
         // The search index (components, bounds) is built here, not by the first
         // query: that query would take 40 ms more (the duck-board's).
         graph.search_index();

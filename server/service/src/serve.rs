@@ -10,7 +10,7 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
 use std::time::{Duration, Instant};
 
@@ -123,6 +123,31 @@ pub fn zenoh_config(s: &ServeSettings) -> Result<zenoh::Config> {
     Ok(c)
 }
 
+/// Places for plans: one per worker plus the queue's. Counted apart from the
+/// channel, so that a query's refusal does not hang on whether a worker thread
+/// has woken yet to take the one before it: on two cores it often has not, and
+/// a burst of 24 on one worker and a queue of one once saw a single plan.
+struct Places {
+    taken: AtomicUsize,
+    capacity: usize,
+}
+
+impl Places {
+    fn new(workers: usize, queue: usize) -> Places {
+        Places { taken: AtomicUsize::new(0), capacity: workers + queue }
+    }
+
+    /// Takes a place, or `false` when all are taken.
+    fn take(&self) -> bool {
+        self.taken.fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| (n < self.capacity).then_some(n + 1)).is_ok()
+    }
+
+    /// Frees a place once its plan is answered.
+    fn free(&self) {
+        self.taken.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
 struct Job {
     request: PlanRequest,
     received: Instant,
@@ -135,6 +160,7 @@ struct Job {
 /// from the async runtime, so that the callback never waits on the network.
 fn plan_callback(
     jobs: SyncSender<Job>,
+    places: Arc<Places>,
     queue: usize,
     limit: usize,
     load: Arc<Load>,
@@ -153,7 +179,8 @@ fn plan_callback(
         let (query, refusal): (_, PlanReply) = match decoded {
             Err(e) => (query, Err(e)),
             Ok(request) => {
-                match queued(&jobs, Job { request, received: Instant::now(), query, format }, queue, &load) {
+                let job = Job { request, received: Instant::now(), query, format };
+                match queued(&jobs, &places, job, queue, &load) {
                     Ok(()) => return,
                     Err((refusal, job)) => (job.query, refusal),
                 }
@@ -169,7 +196,7 @@ fn plan_callback(
 
 /// One worker: takes jobs off the queue until it closes, plans each and answers
 /// its query from this thread.
-fn work(rx: &std::sync::Mutex<std::sync::mpsc::Receiver<Job>>, c: &CellState, load: &Load) {
+fn work(rx: &std::sync::Mutex<std::sync::mpsc::Receiver<Job>>, places: &Places, c: &CellState, load: &Load) {
     loop {
         let job = rx.lock().expect("queue").recv();
         let Ok(job) = job else { break };
@@ -193,6 +220,7 @@ fn work(rx: &std::sync::Mutex<std::sync::mpsc::Receiver<Job>>, c: &CellState, lo
         load.served.fetch_add(1, Ordering::Relaxed);
         wire::reply_now(&job.query, job.query.key_expr().clone(), job.format, &reply);
         load.in_flight.fetch_sub(1, Ordering::Relaxed);
+        places.free();
     }
 }
 
@@ -211,12 +239,22 @@ pub struct Server {
 // The refusal is the reply itself, sent at once, with the job it refuses (its
 // query is still to be answered): boxing them would only move them.
 #[allow(clippy::result_large_err)]
-fn queued(tx: &SyncSender<Job>, job: Job, queue: usize, load: &Load) -> Result<(), (PlanReply, Job)> {
+fn queued(
+    tx: &SyncSender<Job>,
+    places: &Places,
+    job: Job,
+    queue: usize,
+    load: &Load,
+) -> Result<(), (PlanReply, Job)> {
+    if !places.take() {
+        return Err((Err(PlanError::ServerBusy(queue as u32)), job));
+    }
     // Counted before the send: a worker may take the job at once.
     load.queued.fetch_add(1, Ordering::Relaxed);
     let sent = tx.try_send(job);
     if sent.is_err() {
         load.queued.fetch_sub(1, Ordering::Relaxed);
+        places.free();
     }
     match sent {
         Ok(()) => Ok(()),
@@ -262,14 +300,16 @@ impl Server {
         prepare_objects(&cell, &session, &id, &objects, false).await?;
 
         // Workers.
-        let (tx, rx) = sync_channel::<Job>(s.queue);
+        let places = Arc::new(Places::new(s.workers.max(1), s.queue));
+        // Room for every place: a send that took one never finds the channel full.
+        let (tx, rx) = sync_channel::<Job>(places.capacity);
         let rx = Arc::new(std::sync::Mutex::new(rx));
         let workers = (0..s.workers.max(1))
             .map(|i| {
-                let (rx, c, load) = (rx.clone(), cell.clone(), load.clone());
+                let (rx, c, load, places) = (rx.clone(), cell.clone(), load.clone(), places.clone());
                 std::thread::Builder::new()
                     .name(format!("repose-worker-{i}"))
-                    .spawn(move || work(&rx, &c, &load))
+                    .spawn(move || work(&rx, &places, &c, &load))
                     .expect("spawn a worker")
             })
             .collect();
@@ -278,7 +318,7 @@ impl Server {
         // this server's own, which clients choose by load (see `crate::load`).
         let callback = || {
             let runtime = tokio::runtime::Handle::current();
-            plan_callback(tx.clone(), s.queue, s.limits.request_bytes, load.clone(), runtime)
+            plan_callback(tx.clone(), places.clone(), s.queue, s.limits.request_bytes, load.clone(), runtime)
         };
         let plans = vec![
             session

@@ -525,6 +525,17 @@ async fn requests_bench(
             median(|s| s.motion_ms),
             median(|s| s.total_ms),
         );
+        // The rest of each answer's time: Zenoh both ways, the codec, the
+        // client, and the worker's hand-over (the server's clock stops before
+        // the reply is encoded).
+        let mut outside: Vec<f64> =
+            answers.iter().filter_map(|a| a.2.as_ref().map(|s| a.0 - s.total_ms)).collect();
+        outside.sort_by(f64::total_cmp);
+        println!(
+            "  outside the planner (client's time less the server's): p50 {:.2} ms, p90 {:.2} ms",
+            percentile(&outside, 0.5),
+            percentile(&outside, 0.9)
+        );
     }
     let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
     println!("  answers: {}", kinds.join(", "));

@@ -139,7 +139,9 @@ impl Places {
 
     /// Takes a place, or `false` when all are taken.
     fn take(&self) -> bool {
-        self.taken.fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| (n < self.capacity).then_some(n + 1)).is_ok()
+        self.taken
+            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| (n < self.capacity).then_some(n + 1))
+            .is_ok()
     }
 
     /// Frees a place once its plan is answered.

@@ -203,6 +203,15 @@ impl Ends {
         self.start_bounds = best;
     }
 
+    /// The deferred start grasps with somewhere to lead, in the order the
+    /// search pops their states (by bound).
+    pub(super) fn start_order(&self) -> Vec<usize> {
+        let mut ks: Vec<usize> =
+            (0..self.start_bounds.len()).filter(|&k| self.start_bounds[k].is_finite()).collect();
+        ks.sort_by(|&a, &b| self.start_bounds[a].total_cmp(&self.start_bounds[b]));
+        ks
+    }
+
     /// The bound of state `v`: a deferred start grasp's own, else `bounds`'.
     #[inline]
     pub(super) fn h(&self, v: u32, bounds: &Bounds) -> f64 {

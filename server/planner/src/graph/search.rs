@@ -5,6 +5,7 @@
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashSet};
+use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 
 use serde::{Deserialize, Serialize};
 
@@ -281,6 +282,49 @@ fn screened_search(
     mode: Mode,
     blocked: &HashSet<(u32, u32)>,
 ) -> Result<(Vec<PlanStep>, f64), SearchError> {
+    let done = AtomicBool::new(false);
+    rayon::in_place_scope(|scope| {
+        let mut ahead = Some(|order: Vec<usize>| {
+            let done = &done;
+            scope.spawn(move |_| check_starts_ahead(query, &order, done));
+        });
+        let found = screened_search_with(query, mode, blocked, &mut |order| {
+            if let Some(spawn) = ahead.take() {
+                spawn(order);
+            }
+        });
+        done.store(true, AtomicOrdering::Relaxed);
+        found
+    })
+}
+
+/// Deferred start grasps with fewer left to check than this are checked by
+/// the search alone.
+const CHECK_AHEAD_FROM: usize = 8;
+
+/// Checks the deferred start grasps `order` (the order the search pops them
+/// in) on another thread while the search runs, until it is `done`: the
+/// search pops nine in ten of a start pose's hundred grasps, and checking each
+/// as it was popped was a quarter of a stick query, on one core of two. (Each
+/// grasp is checked once, by whichever thread asks first: the other waits.)
+fn check_starts_ahead(query: &Query, order: &[usize], done: &AtomicBool) {
+    let mut scratch = Scratch::default();
+    for &k in order {
+        if done.load(AtomicOrdering::Relaxed) {
+            break;
+        }
+        query.deferred_branches(START, k, &mut scratch);
+    }
+}
+
+/// [`screened_search`], handing the first search's start grasps, in the order
+/// it will pop them, to `ahead` to check meanwhile.
+fn screened_search_with(
+    query: &Query,
+    mode: Mode,
+    blocked: &HashSet<(u32, u32)>,
+    ahead: &mut dyn FnMut(Vec<usize>),
+) -> Result<(Vec<PlanStep>, f64), SearchError> {
     let lift = query.allow_lift && mode != Mode::DroopOnly;
     let filter = EdgeFilter { mode, lift };
     let mut screened = [false; 2];
@@ -294,6 +338,10 @@ fn screened_search(
         ends.weigh_starts(query, mode, lift, &bounds);
         if !ends.direct() && query.informed && !ends.meets(query, mode, &bounds) {
             return Err(SearchError::NoPath(mode));
+        }
+        let order = ends.start_order();
+        if order.len() >= CHECK_AHEAD_FROM && rayon::current_num_threads() > 1 {
+            ahead(order);
         }
         let search = |rejected: &HashSet<u32>| {
             astar(query, (mode, lift), blocked, rejected, &ends, &bounds, !screened[GOAL])

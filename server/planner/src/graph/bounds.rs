@@ -8,6 +8,11 @@
 //! * **shape**: every pitch step between a pose and the goal's takes a droop or
 //!   a pivot, and every yaw step a turning slide (the two edge sets are apart, so
 //!   the bounds add);
+//! * **moving**: the object's moving edges from a node's pose into the goal's
+//!   near poses cost at least the pose graph's least cost
+//!   ([`super::pose_distances`]), which counts translation, yaw and pitch
+//!   together (the distance and shape bounds are the larger of the two, and a
+//!   lower bound of it);
 //! * **grasp class**: a node whose class holds no goal grasp must release and
 //!   regrasp first, as many times as its class is class changes from the
 //!   goal's ([`super::regrasps`]); a released node must take a grasp. Releases
@@ -41,6 +46,9 @@ pub(super) struct Bounds<'q> {
     goal_yaws: Vec<u16>,
     /// The fewest class changes from each class to the goal's.
     changes: ClassDistances<'q>,
+    /// The least cost of the moving edges from each graph pose into the goal
+    /// ([`super::pose_distances::PoseDistances::into_goal`]).
+    into_goal: Vec<f64>,
     /// The components (named by their root node) that hold a goal entry.
     goal_components: NodeSet,
     /// The bound of every virtual start state.
@@ -111,6 +119,11 @@ impl<'q> Bounds<'q> {
         goal_classes.sort_unstable();
         goal_classes.dedup();
         let changes = index.regrasps.distances(&goal_classes);
+        let into_goal = if query.informed {
+            index.pose_distances.into_goal(near_goal.iter().flatten().copied())
+        } else {
+            Vec::new()
+        };
         let mut b = Bounds {
             query,
             index,
@@ -123,6 +136,7 @@ impl<'q> Bounds<'q> {
             goal_pitches,
             goal_yaws,
             changes,
+            into_goal,
             goal_components,
             start: 0.0,
         };
@@ -184,7 +198,9 @@ impl<'q> Bounds<'q> {
             f64::INFINITY
         } else if let Some(p) = index.position(v) {
             let d = (self.to_goal(&Vec3::from(p)) - index::POSITION_SLACK).max(0.0);
-            (index.rate * d).max(self.shape(index.pitch(v), index.yaw(v))).min(self.cap) + self.class(v)
+            let moving = self.into_goal[index.pose(v) as usize];
+            (index.rate * d).max(self.shape(index.pitch(v), index.yaw(v))).max(moving).min(self.cap)
+                + self.class(v)
         } else {
             (self.query.graph.settings.costs.transfer / 2.0).min(self.cap) + self.class(v)
         }

@@ -6,6 +6,7 @@
 //! classes the released nodes join.
 
 use super::mode::{self, Mode};
+use super::pose_distances::PoseDistances;
 use super::regrasps::Regrasps;
 use super::{Graph, Node, Primitive};
 
@@ -69,6 +70,8 @@ pub struct SearchIndex {
     /// Which classes each released node joins: how many class changes a node
     /// is from a query's goal ([`Regrasps::distances`]).
     pub regrasps: Regrasps,
+    /// The least cost of moving the object between any two graph poses.
+    pub pose_distances: PoseDistances,
     /// The graph's yaw steps (a full turn).
     pub yaws: u16,
     /// No edge turns the object by `k` yaw steps and changes the bouquet pitch by
@@ -87,6 +90,8 @@ struct NodeKey {
     pitch: u16,
     /// The pose's yaw step (`u16::MAX` for lifted hubs).
     yaw: u16,
+    /// The graph pose (`u32::MAX` for lifted hubs).
+    pose: u32,
 }
 
 /// More than the f32 rounding of a [`NodeKey::position`] within the reach of an
@@ -157,12 +162,20 @@ impl SearchIndex {
             Node::Held { pose, .. } | Node::Released { pose } => graph.poses[*pose as usize].yaw,
             Node::Lifted { .. } => u16::MAX,
         });
+        let pose = graph.nodes.iter().map(|n| super::pose_distances::pose_of(n).unwrap_or(u32::MAX));
         let keys: Vec<NodeKey> = positions
             .iter()
             .zip(pitch)
             .zip(class)
             .zip(yaw)
-            .map(|(((p, pitch), class), yaw)| NodeKey { position: p.map(|x| x as f32), class, pitch, yaw })
+            .zip(pose)
+            .map(|((((p, pitch), class), yaw), pose)| NodeKey {
+                position: p.map(|x| x as f32),
+                class,
+                pitch,
+                yaw,
+                pose,
+            })
             .collect();
         let yaws = s.yaw_steps.max(1) as u16;
         let yaw_rate = yaw_rate(graph, &keys, yaws, pitch_step(&s.costs));
@@ -176,6 +189,7 @@ impl SearchIndex {
             class_change,
             take,
             regrasps,
+            pose_distances: PoseDistances::new(graph),
             yaws,
             yaw_rate,
         }
@@ -194,6 +208,12 @@ impl SearchIndex {
     #[inline]
     pub fn pitch(&self, v: u32) -> u16 {
         self.keys[v as usize].pitch
+    }
+
+    /// Node `v`'s graph pose (`u32::MAX` for a lifted hub).
+    #[inline]
+    pub fn pose(&self, v: u32) -> u32 {
+        self.keys[v as usize].pose
     }
 
     /// Yaw step of node `v`'s pose (`u16::MAX` for a lifted hub).

@@ -38,6 +38,7 @@ mod huge_pages;
 pub mod index;
 pub mod mode;
 mod node_set;
+pub mod pose_distances;
 pub mod poses;
 mod prefetch;
 pub mod query;

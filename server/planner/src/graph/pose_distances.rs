@@ -1,0 +1,136 @@
+//! The least cost of moving the object from one graph pose to another, whatever
+//! holds it: a table over pairs of poses, derived from the graph's edges between
+//! two poses (slides, droops, pivots; a release or a take keeps the pose, a lift
+//! leaves the table), by one Dijkstra per pose over the reversed pose graph.
+//!
+//! What the A* bounds read of it: a path from a node at pose `p` into a query's
+//! goal enters through one of the goal's near poses `g` (by a slide that costs
+//! the connection `c_g`) or by a place (the lift cap covers those), so it pays at
+//! least `min_g dist(p → g) + c_g` for its moving edges. That counts translation,
+//! yaw and pitch together, where the distance and shape bounds take the larger of
+//! separate figures. Every grasp is allowed in the pose graph, so the bound never
+//! exceeds what a held node pays, and it adds to the grasp-class bound as those do
+//! (class changes keep the pose).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use super::{Graph, Node};
+
+/// Stored costs are in steps of `1 / SCALE`, rounded down.
+const SCALE: f64 = 64.0;
+/// No way between the two poses.
+const NONE: u16 = u16::MAX;
+
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PoseDistances {
+    poses: usize,
+    /// `into[g * poses + p]`: the least cost from pose `p` to pose `g`, in
+    /// `1 / SCALE` steps rounded down ([`NONE`]: none; a cost beyond the
+    /// range is stored as the range's top, still a lower bound).
+    into: Vec<u16>,
+}
+
+/// The graph pose of node `n` (none for a lifted hub).
+pub(super) fn pose_of(n: &Node) -> Option<u32> {
+    match n {
+        Node::Held { pose, .. } | Node::Released { pose } => Some(*pose),
+        Node::Lifted { .. } => None,
+    }
+}
+
+impl PoseDistances {
+    pub fn new(graph: &Graph) -> PoseDistances {
+        use rayon::prelude::*;
+        let poses = graph.poses.len();
+        // The cheapest edge between each ordered pair of poses, reversed (by
+        // the pose it enters), in compressed rows.
+        let mut pairs: Vec<(u32, u32, f32)> = Vec::new();
+        for n in 0..graph.nodes.len() as u32 {
+            let Some(a) = pose_of(&graph.nodes[n as usize]) else { continue };
+            for e in graph.out_edges(n) {
+                if let Some(b) = pose_of(&graph.nodes[e.to as usize])
+                    && a != b
+                {
+                    pairs.push((b, a, e.cost));
+                }
+            }
+        }
+        pairs.sort_unstable_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)).then(x.2.total_cmp(&y.2)));
+        pairs.dedup_by_key(|p| (p.0, p.1));
+        let mut start = vec![0u32; poses + 1];
+        for &(b, ..) in &pairs {
+            start[b as usize + 1] += 1;
+        }
+        for i in 0..poses {
+            start[i + 1] += start[i];
+        }
+        let into_pose: Vec<(u32, f64)> = pairs.iter().map(|&(_, a, c)| (a, c as f64)).collect();
+        let rows: Vec<Vec<u16>> = (0..poses as u32)
+            .into_par_iter()
+            .map(|g| {
+                let dist = dijkstra_into(g, poses, &start, &into_pose);
+                dist.iter().map(|&d| quantised(d)).collect()
+            })
+            .collect();
+        PoseDistances { poses, into: rows.concat() }
+    }
+
+    /// The least cost of the moving edges from each pose into a goal entered at
+    /// `near` (pose, connection cost): `min_g dist(p → g) + c_g`, infinite where
+    /// no near pose is reached.
+    pub fn into_goal(&self, near: impl Iterator<Item = (u32, f64)>) -> Vec<f64> {
+        let mut out = vec![f64::INFINITY; self.poses];
+        for (g, c) in near {
+            let row = &self.into[g as usize * self.poses..(g as usize + 1) * self.poses];
+            for (o, &d) in out.iter_mut().zip(row) {
+                if d != NONE {
+                    *o = o.min(d as f64 / SCALE + c);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Rounded down to the table's steps (never above `d`).
+fn quantised(d: f64) -> u16 {
+    if d.is_infinite() { NONE } else { ((d * SCALE).floor().max(0.0)).min((NONE - 1) as f64) as u16 }
+}
+
+/// The least cost from every pose to `g`, over the reversed rows.
+fn dijkstra_into(g: u32, poses: usize, start: &[u32], into_pose: &[(u32, f64)]) -> Vec<f64> {
+    let mut dist = vec![f64::INFINITY; poses];
+    dist[g as usize] = 0.0;
+    // Costs are non-negative: their bits order as they do.
+    let mut heap = BinaryHeap::from([Reverse((0u64, g))]);
+    while let Some(Reverse((bits, b))) = heap.pop() {
+        let d = f64::from_bits(bits);
+        if d > dist[b as usize] {
+            continue;
+        }
+        for &(a, c) in &into_pose[start[b as usize] as usize..start[b as usize + 1] as usize] {
+            let nd = d + c;
+            if nd < dist[a as usize] {
+                dist[a as usize] = nd;
+                heap.push(Reverse((nd.to_bits(), a)));
+            }
+        }
+    }
+    dist
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantised_costs_never_exceed_the_cost() {
+        for d in [0.0, 1e-9, 0.3, 1.0 / 64.0, 2.5, 17.123456, 1023.9, 5e6] {
+            let q = quantised(d);
+            assert!(q as f64 / SCALE <= d, "{d} stored as {q}");
+            assert!(d > 1023.0 || d - q as f64 / SCALE < 1.0 / SCALE, "{d} stored as {q}");
+        }
+        assert_eq!(quantised(f64::INFINITY), NONE);
+    }
+}

@@ -11,8 +11,8 @@
 //! * **moving**: the object's moving edges from a node's pose into the goal's
 //!   near poses cost at least the pose graph's least cost
 //!   ([`super::pose_distances`]), which counts translation, yaw and pitch
-//!   together (the distance and shape bounds are the larger of the two, and a
-//!   lower bound of it);
+//!   together, where the distance and shape bounds each see some of them (the
+//!   bound takes the largest of the three);
 //! * **grasp class**: a node whose class holds no goal grasp must release and
 //!   regrasp first, as many times as its class is class changes from the
 //!   goal's ([`super::regrasps`]); a released node must take a grasp. Releases

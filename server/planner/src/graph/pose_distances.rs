@@ -21,6 +21,10 @@ use super::{Graph, Node};
 const SCALE: f64 = 64.0;
 /// No way between the two poses.
 const NONE: u16 = u16::MAX;
+/// A graph with more poses has no table (it would take over 72 MB, growing
+/// with the square): its bound falls back to the distance and shape bounds.
+/// The default stick graph has 1,169 poses, the duck-board's 2,805.
+const MAX_POSES: usize = 6_000;
 
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PoseDistances {
@@ -43,6 +47,9 @@ impl PoseDistances {
     pub fn new(graph: &Graph) -> PoseDistances {
         use rayon::prelude::*;
         let poses = graph.poses.len();
+        if poses > MAX_POSES {
+            return PoseDistances { poses, into: Vec::new() };
+        }
         // The cheapest edge between each ordered pair of poses, reversed (by
         // the pose it enters), in compressed rows.
         let mut pairs: Vec<(u32, u32, f32)> = Vec::new();
@@ -78,8 +85,11 @@ impl PoseDistances {
 
     /// The least cost of the moving edges from each pose into a goal entered at
     /// `near` (pose, connection cost): `min_g dist(p → g) + c_g`, infinite where
-    /// no near pose is reached.
+    /// no near pose is reached (0 everywhere without a table).
     pub fn into_goal(&self, near: impl Iterator<Item = (u32, f64)>) -> Vec<f64> {
+        if self.into.is_empty() {
+            return vec![0.0; self.poses];
+        }
         let mut out = vec![f64::INFINITY; self.poses];
         for (g, c) in near {
             let row = &self.into[g as usize * self.poses..(g as usize + 1) * self.poses];
@@ -133,4 +143,18 @@ mod tests {
         }
         assert_eq!(quantised(f64::INFINITY), NONE);
     }
+
+    #[test]
+    fn without_a_table_the_bound_is_zero() {
+        let none = PoseDistances { poses: 3, into: Vec::new() };
+        assert_eq!(none.into_goal([(1, 2.5)].into_iter()), vec![0.0; 3]);
+        // Three poses in a row, 0 → 1 → 2 at 1.0 each, stored as rows by target.
+        let d = [[0.0, INF, INF], [1.0, 0.0, INF], [2.0, 1.0, 0.0]];
+        let into = d.iter().flat_map(|row| row.map(quantised)).collect();
+        let table = PoseDistances { poses: 3, into };
+        assert_eq!(table.into_goal([(2, 0.5)].into_iter()), vec![2.5, 1.5, 0.5]);
+        assert_eq!(table.into_goal([(1, 0.0), (2, 0.25)].into_iter()), vec![1.0, 0.0, 0.25]);
+    }
+
+    const INF: f64 = f64::INFINITY;
 }

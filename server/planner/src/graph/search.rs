@@ -298,8 +298,8 @@ fn screened_search(
     })
 }
 
-/// Deferred start grasps with fewer left to check than this are checked by
-/// the search alone.
+/// A start with fewer deferred grasps that lead anywhere than this has them
+/// checked by the search alone.
 const CHECK_AHEAD_FROM: usize = 8;
 
 /// Checks the deferred start grasps `order` (the order the search pops them

@@ -103,9 +103,15 @@ impl PoseDistances {
     }
 }
 
-/// Rounded down to the table's steps (never above `d`).
+/// Rounded down to the table's steps (never above `d`), with float slack: the
+/// search sums the same edge costs in another order, and a cost that is a whole
+/// number of steps could come out a hair below the table's.
 fn quantised(d: f64) -> u16 {
-    if d.is_infinite() { NONE } else { ((d * SCALE).floor().max(0.0)).min((NONE - 1) as f64) as u16 }
+    if d.is_infinite() {
+        NONE
+    } else {
+        ((d * SCALE * (1.0 - 1e-9)).floor().max(0.0)).min((NONE - 1) as f64) as u16
+    }
 }
 
 /// The least cost from every pose to `g`, over the reversed rows.
@@ -138,8 +144,8 @@ mod tests {
     fn quantised_costs_never_exceed_the_cost() {
         for d in [0.0, 1e-9, 0.3, 1.0 / 64.0, 2.5, 17.123456, 1023.9, 5e6] {
             let q = quantised(d);
-            assert!(q as f64 / SCALE <= d, "{d} stored as {q}");
-            assert!(d > 1023.0 || d - q as f64 / SCALE < 1.0 / SCALE, "{d} stored as {q}");
+            assert!(q as f64 / SCALE <= d * (1.0 - 1e-9) || d == 0.0, "{d} stored as {q}");
+            assert!(d > 1023.0 || d - q as f64 / SCALE <= 1.0 / SCALE, "{d} stored as {q}");
         }
         assert_eq!(quantised(f64::INFINITY), NONE);
     }
@@ -152,8 +158,12 @@ mod tests {
         let d = [[0.0, INF, INF], [1.0, 0.0, INF], [2.0, 1.0, 0.0]];
         let into = d.iter().flat_map(|row| row.map(quantised)).collect();
         let table = PoseDistances { poses: 3, into };
-        assert_eq!(table.into_goal([(2, 0.5)].into_iter()), vec![2.5, 1.5, 0.5]);
-        assert_eq!(table.into_goal([(1, 0.0), (2, 0.25)].into_iter()), vec![1.0, 0.0, 0.25]);
+        // Each figure at most one step below the exact one, never above.
+        let near = |got: Vec<f64>, want: [f64; 3]| {
+            got.iter().zip(want).all(|(&g, w)| g <= w && g >= w - 1.0 / SCALE)
+        };
+        assert!(near(table.into_goal([(2, 0.5)].into_iter()), [2.5, 1.5, 0.5]));
+        assert!(near(table.into_goal([(1, 0.0), (2, 0.25)].into_iter()), [1.0, 0.0, 0.25]));
     }
 
     const INF: f64 = f64::INFINITY;

@@ -130,11 +130,13 @@ pub fn zenoh_config(s: &ServeSettings) -> Result<zenoh::Config> {
 struct Places {
     taken: AtomicUsize,
     capacity: usize,
+    /// The queue's share, which a refusal names.
+    queue: usize,
 }
 
 impl Places {
     fn new(workers: usize, queue: usize) -> Places {
-        Places { taken: AtomicUsize::new(0), capacity: workers + queue }
+        Places { taken: AtomicUsize::new(0), capacity: workers + queue, queue }
     }
 
     /// Takes a place, or `false` when all are taken.
@@ -163,7 +165,6 @@ struct Job {
 fn plan_callback(
     jobs: SyncSender<Job>,
     places: Arc<Places>,
-    queue: usize,
     limit: usize,
     load: Arc<Load>,
     runtime: tokio::runtime::Handle,
@@ -182,7 +183,7 @@ fn plan_callback(
             Err(e) => (query, Err(e)),
             Ok(request) => {
                 let job = Job { request, received: Instant::now(), query, format };
-                match queued(&jobs, &places, job, queue, &load) {
+                match queued(&jobs, &places, job, &load) {
                     Ok(()) => return,
                     Err((refusal, job)) => (job.query, refusal),
                 }
@@ -241,15 +242,10 @@ pub struct Server {
 // The refusal is the reply itself, sent at once, with the job it refuses (its
 // query is still to be answered): boxing them would only move them.
 #[allow(clippy::result_large_err)]
-fn queued(
-    tx: &SyncSender<Job>,
-    places: &Places,
-    job: Job,
-    queue: usize,
-    load: &Load,
-) -> Result<(), (PlanReply, Job)> {
+fn queued(tx: &SyncSender<Job>, places: &Places, job: Job, load: &Load) -> Result<(), (PlanReply, Job)> {
+    let busy = || Err(PlanError::ServerBusy(places.queue as u32));
     if !places.take() {
-        return Err((Err(PlanError::ServerBusy(queue as u32)), job));
+        return Err((busy(), job));
     }
     // Counted before the send: a worker may take the job at once.
     load.queued.fetch_add(1, Ordering::Relaxed);
@@ -260,7 +256,7 @@ fn queued(
     }
     match sent {
         Ok(()) => Ok(()),
-        Err(TrySendError::Full(job)) => Err((Err(PlanError::ServerBusy(queue as u32)), job)),
+        Err(TrySendError::Full(job)) => Err((busy(), job)),
         Err(TrySendError::Disconnected(job)) => Err((Err(PlanError::Internal("shutting down".into())), job)),
     }
 }
@@ -320,7 +316,7 @@ impl Server {
         // this server's own, which clients choose by load (see `crate::load`).
         let callback = || {
             let runtime = tokio::runtime::Handle::current();
-            plan_callback(tx.clone(), places.clone(), s.queue, s.limits.request_bytes, load.clone(), runtime)
+            plan_callback(tx.clone(), places.clone(), s.limits.request_bytes, load.clone(), runtime)
         };
         let plans = vec![
             session

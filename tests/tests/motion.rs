@@ -410,3 +410,50 @@ fn a_failed_check_re_searches_around_its_edge() {
     assert!(calls >= 2 && researches >= 1, "{calls} checks, {researches} re-searches");
     assert!(t.edges.iter().all(|(_, e)| *e != blocked), "the answer avoids {blocked:?}");
 }
+
+/// What a re-search blocks when every transit of a take turned the wrist over
+/// ([`repose_planner::graph::Query::hub_edges_turning_wrist`]): out of the
+/// source and out of a released hub, every way into an arm with the wrist on
+/// the side the plan took there, so the search around it takes the other side
+/// or none; each branch's side read from its joints here
+/// (`sin(wrist 2)`), not from the planner's classification.
+#[test]
+fn a_wrist_turn_blocks_one_side_of_its_hub() {
+    use std::collections::HashSet;
+    let scenario = Scenario::load("stick-slide-regrasp-droop").unwrap();
+    let b = repose_tests::built(&scenario.object);
+    let world = b.world();
+    let (start, goal) = scenario.poses(&b.cell, &b.graph.settings).unwrap();
+    let query = scenario.query(&b.graph, &world, &start, &goal);
+    let mode = scenario.mode.into();
+    let side = |q: &[f64; 6]| q[4].sin() >= 0.0;
+    let plan = query.search(mode, &HashSet::new()).unwrap();
+    // Every hub the plan leaves by a take, and the side it takes there.
+    let takes: Vec<(u32, bool)> = plan
+        .steps
+        .windows(2)
+        .filter(|w| w[1].primitive == Some(repose_planner::graph::Primitive::Regrasp))
+        .map(|w| (w[0].vertex, side(&w[1].joints.unwrap())))
+        .collect();
+    let source = b.graph.nodes.len() as u32;
+    assert_eq!(takes.first().map(|t| t.0), Some(source), "the plan starts with a take");
+    assert!(takes.len() >= 2, "a regrasp at a graph hub too: {takes:?}");
+    for &(hub, taken) in &takes {
+        // Blocking on behalf of an arm on the other side shuts the side taken.
+        let blocked: HashSet<(u32, u32)> = query.hub_edges_turning_wrist(hub, !taken).into_iter().collect();
+        assert!(!blocked.is_empty() && blocked.iter().all(|e| e.0 == hub), "hub {hub}");
+        match query.search(mode, &blocked) {
+            Ok(again) => {
+                for w in again.steps.windows(2).filter(|w| w[0].vertex == hub) {
+                    if w[1].primitive == Some(repose_planner::graph::Primitive::Regrasp) {
+                        assert_eq!(side(&w[1].joints.unwrap()), !taken, "hub {hub}: took {:?}", w[1]);
+                    }
+                }
+            }
+            Err(e) => assert!(matches!(e, repose_planner::graph::SearchError::NoPath(_)), "{e}"),
+        }
+        // And on behalf of an arm on the side taken, the plan stands.
+        let kept: HashSet<(u32, u32)> = query.hub_edges_turning_wrist(hub, taken).into_iter().collect();
+        assert_eq!(query.search(mode, &kept).unwrap().cost, plan.cost, "hub {hub}");
+    }
+}

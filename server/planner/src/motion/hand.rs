@@ -53,6 +53,10 @@ fn reach_branch(
     (context, free): ([u64; 9], impl FnMut(&mut Builder, &Joints) -> bool + Clone),
 ) -> Result<(Vec<Waypoint>, Vec<Joints>), SegmentFailure> {
     let mut failure = SegmentFailure::NoTransit;
+    // Whether every transit tried turned the wrist over from the arm's side:
+    // the re-search then blocks the hub's other turning edges too.
+    let side = crate::robot::ur::wrist_side(from);
+    let (mut tried, mut only_turns) = (false, true);
     for target in branches_near(b, tcp, from, node) {
         if !free_at(b, &target) {
             continue;
@@ -67,6 +71,8 @@ fn reach_branch(
         };
         b.cartesian_seconds.push(t.elapsed().as_secs_f64());
         let end = leg.last().expect("non-empty").joints;
+        tried = true;
+        only_turns &= crate::robot::ur::wrist_side(&end) != side;
         let t = std::time::Instant::now();
         let path = transit::connect_remembered(b, from, &end, context, free.clone());
         b.transit_seconds.push(t.elapsed().as_secs_f64());
@@ -74,6 +80,9 @@ fn reach_branch(
             Ok(p) => return Ok((leg, p)),
             Err(e) => failure = e,
         }
+    }
+    if failure == SegmentFailure::NoTransit && tried && only_turns {
+        failure = SegmentFailure::NoTransitTurningWrist { arm_side: side };
     }
     Err(failure)
 }

@@ -168,6 +168,10 @@ pub enum SegmentFailure {
     NoDroopAngle { at: f64 },
     #[error("no collision-free transit found")]
     NoTransit,
+    /// No transit, and every branch it tried has the wrist on the other side
+    /// from the arm's `arm_side` ([`crate::robot::ur::wrist_side`]).
+    #[error("no collision-free transit found: every branch tried turns the wrist over")]
+    NoTransitTurningWrist { arm_side: bool },
     #[error("the steps' poses do not form this primitive ({0})")]
     Inconsistent(String),
     #[error("the mechanics refuse it at {at:.0} % of the segment: {why}")]

@@ -4,13 +4,19 @@
 use std::collections::HashSet;
 use std::time::Instant;
 
-use super::{MotionError, MotionSettings, Trajectory, plan_motion_remembering, transit};
+use super::{MotionError, MotionSettings, SegmentFailure, Trajectory, plan_motion_remembering, transit};
 use crate::graph::build::World;
 use crate::graph::{Mode, Plan, Query};
 
 /// Task level and motion level together: search, plan the motion, and when a
 /// segment of a graph edge fails, block that edge and search again (lazily);
-/// also returns how many re-searches it took.
+/// also returns how many re-searches it took. A take or place out of a hub
+/// that found no transit, every branch it tried turning the wrist over, blocks
+/// every edge out of that hub into an arm on the far side of the wrist: those
+/// transits fail too (the numbers are at [`transit::TransitSettings`]). The
+/// hub's arm comes from whichever release or lift led there, so a later plan
+/// that arrives with the wrist on the other side finds those edges blocked as
+/// well; the lazy blocking of single edges has the same blind spot.
 pub fn solve(
     query: &Query,
     world: &World,
@@ -90,6 +96,16 @@ pub fn solve_timed(
                     eprintln!("motion: {e}; blocking {edge:?}, re-searching");
                 }
                 blocked.insert(edge);
+                // A take (or place) whose every transit turned the wrist over
+                // would fail the same way into any other arm on that side of
+                // the hub: block them all at once, not one re-search each.
+                if let MotionError::Segment {
+                    failure: SegmentFailure::NoTransitTurningWrist { arm_side },
+                    ..
+                } = &e
+                {
+                    blocked.extend(query.hub_edges_turning_wrist(edge.0, *arm_side));
+                }
                 last = Some(e);
             }
             Err(e) => return Err(e),

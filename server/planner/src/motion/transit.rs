@@ -16,6 +16,9 @@ use crate::robot::Joints;
 pub struct TransitSettings {
     pub seed: u64,
     pub max_iterations: usize,
+    /// Iterations of a transit whose ends have the wrist on different sides
+    /// ([`crate::robot::ur::wrist_side`]): one that turns the hand over.
+    pub turning_wrist_iterations: usize,
     /// Tree extension step, radians (max-norm).
     pub step: f64,
     /// Edges are checked at this joint resolution, radians (max-norm).
@@ -41,6 +44,15 @@ impl Default for TransitSettings {
             // planned tasks failed at 20,000 as well. At 400 the same tasks
             // plan (re-searching past the two), in 9.7 ms p50, not 16.
             max_iterations: 400,
+            // Of the 427 transits the 100 + 100 bench tasks (`out/bench`,
+            // motion on) asked for, capped at 5000, every one of the 116 that
+            // failed turned the wrist over. Of the 151 that turned it, 35
+            // succeeded: 25 in a straight line, 6 within 100 iterations, 4 in
+            // 128–241. Not one that kept the wrist's side failed. At 100, with
+            // the other turning takes of a hub blocked once one fails there
+            // ([`super::solve`]), the duck-board plans one task more, with 44
+            // re-searches instead of 76; the stick plans the same.
+            turning_wrist_iterations: 100,
             step: 0.35,
             resolution: 0.03,
             shortcuts: 80,
@@ -208,7 +220,13 @@ pub(super) fn connect(
     let mut c = Tree { q: vec![*to], parent: vec![0] };
     let mut a_is_start = true;
     let deadline = b.settings.deadline;
-    for k in 0..s.max_iterations {
+    // A transit that turns the wrist over has the hand swing through a half
+    // turn beside the resting object: it mostly fails, and a failure runs
+    // every iteration.
+    let turns_wrist = crate::robot::ur::wrist_side(from) != crate::robot::ur::wrist_side(to);
+    let iterations =
+        if turns_wrist { s.turning_wrist_iterations.min(s.max_iterations) } else { s.max_iterations };
+    for k in 0..iterations {
         // A failing transit runs all its iterations (hundreds of milliseconds on the
         // duck-board): past the request's deadline it gives up, and the re-search
         // loop answers `DeadlineExceeded`.

@@ -226,6 +226,14 @@ pub fn joint_distance2(a: &Joints, b: &Joints) -> f64 {
     (0..6).map(|i| (a[i] - b[i]).powi(2)).sum()
 }
 
+/// Which side of its singular plane the wrist is on: the sign of sin(wrist 2).
+/// The two IK branches of one shoulder and elbow differ in it; a joint path
+/// between them turns wrist 2 through 0 or π, swinging the hand over.
+#[inline]
+pub fn wrist_side(q: &Joints) -> bool {
+    q[4].sin() >= 0.0
+}
+
 /// The largest change of any joint between `a` and `b`, radians.
 pub fn max_joint_change(a: &Joints, b: &Joints) -> f64 {
     (0..6).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max)
@@ -269,6 +277,43 @@ mod tests {
         let sols = k.inverse(&k.forward(&q), 0.0);
         assert_eq!(sols.len, 8);
         assert!(sols.as_slice().iter().any(|s| joint_distance2(s, &q) < 1e-18));
+    }
+
+    /// The eight branches at one tool pose split four and four by wrist side:
+    /// for each of the two shoulder pan angles, two elbows with the wrist on
+    /// each side. (The two sides of one shoulder are wrist 2 = ±acos(…), so
+    /// they turn through 0 or π into each other.)
+    #[test]
+    fn each_shoulder_reaches_a_pose_with_the_wrist_on_either_side() {
+        let k = UrKinematics::new(&UR3);
+        let mut checked = 0;
+        for n in 0..50 {
+            let q: Joints = std::array::from_fn(|i| ((n * 5 + i * 11) as f64 * 0.917).sin() * 2.5);
+            let target = k.forward(&q);
+            let sols = k.inverse(&target, 0.0);
+            if sols.len != 8 {
+                continue;
+            }
+            let mut shoulders: Vec<(f64, Vec<bool>)> = Vec::new();
+            for s in sols.as_slice() {
+                let f = k.forward(s);
+                assert!((f.translation.vector - target.translation.vector).norm() < 1e-9);
+                assert!(f.rotation.angle_to(&target.rotation) < 1e-9);
+                let pan = |a: f64| (s[0] - a).sin().abs() < 1e-9 && (s[0] - a).cos() > 0.0;
+                match shoulders.iter_mut().find(|(a, _)| pan(*a)) {
+                    Some((_, sides)) => sides.push(wrist_side(s)),
+                    None => shoulders.push((s[0], vec![wrist_side(s)])),
+                }
+            }
+            assert_eq!(shoulders.len(), 2, "configuration {q:?}");
+            for (_, sides) in &shoulders {
+                let mut sides = sides.clone();
+                sides.sort_unstable();
+                assert_eq!(sides, [false, false, true, true], "configuration {q:?}");
+            }
+            checked += 1;
+        }
+        assert!(checked > 30, "{checked} poses with eight branches");
     }
 
     #[test]

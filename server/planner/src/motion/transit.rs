@@ -262,15 +262,26 @@ pub(super) fn connect(
     Err(SegmentFailure::NoTransit)
 }
 
+/// Random shortcuts of `path`. A short path offers few pairs, and the draws
+/// repeat them (a three-point path has one): a pair found blocked is not
+/// checked again until the path changes, which leaves the draws, and so the
+/// result, as they were.
 fn shortcut(b: &mut Builder, free: &mut Free, mut path: Vec<Joints>, rng: &mut ChaCha8Rng) -> Vec<Joints> {
+    let mut blocked: Vec<(usize, usize)> = Vec::new();
     for _ in 0..b.settings.transit.shortcuts {
         if path.len() < 3 {
             break;
         }
         let i = rng.random_range(0..path.len() - 2);
         let j = rng.random_range(i + 2..path.len());
+        if blocked.contains(&(i, j)) {
+            continue;
+        }
         if edge_free(b, free, &path[i], &path[j]) {
             path.drain(i + 1..j);
+            blocked.clear();
+        } else {
+            blocked.push((i, j));
         }
     }
     path

@@ -74,6 +74,14 @@ pub fn time_path(q: &[Joints], v_max: &Joints, a_max: &Joints, scale: f64) -> Ve
         if w[k] <= floor || pair(w[k]) {
             return w[k];
         }
+        // The boundary in closed form where it is the first one above the
+        // standstill; the bisection below where it is not, or where rounding
+        // leaves the closed form's speed a hair outside.
+        let (v, h) = neighbour.map_or(([0.0; 6], 0.0), |j| (dir[j].map(|d| d * w[j]), 0.5 * ds[j] / w[j]));
+        let first = first_fit(&dir[k], &v, h, 0.5 * ds[k], a_max, floor) * (1.0 - 1e-12);
+        if first >= floor && first < w[k] && pair(first) {
+            return first.max(1e-6);
+        }
         let (mut lo, mut hi) = (floor, w[k]);
         // 24 halvings: the speed to 1e-7 of full speed.
         for _ in 0..24 {
@@ -107,6 +115,37 @@ pub fn time_path(q: &[Joints], v_max: &Joints, a_max: &Joints, scale: f64) -> Ve
         t.push(t[k] + dt.max(1e-3));
     }
     t
+}
+
+/// The end of the interval of path speeds above `floor` (a speed that fits)
+/// at which a piece (joint directions `d` per unit speed, half length `half`
+/// in s) follows, or leads, a neighbour moving at joint velocities `v` for `h`
+/// seconds of its half within the acceleration limits. For each joint the
+/// condition `|d x − v| ≤ a (h + half / x)`, times `x`, is the pair of
+/// quadratics `±(d x² − v x) − a h x − a half ≤ 0`: the interval ends at the
+/// least of their roots above `floor`.
+fn first_fit(d: &Joints, v: &Joints, h: f64, half: f64, a_max: &Joints, floor: f64) -> f64 {
+    // The least root of c2 x² + c1 x + c0 above `floor`, if any.
+    let root_above = |c2: f64, c1: f64, c0: f64| -> f64 {
+        let above = |r: f64| if r > floor { r } else { f64::INFINITY };
+        if c2.abs() < 1e-300 {
+            return if c1 != 0.0 { above(-c0 / c1) } else { f64::INFINITY };
+        }
+        let disc = c1 * c1 - 4.0 * c2 * c0;
+        if disc < 0.0 {
+            return f64::INFINITY;
+        }
+        // Written so that neither root loses its digits to cancellation.
+        let t = -0.5 * (c1 + c1.signum() * disc.sqrt());
+        let (r1, r2) = (t / c2, if t != 0.0 { c0 / t } else { t / c2 });
+        above(r1).min(above(r2))
+    };
+    (0..6)
+        .map(|i| {
+            let (a, c0) = (a_max[i], -a_max[i] * half);
+            root_above(d[i], -v[i] - a * h, c0).min(root_above(-d[i], v[i] - a * h, c0))
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 #[cfg(test)]
@@ -150,6 +189,45 @@ mod tests {
             let a_s = a[0] / (scale * v[0]);
             let cruise = len / (scale * v[0]) > 1.0 / a_s;
             assert_eq!(peak > 0.99 * scale * v[0], cruise, "len {len}: peak {peak}");
+        }
+    }
+
+    /// The closed-form end of the fitting speeds above a fitting floor, held
+    /// against a fine scan of the condition itself: every speed from the
+    /// floor up to it fits, and the next one beyond it does not.
+    #[test]
+    fn first_fit_ends_where_the_condition_first_fails() {
+        let fits = |d: &Joints, v: &Joints, h: f64, half: f64, a: &Joints, x: f64| {
+            (0..6).all(|i| (d[i] * x - v[i]).abs() <= a[i] * (h + half / x) * (1.0 + 1e-9))
+        };
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut tried = 0;
+        while tried < 300 {
+            let d: Joints = std::array::from_fn(|_| 2.0 * next() - 1.0);
+            let w = next();
+            let v: Joints = std::array::from_fn(|i| if i < 3 { (2.0 * next() - 1.0) * w } else { d[i] * w });
+            let (h, half, a) = (0.05 * next(), 0.05 * next() + 1e-3, [2.0; 6]);
+            let floor = 0.3 * next();
+            if !fits(&d, &v, h, half, &a, floor) {
+                continue;
+            }
+            tried += 1;
+            let end = first_fit(&d, &v, h, half, &a, floor);
+            // Scan from the floor to 1 (the largest path speed).
+            let top = end.min(1.0);
+            for k in 0..=2000 {
+                let x = floor + (top - floor) * k as f64 / 2000.0;
+                assert!(fits(&d, &v, h, half, &a, x * (1.0 - 1e-12)), "{x} below the end {end}");
+            }
+            if end < 1.0 {
+                assert!(!fits(&d, &v, h, half, &a, end * (1.0 + 1e-6)), "the end {end} is not one");
+            }
         }
     }
 

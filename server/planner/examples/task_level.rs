@@ -96,10 +96,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let jt = planner.joint_trajectory(o);
                 let t_jt = ms(t);
                 eprintln!(
-                    "export: replay {t_replay:.2} + its JSON {t_json:.2} ms ({} B), URScript {t_script:.2} ms ({} B), joint trajectory {t_jt:.2} ms ({} points)",
+                    "export: replay {t_replay:.2} + its JSON {t_json:.2} ms ({} B), URScript {t_script:.2} ms ({} B), joint trajectory {t_jt:.2} ms ({} points, {:.2} s)",
                     json.len(),
                     script.len(),
                     jt.map_or(0, |j| j.points.len()),
+                    o.trajectory.as_ref().map_or(0.0, |t| t.duration()),
                 );
             }
             if let Ok(o) = &outcome {

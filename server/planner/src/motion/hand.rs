@@ -105,7 +105,7 @@ pub(super) fn take(b: &mut Builder, object: &Iso, g: &Grasp, node: &Joints) -> R
         |b, q| cartesian::straight(b, q, (&tcp, &back), object, Jaws::open(open)),
         (transit::resting_context(object, open), |b, q| free_with_resting(b, q, object, open)),
     )?;
-    let dense = transit::densify(b, &path, |_| *object, b.open());
+    let dense = transit::densify(b, &path, |_| *object, b.open(), transit::Split::Coarse);
     let scale = b.settings.velocity_scale;
     b.append(Motion::Transit, dense, scale);
     let approach: Vec<Waypoint> = retreat.into_iter().rev().collect();
@@ -176,7 +176,7 @@ pub(super) fn transfer(
         |b, q| cartesian::straight(b, q, (&tcp, &(up * tcp)), object, firm),
         (transit::held_context(g.id, g.width), held),
     )?;
-    let dense = transit::densify(b, &path, |tcp| tcp * tcp_from_object, firm);
+    let dense = transit::densify(b, &path, |tcp| tcp * tcp_from_object, firm, transit::Split::Fine);
     // The grip holds the lifted object at every orientation it passes through.
     let section = b.world.cell.object(&b.world.object.name).expect("the world's object is in its cell");
     let com = crate::math::Pt3::from(section.com);

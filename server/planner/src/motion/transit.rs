@@ -287,14 +287,29 @@ fn shortcut(b: &mut Builder, free: &mut Free, mut path: Vec<Joints>, rng: &mut C
     path
 }
 
+/// How finely [`densify`] splits a joint path's edges at first.
+#[derive(Clone, Copy, PartialEq)]
+pub(super) enum Split {
+    /// Every 0.01 rad of the edge (max-norm), halved until within the step
+    /// limits: a held object's transfer, whose frames a physics replay follows
+    /// (a reader interpolates linearly between them, so every frame is a small
+    /// change of velocity, and fewer frames would make each one larger).
+    Fine,
+    /// As few as the step limits allow: the open hand's transit, which moves
+    /// nothing but the arm.
+    Coarse,
+}
+
 /// Points along the joint path, each edge split so that the TCP moves at most
-/// `max_step` and turns at most `max_turn_deg` between points; `object_at` gives
-/// the object pose for a TCP pose (fixed when resting, rigid when held).
+/// `max_step` and turns at most `max_turn_deg` between points, starting from
+/// `split`; `object_at` gives the object pose for a TCP pose (fixed when
+/// resting, rigid when held).
 pub(super) fn densify(
     b: &Builder,
     path: &[Joints],
     object_at: impl Fn(&Iso) -> Iso,
     jaws: Jaws,
+    split: Split,
 ) -> Vec<Waypoint> {
     let robot = b.world.robot;
     let st = b.settings;
@@ -313,24 +328,37 @@ pub(super) fn densify(
             grasp: None,
         }
     };
+    // How much of the step limits a step from `a` to `c` takes (1: all of it).
+    let usage = |a: &Waypoint, c: &Waypoint| {
+        ((c.tcp.translation.vector - a.tcp.translation.vector).norm() / st.max_step)
+            .max(c.tcp.rotation.angle_to(&a.tcp.rotation) / max_turn)
+            .max(c.object.rotation.angle_to(&a.object.rotation) / max_turn)
+    };
     let mut out = vec![point(path[0])];
     for w in path.windows(2) {
-        let mut n = (max_norm(&w[0], &w[1]) / 0.01).ceil().max(1.0) as usize;
+        let from = *out.last().expect("non-empty");
+        let mut n = match split {
+            Split::Fine => (max_norm(&w[0], &w[1]) / 0.01).ceil().max(1.0) as usize,
+            // The chord's share, 5 % spare for the TCP's arc.
+            Split::Coarse => (1.05 * usage(&from, &point(w[1]))).ceil().max(1.0) as usize,
+        };
         let pts = loop {
             let pts: Vec<Waypoint> =
                 (1..=n).map(|k| point(lerp(&w[0], &w[1], k as f64 / n as f64))).collect();
-            let mut prev = *out.last().expect("non-empty");
-            let ok = pts.iter().all(|p| {
-                let ok = (p.tcp.translation.vector - prev.tcp.translation.vector).norm() <= st.max_step
-                    && p.tcp.rotation.angle_to(&prev.tcp.rotation) <= max_turn
-                    && p.object.rotation.angle_to(&prev.object.rotation) <= max_turn;
+            let mut prev = from;
+            let worst = pts.iter().fold(0.0f64, |worst, p| {
+                let u = usage(&prev, p);
                 prev = *p;
-                ok
+                worst.max(u)
             });
-            if ok || n > 1 << 14 {
+            if worst <= 1.0 || n > 1 << 14 {
                 break pts;
             }
-            n *= 2;
+            n = match split {
+                Split::Fine => 2 * n,
+                // The steps shrink about as the split grows.
+                Split::Coarse => (n + 1).max((1.05 * worst * n as f64).ceil() as usize),
+            };
         };
         out.extend(pts);
     }

@@ -353,14 +353,18 @@ fn random_tasks(object: &str, seed: u64, tasks: usize) -> usize {
                 })
             };
             assert_eq!(differs(&fresh, &t), None, "{object} task {k} ({researches} re-searches): frame");
-            // And planned twice with one memory, the second time from it alone.
+            // And planned twice with one memory, the second time its transits
+            // from it alone, the third time its whole motion.
             let mut transits = motion::transit::Memo::default();
             let once = motion::plan_motion_remembering(&world, &p, &settings, &mut transits).unwrap();
             let remembered = transits.len();
             assert!(remembered > 0, "{object} task {k}: no transit remembered");
+            transits.forget_last_plan();
             let twice = motion::plan_motion_remembering(&world, &p, &settings, &mut transits).unwrap();
             assert_eq!(transits.len(), remembered, "{object} task {k}: the second time planned anew");
             assert_eq!(differs(&twice, &once), None, "{object} task {k}: from memory, frame");
+            let thrice = motion::plan_motion_remembering(&world, &p, &settings, &mut transits).unwrap();
+            assert_eq!(differs(&thrice, &once), None, "{object} task {k}: resumed, frame");
             planned += 1;
         }
     }

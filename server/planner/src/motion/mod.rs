@@ -228,6 +228,39 @@ impl Trajectory {
     }
 }
 
+/// The motion of a query's last plan, step by step. A re-search's plan mostly
+/// begins as the last one did, and the motion of a step depends only on where
+/// the arm, jaws and object were when it began and on the plan's steps so far
+/// (every transit is seeded, every Cartesian segment exact), so the motion of a
+/// common beginning is taken from here instead of planned again. `tests/tests/
+/// motion.rs` plans every re-searched task's motion afresh and finds it equal
+/// frame for frame.
+pub(crate) struct LastMotion {
+    steps: Vec<crate::graph::PlanStep>,
+    points: Vec<Waypoint>,
+    edges: StepEdges,
+    cartesian_seconds: Vec<f64>,
+    transit_seconds: Vec<f64>,
+    /// Where the motion of each step planned began.
+    marks: Vec<Mark>,
+}
+
+/// Per plan step with a graph edge: one past its last waypoint, and the edge
+/// ([`Trajectory::edges`]).
+type StepEdges = Vec<(usize, (u32, u32))>;
+
+/// The builder's state where the motion of step `k` began: the lengths of
+/// its lists, and the grasp holding the object.
+#[derive(Clone, Copy)]
+struct Mark {
+    k: usize,
+    points: usize,
+    edges: usize,
+    cartesian: usize,
+    transit: usize,
+    holding: Option<u32>,
+}
+
 /// Untimed points of a segment under construction.
 struct Builder<'w> {
     world: &'w World<'w>,
@@ -243,6 +276,38 @@ struct Builder<'w> {
 }
 
 impl Builder<'_> {
+    /// Where the motion of step `k` begins, `edges` edges done.
+    fn mark(&self, k: usize, edges: usize) -> Mark {
+        Mark {
+            k,
+            points: self.points.len(),
+            edges,
+            cartesian: self.cartesian_seconds.len(),
+            transit: self.transit_seconds.len(),
+            holding: self.holding,
+        }
+    }
+
+    /// Takes the motion of the longest beginning `plan` shares with the last
+    /// plan's marked steps ([`LastMotion`]): the step to go on from, the edges
+    /// and marks so far.
+    fn resume(&mut self, plan: &Plan) -> (usize, StepEdges, Vec<Mark>) {
+        let Some(last) = self.transits.last.take() else {
+            return (1, Vec::new(), Vec::new());
+        };
+        let common = last.steps.iter().zip(&plan.steps).take_while(|(a, b)| a == b).count();
+        // The motion at the top of step k's loop depends on steps 0..k only.
+        let Some(at) = last.marks.iter().rposition(|m| m.k <= common) else {
+            return (1, Vec::new(), Vec::new());
+        };
+        let mark = last.marks[at];
+        self.points = last.points[..mark.points].to_vec();
+        self.cartesian_seconds = last.cartesian_seconds[..mark.cartesian].to_vec();
+        self.transit_seconds = last.transit_seconds[..mark.transit].to_vec();
+        self.holding = mark.holding;
+        (mark.k, last.edges[..mark.edges].to_vec(), last.marks[..at].to_vec())
+    }
+
     fn last(&self) -> &Waypoint {
         self.points.last().expect("started")
     }
@@ -347,73 +412,17 @@ pub fn plan_motion_remembering(
         holding: None,
     };
     let steps = &plan.steps;
-    let mut edges = Vec::new();
-    let mut k = 1;
-    while k < steps.len() {
-        if settings.deadline.is_some_and(|d| std::time::Instant::now() > d) {
-            return Err(MotionError::DeadlineExceeded);
-        }
-        if k > 1 {
-            edges.push((b.points.len(), (steps[k - 2].vertex, steps[k - 1].vertex)));
-        }
-        let (prev, cur) = (&steps[k - 1], &steps[k]);
-        let primitive = cur.primitive.expect("every step after the first has a primitive");
-        let edge = Some((prev.vertex, cur.vertex));
-        let fail = |failure| MotionError::Segment { step: k, primitive, edge, failure };
-        let grasp =
-            |id: Option<u32>| -> &Grasp { &world.grasps[id.expect("held step has a grasp") as usize] };
-        match primitive {
-            Primitive::Regrasp => {
-                let g = grasp(cur.grasp);
-                let target = cur.joints.expect("a held step has joints");
-                hand::take(&mut b, &iso_from_wire(&cur.object), g, &target).map_err(fail)?;
-            }
-            Primitive::Release => {
-                let g = grasp(prev.grasp);
-                hand::release(&mut b, g).map_err(fail)?;
-            }
-            Primitive::Slide | Primitive::Droop => {
-                let (ga, gb) = (grasp(prev.grasp), grasp(cur.grasp));
-                let (a, bp) = (iso_from_wire(&prev.object), iso_from_wire(&cur.object));
-                let t = std::time::Instant::now();
-                let path = if primitive == Primitive::Droop {
-                    cartesian::droop(&mut b, &a, &bp, ga, gb)
-                } else {
-                    cartesian::slide(&mut b, &a, &bp, ga)
-                }
-                .map_err(fail)?;
-                b.cartesian_seconds.push(t.elapsed().as_secs_f64());
-                let motion = if primitive == Primitive::Droop { Motion::Droop } else { Motion::Slide };
-                b.append(motion, path, settings.contact_velocity_scale);
-            }
-            Primitive::Lift => {
-                // Lift + place: from the table pose before the hub to the one after.
-                let place = steps.get(k + 1).filter(|s| s.primitive == Some(Primitive::Place));
-                let Some(place) = place else {
-                    return Err(fail(SegmentFailure::Inconsistent("lift without place".into())));
-                };
-                let g = grasp(prev.grasp);
-                let target = place.joints.expect("a held step has joints");
-                // The lift is the same whatever the place: a lift that fails is
-                // the lift edge's failure, or each re-search would try the next
-                // place from the same unreachable height.
-                let lift = hand::lift(&mut b, g).map_err(fail)?;
-                hand::transfer(&mut b, lift, &iso_from_wire(&place.object), g, &target).map_err(
-                    |failure| MotionError::Segment {
-                        step: k + 1,
-                        primitive: Primitive::Place,
-                        edge: Some((steps[k].vertex, steps[k + 1].vertex)),
-                        failure,
-                    },
-                )?;
-                k += 1;
-            }
-            Primitive::Place => {
-                return Err(fail(SegmentFailure::Inconsistent("place without lift".into())));
-            }
-        }
-        k += 1;
-    }
+    let (k, mut edges, mut marks) = b.resume(plan);
+    let planned = plan_steps(&mut b, plan, settings, k, (&mut edges, &mut marks));
+    b.transits.last = Some(LastMotion {
+        steps: plan.steps.clone(),
+        points: b.points.clone(),
+        edges: edges.clone(),
+        cartesian_seconds: b.cartesian_seconds.clone(),
+        transit_seconds: b.transit_seconds.clone(),
+        marks,
+    });
+    planned?;
     if steps.len() > 1 {
         edges.push((b.points.len(), (steps[steps.len() - 2].vertex, steps[steps.len() - 1].vertex)));
     }
@@ -435,6 +444,86 @@ pub fn plan_motion_remembering(
         cartesian_seconds: b.cartesian_seconds,
         transit_seconds: b.transit_seconds,
     })
+}
+
+/// The motion of the steps of `plan` from step `k` on (the arm where `b`
+/// left it), marking where each step's motion starts ([`LastMotion`]).
+fn plan_steps(
+    b: &mut Builder,
+    plan: &Plan,
+    settings: &MotionSettings,
+    mut k: usize,
+    (edges, marks): (&mut StepEdges, &mut Vec<Mark>),
+) -> Result<(), MotionError> {
+    let world = b.world;
+    let steps = &plan.steps;
+    while k < steps.len() {
+        marks.push(b.mark(k, edges.len()));
+        if settings.deadline.is_some_and(|d| std::time::Instant::now() > d) {
+            return Err(MotionError::DeadlineExceeded);
+        }
+        if k > 1 {
+            edges.push((b.points.len(), (steps[k - 2].vertex, steps[k - 1].vertex)));
+        }
+        let (prev, cur) = (&steps[k - 1], &steps[k]);
+        let primitive = cur.primitive.expect("every step after the first has a primitive");
+        let edge = Some((prev.vertex, cur.vertex));
+        let fail = |failure| MotionError::Segment { step: k, primitive, edge, failure };
+        let grasp =
+            |id: Option<u32>| -> &Grasp { &world.grasps[id.expect("held step has a grasp") as usize] };
+        match primitive {
+            Primitive::Regrasp => {
+                let g = grasp(cur.grasp);
+                let target = cur.joints.expect("a held step has joints");
+                hand::take(b, &iso_from_wire(&cur.object), g, &target).map_err(fail)?;
+            }
+            Primitive::Release => {
+                let g = grasp(prev.grasp);
+                hand::release(b, g).map_err(fail)?;
+            }
+            Primitive::Slide | Primitive::Droop => {
+                let (ga, gb) = (grasp(prev.grasp), grasp(cur.grasp));
+                let (a, bp) = (iso_from_wire(&prev.object), iso_from_wire(&cur.object));
+                let t = std::time::Instant::now();
+                let path = if primitive == Primitive::Droop {
+                    cartesian::droop(b, &a, &bp, ga, gb)
+                } else {
+                    cartesian::slide(b, &a, &bp, ga)
+                }
+                .map_err(fail)?;
+                b.cartesian_seconds.push(t.elapsed().as_secs_f64());
+                let motion = if primitive == Primitive::Droop { Motion::Droop } else { Motion::Slide };
+                b.append(motion, path, settings.contact_velocity_scale);
+            }
+            Primitive::Lift => {
+                // Lift + place: from the table pose before the hub to the one after.
+                let place = steps.get(k + 1).filter(|s| s.primitive == Some(Primitive::Place));
+                let Some(place) = place else {
+                    return Err(fail(SegmentFailure::Inconsistent("lift without place".into())));
+                };
+                let g = grasp(prev.grasp);
+                let target = place.joints.expect("a held step has joints");
+                // The lift is the same whatever the place: a lift that fails is
+                // the lift edge's failure, or each re-search would try the next
+                // place from the same unreachable height.
+                let lift = hand::lift(b, g).map_err(fail)?;
+                hand::transfer(b, lift, &iso_from_wire(&place.object), g, &target).map_err(|failure| {
+                    MotionError::Segment {
+                        step: k + 1,
+                        primitive: Primitive::Place,
+                        edge: Some((steps[k].vertex, steps[k + 1].vertex)),
+                        failure,
+                    }
+                })?;
+                k += 1;
+            }
+            Primitive::Place => {
+                return Err(fail(SegmentFailure::Inconsistent("place without lift".into())));
+            }
+        }
+        k += 1;
+    }
+    Ok(())
 }
 
 /// Whether the object at `pose` rests on one of its stable placements: the facet

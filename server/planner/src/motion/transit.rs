@@ -139,17 +139,27 @@ impl Tree {
 /// RRT-Connect is seeded, so the same transit always ends the same way. (A take
 /// tries the IK branches in turn, and a failing branch's transit runs all its
 /// iterations: on 100 duck-board tasks one failed 103 times over.)
+/// It keeps the last plan's motion too ([`super::LastMotion`]).
 #[derive(Default)]
-pub struct Memo(HashMap<Key, Result<Vec<Joints>, SegmentFailure>>);
+pub struct Memo {
+    transits: HashMap<Key, Result<Vec<Joints>, SegmentFailure>>,
+    pub(super) last: Option<super::LastMotion>,
+}
 
 impl Memo {
     /// How many transits are remembered.
     pub fn len(&self) -> usize {
-        self.0.len()
+        self.transits.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
+        self.transits.is_empty()
+    }
+
+    /// Forgets the last plan's motion, keeping the transits: the next plan's
+    /// motion is planned step by step, its transits from memory.
+    pub fn forget_last_plan(&mut self) {
+        self.last = None;
     }
 }
 
@@ -186,11 +196,11 @@ pub(super) fn connect_remembered(
     free: impl FnMut(&mut Builder, &Joints) -> bool,
 ) -> Result<Vec<Joints>, SegmentFailure> {
     let key = Key { from: from.map(f64::to_bits), to: to.map(f64::to_bits), context };
-    if let Some(known) = b.transits.0.get(&key) {
+    if let Some(known) = b.transits.transits.get(&key) {
         return known.clone();
     }
     let path = connect(b, from, to, free);
-    b.transits.0.insert(key, path.clone());
+    b.transits.transits.insert(key, path.clone());
     path
 }
 

@@ -461,3 +461,71 @@ fn a_wrist_turn_blocks_one_side_of_its_hub() {
         assert_eq!(query.search(mode, &kept).unwrap().cost, plan.cost, "hub {hub}");
     }
 }
+
+/// A first take that turns the wrist over from the arm's start costs a regrasp
+/// more (`Query::with_arm_start`, which the planner's façade sets to the ready
+/// pose): on the four scenarios and seeded stick tasks the plan costs what it
+/// costs without the arm's start, plus a regrasp exactly when its first take
+/// turns the wrist (the sines of wrist 2 read here), and a plan whose first
+/// take kept the side keeps its cost.
+#[test]
+fn a_first_take_that_turns_the_wrist_costs_a_regrasp() {
+    use rand::{Rng, SeedableRng};
+    use repose_planner::graph::{Mode, Query};
+    use std::collections::HashSet;
+    let side = |q: &[f64; 6]| q[4].sin() >= 0.0;
+    let mut cases: Vec<(String, Iso, Iso, Mode)> = Vec::new();
+    for name in [
+        "stick-one-transition",
+        "stick-two-transitions",
+        "stick-slide-regrasp-droop",
+        "duckboard-slide-droop",
+    ] {
+        let scenario = Scenario::load(name).unwrap();
+        let b = repose_tests::built(&scenario.object);
+        let (start, goal) = scenario.poses(&b.cell, &b.graph.settings).unwrap();
+        cases.push((scenario.object.clone(), start, goal, scenario.mode.into()));
+    }
+    let b = repose_tests::built("stick");
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let flat: Vec<usize> = (0..b.graph.poses.len()).filter(|&i| b.graph.poses[i].is_flat()).collect();
+    for _ in 0..12 {
+        let start = b.graph.poses[flat[rng.random_range(0..flat.len())]].iso();
+        let goal = b.graph.poses[rng.random_range(0..b.graph.poses.len())].iso();
+        cases.push(("stick".into(), start, goal, Mode::Combined));
+    }
+    let (mut turned, mut kept) = (0, 0);
+    for (k, (object, start, goal, mode)) in cases.iter().enumerate() {
+        let b = repose_tests::built(object);
+        let world = b.world();
+        let arm = motion::ready(&world);
+        let regrasp = b.graph.settings.costs.regrasp;
+        let Ok(free) = Query::new(&b.graph, &world, start, goal).search(*mode, &HashSet::new()) else {
+            continue;
+        };
+        let armed = Query::new(&b.graph, &world, start, goal).with_arm_start(&arm);
+        let plan = armed.search(*mode, &HashSet::new()).expect("the same edges");
+        // Dijkstra with the same costs finds the same.
+        let reference = Query::new(&b.graph, &world, start, goal).with_arm_start(&arm).uninformed();
+        let dijkstra = reference.search(*mode, &HashSet::new()).unwrap();
+        assert!(
+            (dijkstra.cost - plan.cost).abs() < 1e-6,
+            "case {k}: {} against {}",
+            plan.cost,
+            dijkstra.cost
+        );
+        let first = |p: &repose_planner::graph::Plan| side(&p.steps[1].joints.expect("a first take"));
+        assert!(plan.cost >= free.cost - 1e-6 && plan.cost <= free.cost + regrasp + 1e-6, "case {k}");
+        if first(&plan) != side(&arm) {
+            assert!((plan.cost - (free.cost + regrasp)).abs() < 1e-6, "case {k}: turned at {}", plan.cost);
+            turned += 1;
+        } else {
+            kept += 1;
+        }
+        if first(&free) == side(&arm) {
+            assert!((plan.cost - free.cost).abs() < 1e-6, "case {k}: {} against {}", plan.cost, free.cost);
+        }
+    }
+    eprintln!("{kept} first takes kept the wrist's side, {turned} turned it");
+    assert!(kept >= 8, "{kept} kept the side, {turned} turned");
+}

@@ -98,7 +98,8 @@ impl Ends {
         }
         for (k, t) in starts.iter().enumerate() {
             let v = s0 + k as u32;
-            virtual_out.entry(source).or_default().push((v, c.regrasp / 2.0, Primitive::Regrasp));
+            let take = c.regrasp / 2.0 + query.wrist_turn_cost(&t.joints);
+            virtual_out.entry(source).or_default().push((v, take, Primitive::Regrasp));
             let out = virtual_out.entry(v).or_default();
             for (node, cost) in grasp_nodes(t, &query.near_start) {
                 out.push((node, cost, Primitive::Slide));
@@ -201,6 +202,11 @@ impl Ends {
             }
         }
         self.start_bounds = best;
+    }
+
+    /// The cost of a take out of the source, before any wrist turn.
+    pub(super) fn take_cost(&self, query: &Query) -> f64 {
+        query.graph.settings.costs.regrasp / 2.0
     }
 
     /// The deferred start grasps with somewhere to lead, in the order the

@@ -129,6 +129,9 @@ pub struct Query<'g> {
     pub(super) mode: Option<Mode>,
     /// A search still running at this instant gives up ([`super::SearchError::DeadlineExceeded`]).
     pub(super) deadline: Option<std::time::Instant>,
+    /// The wrist side ([`crate::robot::ur::wrist_side`]) of the arm where the
+    /// plan starts, when known: a first take into the other side costs more.
+    pub(super) arm_side: Option<bool>,
 }
 
 /// Which grasps can lead anywhere from (or into) a query pose whose graph
@@ -426,6 +429,7 @@ impl<'g> Query<'g> {
             informed,
             mode,
             deadline: None,
+            arm_side: None,
         }
     }
 
@@ -433,6 +437,26 @@ impl<'g> Query<'g> {
     pub fn with_deadline(mut self, deadline: std::time::Instant) -> Self {
         self.deadline = Some(deadline);
         self
+    }
+
+    /// The arm starts the plan at `joints`: a first take into an arm with the
+    /// wrist on the other side costs more ([`Query::wrist_turn_cost`]) (a transit that
+    /// turns the wrist beside the object mostly finds no way: the numbers are at
+    /// [`crate::motion::transit::TransitSettings`]).
+    pub fn with_arm_start(mut self, joints: &Joints) -> Self {
+        self.arm_side = Some(crate::robot::ur::wrist_side(joints));
+        self
+    }
+
+    /// What a first take into an arm at `joints` costs besides the take: a
+    /// regrasp's cost where it turns the wrist over from the arm's start (as
+    /// much as trying elsewhere: of the duck-board's 21 planned bench tasks, 7
+    /// re-searched after a first take that found no transit, 2 with this cost).
+    pub(super) fn wrist_turn_cost(&self, joints: &Joints) -> f64 {
+        match self.arm_side {
+            Some(side) if crate::robot::ur::wrist_side(joints) != side => self.graph.settings.costs.regrasp,
+            _ => 0.0,
+        }
     }
 
     /// Forbid lifted transfers: the object stays on the table throughout (the
@@ -446,8 +470,10 @@ impl<'g> Query<'g> {
     /// connected (so the query is connected again). Same answers, slower; the
     /// reference the tests hold the informed search to.
     pub fn uninformed(self) -> Self {
-        let Query { graph, world, start, goal_variants, allow_lift, mode, .. } = self;
-        Self::connect(graph, world, &start, goal_variants, allow_lift, mode, false)
+        let Query { graph, world, start, goal_variants, allow_lift, mode, arm_side, .. } = self;
+        let mut q = Self::connect(graph, world, &start, goal_variants, allow_lift, mode, false);
+        q.arm_side = arm_side;
+        q
     }
 
     /// The edges out of hub `hub` into an arm whose wrist is on the other side

@@ -505,6 +505,16 @@ fn astar(
                 && !ends.backs_out_known_false(query, node)
                 && let Some(t) = ends.start_terminal(query, node, &mut scratch)
             {
+                // Its take's cost is known only now: a take that turns the
+                // wrist waits in the queue for what it costs on top (the
+                // source is its only way in, entered at cost 0).
+                let turn = query.wrist_turn_cost(&t.joints);
+                if turn > 0.0 && cost < ends.take_cost(query) + turn {
+                    let nc = ends.take_cost(query) + turn;
+                    best[node as usize].cost = nc;
+                    heap.push(Item::new(nc + ends.h(node, bounds), nc, node));
+                    continue;
+                }
                 for (to, w, p) in ends.start_edges(query, &t, mode, lift) {
                     if index.allowed(mode, to) && !blocked.contains(to) {
                         relax(to, w, p, &mut heap);

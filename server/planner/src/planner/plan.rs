@@ -138,6 +138,9 @@ impl Planner {
         if let Some(deadline) = query.deadline {
             q = q.with_deadline(deadline);
         }
+        // The motion starts the arm at its ready pose: a first take that turns
+        // its wrist over costs more.
+        q = q.with_arm_start(&motion::ready(&world));
         let connect_ms = t.elapsed().as_secs_f64() * 1e3;
         let mode = query.mode;
         let search_error = |e: SearchError| {

@@ -450,8 +450,8 @@ impl<'g> Query<'g> {
 
     /// What a first take into an arm at `joints` costs besides the take: a
     /// regrasp's cost where it turns the wrist over from the arm's start (as
-    /// much as trying elsewhere: of the duck-board's 21 planned bench tasks, 7
-    /// re-searched after a first take that found no transit, 2 with this cost).
+    /// much as trying elsewhere: over the duck-board's 21 planned bench tasks
+    /// a first take found no transit 7 times, a re-search each; 2 with this cost).
     pub(super) fn wrist_turn_cost(&self, joints: &Joints) -> f64 {
         match self.arm_side {
             Some(side) if crate::robot::ur::wrist_side(joints) != side => self.graph.settings.costs.regrasp,

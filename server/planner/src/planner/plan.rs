@@ -139,8 +139,12 @@ impl Planner {
             q = q.with_deadline(deadline);
         }
         // The motion starts the arm at its ready pose: a first take that turns
-        // its wrist over costs more.
-        q = q.with_arm_start(&motion::ready(&world));
+        // its wrist over costs more. A task-level query plans no arm, and pays
+        // nothing for the searches that cost would lengthen (the stick's task
+        // level, 1.10–1.35× with it).
+        if query.motion {
+            q = q.with_arm_start(&motion::ready(&world));
+        }
         let connect_ms = t.elapsed().as_secs_f64() * 1e3;
         let mode = query.mode;
         let search_error = |e: SearchError| {

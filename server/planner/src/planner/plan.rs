@@ -139,9 +139,8 @@ impl Planner {
             q = q.with_deadline(deadline);
         }
         // The motion starts the arm at its ready pose: a first take that turns
-        // its wrist over costs more. A task-level query plans no arm, and pays
-        // nothing for the searches that cost would lengthen (the stick's task
-        // level, 1.10–1.35× with it).
+        // its wrist over costs more. A task-level query plans no arm, so its
+        // plans keep the paper's costs.
         if query.motion {
             q = q.with_arm_start(&motion::ready(&world));
         }

@@ -43,6 +43,29 @@ fn nearest_node(graph: &Graph, pose: u32, grasp: u32, joints: &Joints, flip: f64
         .map(|(n, _)| n)
 }
 
+/// The cost of a take out of the source, before any wrist turn.
+pub(super) fn take_cost(query: &Query) -> f64 {
+    query.graph.settings.costs.regrasp / 2.0
+}
+
+/// Where a query's start states are numbered ([`Ends`]): the source, the
+/// checked start terminals from `s0`, the deferred start grasps from `sd`,
+/// `branches` states each.
+pub(super) struct StartStates {
+    pub(super) source: u32,
+    pub(super) s0: u32,
+    pub(super) sd: u32,
+    pub(super) branches: u32,
+}
+
+impl StartStates {
+    pub(super) fn of(query: &Query) -> StartStates {
+        let n = query.graph.nodes.len() as u32;
+        let branches = query.graph.settings.max_branches.max(1) as u32;
+        StartStates { source: n, s0: n + 1, sd: n + 1 + query.starts.len() as u32, branches }
+    }
+}
+
 /// The query's states, numbered after the graph's nodes: `source` (the object
 /// resting at the start, unheld); checked start terminals from `s0`; deferred
 /// start grasps from `sd`, `branches` states each (one per IK branch the check
@@ -76,10 +99,7 @@ impl Ends {
         let (start, starts, goals) = (&query.start, &query.starts, &query.goals);
         let c = &graph.settings.costs;
         let n = graph.nodes.len() as u32;
-        let branches = graph.settings.max_branches.max(1) as u32;
-        let source = n;
-        let s0 = n + 1;
-        let sd = s0 + starts.len() as u32;
+        let StartStates { source, s0, sd, branches } = StartStates::of(query);
         let g0 = sd + branches * query.deferred[START].len() as u32;
         let d0 = g0 + goals.len() as u32;
         // A terminal slides to the branch of each near pose nearest its own arm
@@ -94,11 +114,11 @@ impl Ends {
         let slide = |d: f64| c.slide + c.slide_per_metre * d;
         let lifted_hub = &graph.search_index().lifted_hub;
         for v in sd..g0 {
-            virtual_out.entry(source).or_default().push((v, c.regrasp / 2.0, Primitive::Regrasp));
+            virtual_out.entry(source).or_default().push((v, take_cost(query), Primitive::Regrasp));
         }
         for (k, t) in starts.iter().enumerate() {
             let v = s0 + k as u32;
-            let take = c.regrasp / 2.0 + query.wrist_turn_cost(&t.joints);
+            let take = take_cost(query) + query.wrist_turn_cost(&t.joints);
             virtual_out.entry(source).or_default().push((v, take, Primitive::Regrasp));
             let out = virtual_out.entry(v).or_default();
             for (node, cost) in grasp_nodes(t, &query.near_start) {
@@ -202,11 +222,6 @@ impl Ends {
             }
         }
         self.start_bounds = best;
-    }
-
-    /// The cost of a take out of the source, before any wrist turn.
-    pub(super) fn take_cost(&self, query: &Query) -> f64 {
-        query.graph.settings.costs.regrasp / 2.0
     }
 
     /// The deferred start grasps with somewhere to lead, in the order the

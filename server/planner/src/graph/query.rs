@@ -482,15 +482,11 @@ impl<'g> Query<'g> {
     /// its deferred grasps are checked now), the places out of a lifted one.
     pub fn hub_edges_turning_wrist(&self, hub: u32, side: bool) -> Vec<(u32, u32)> {
         let turns = |q: &Joints| crate::robot::ur::wrist_side(q) != side;
-        let n = self.graph.nodes.len() as u32;
-        if hub == n {
-            // The numbering of [`super::ends::Ends`]: the checked start
-            // terminals from `n + 1`, then `max_branches` states per deferred grasp.
-            let branches = self.graph.settings.max_branches.max(1) as u32;
-            let sd = n + 1 + self.starts.len() as u32;
+        let super::ends::StartStates { source, s0, sd, branches } = super::ends::StartStates::of(self);
+        if hub == source {
             let mut out: Vec<(u32, u32)> = (self.starts.iter().enumerate())
                 .filter(|(_, t)| turns(&t.joints))
-                .map(|(k, _)| (hub, n + 1 + k as u32))
+                .map(|(k, _)| (hub, s0 + k as u32))
                 .collect();
             let mut scratch = Scratch::default();
             for k in 0..self.deferred[START].len() {

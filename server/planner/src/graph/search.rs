@@ -509,8 +509,8 @@ fn astar(
                 // wrist waits in the queue for what it costs on top (the
                 // source is its only way in, entered at cost 0).
                 let turn = query.wrist_turn_cost(&t.joints);
-                if turn > 0.0 && cost < ends.take_cost(query) + turn {
-                    let nc = ends.take_cost(query) + turn;
+                let nc = super::ends::take_cost(query) + turn;
+                if turn > 0.0 && cost < nc {
                     best[node as usize].cost = nc;
                     heap.push(Item::new(nc + ends.h(node, bounds), nc, node));
                     continue;

@@ -161,8 +161,19 @@ fn two_servers_behind_zenohd_with_tls_and_access_control() {
             assert_eq!(c.plan(&r).await.unwrap().droop_runs, 1);
         }
         let after = c.server_status().await.unwrap();
-        let served: Vec<u64> = after.iter().zip(&before).map(|(a, b)| a.served - b.served).collect();
-        assert_eq!(served.iter().sum::<u64>(), 60, "each query computed once: {served:?}");
+        // Matched by id: the two status replies may come in either order.
+        let served: Vec<u64> = after
+            .iter()
+            .map(|a| a.served - before.iter().find(|b| b.id == a.id).map_or(0, |b| b.served))
+            .collect();
+        // Once each, but for a query the client asked again (its server's
+        // liveliness token dropped, or no answer): that one may have been
+        // computed by both. A broadcast would read 120.
+        let (sum, resent) = (served.iter().sum::<u64>(), c.resent());
+        assert!(
+            (60..=60 + resent).contains(&sum) && resent <= 3,
+            "each query computed once: {served:?}, asked again {resent}"
+        );
         assert!(served.iter().all(|&s| s > 0), "both servers take a share: {served:?}");
         assert_eq!(c.objects().await.unwrap().objects.len(), 2);
 

@@ -55,7 +55,12 @@ fn two_servers_share_the_queries_and_survive_a_kill() {
         let after = c.server_status().await.unwrap();
         let served: Vec<u64> =
             after.iter().zip(&before).map(|(a, b)| (assert_eq!(a.id, b.id), a.served - b.served).1).collect();
-        assert_eq!(served.iter().sum::<u64>(), 200, "each query computed once: {served:?}");
+        // Once each, but for a query asked again (see `Client::resent`).
+        let (sum, resent) = (served.iter().sum::<u64>(), c.resent());
+        assert!(
+            (200..=200 + resent).contains(&sum) && resent <= 3,
+            "each query computed once: {served:?}, asked again {resent}"
+        );
         assert!(served.iter().all(|&s| s >= 30), "both servers take a share: {served:?}");
 
         // Failover: B is killed once 60 of 400 queries are answered.

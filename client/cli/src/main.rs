@@ -408,12 +408,14 @@ async fn run(cli: Cli) -> Result<()> {
                         c.plan(&request).await?;
                         times.push(t.elapsed().as_secs_f64() * 1e3);
                     }
-                    Ok::<_, ClientError>(times)
+                    Ok::<_, ClientError>((times, c.resent()))
                 }));
             }
-            let mut times = Vec::new();
+            let (mut times, mut resent) = (Vec::new(), 0);
             for task in tasks {
-                times.extend(task.await??);
+                let (t, r) = task.await??;
+                times.extend(t);
+                resent += r;
             }
             let wall = t.elapsed().as_secs_f64();
             times.sort_by(f64::total_cmp);
@@ -434,7 +436,9 @@ async fn run(cli: Cli) -> Result<()> {
                     format!("{} {}", s.id, s.served - was)
                 })
                 .collect();
-            println!("served by: {}", split.join(", "));
+            // A query asked again (its server gone, busy or silent) may have been
+            // computed twice: the served counts then exceed the queries by up to this.
+            println!("served by: {} (asked again: {resent})", split.join(", "));
             // Memory before and after: a soak is this with a million queries.
             for s in &after {
                 let was = before.iter().find(|b| b.id == s.id).map_or(0, |b| b.rss_bytes);
@@ -482,12 +486,14 @@ async fn requests_bench(
                 };
                 out.push((t.elapsed().as_secs_f64() * 1e3, answer, stats));
             }
-            Ok::<_, ClientError>(out)
+            Ok::<_, ClientError>((out, c.resent()))
         }));
     }
-    let mut answers = Vec::new();
+    let (mut answers, mut resent) = (Vec::new(), 0);
     for task in tasks {
-        answers.extend(task.await??);
+        let (a, r) = task.await??;
+        answers.extend(a);
+        resent += r;
     }
     let wall = t.elapsed().as_secs_f64();
     let mut all: Vec<f64> = answers.iter().map(|a| a.0).collect();
@@ -539,6 +545,7 @@ async fn requests_bench(
     }
     let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
     println!("  answers: {}", kinds.join(", "));
+    println!("  asked again (another server, or any): {resent}");
     Ok(())
 }
 

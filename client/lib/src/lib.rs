@@ -15,6 +15,7 @@
 pub mod balance;
 
 use std::collections::HashSet;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// The zenoh crate this client is built with, for programs that make their own
@@ -115,6 +116,8 @@ pub struct Client {
     /// before the query goes to another.
     pub per_try: Duration,
     registry: balance::Registry,
+    /// Plan queries passed to another server ([`Client::resent`]).
+    resent: AtomicU64,
     _loads: zenoh::pubsub::Subscriber<()>,
     _alive: zenoh::pubsub::Subscriber<()>,
 }
@@ -164,6 +167,7 @@ impl Client {
             timeout: Duration::from_secs(120),
             per_try: Duration::from_secs(5),
             registry,
+            resent: AtomicU64::new(0),
             _loads: loads,
             _alive: alive,
         };
@@ -264,6 +268,7 @@ impl Client {
             };
             match server {
                 Some(id) if retry && !left.is_zero() => {
+                    self.resent.fetch_add(1, Ordering::Relaxed);
                     tried.insert(id);
                 }
                 // No queryable matched at all (servers and their declarations
@@ -272,12 +277,22 @@ impl Client {
                 None if matches!(answer, Err(ClientError::NoReply(..)))
                     && deadline.saturating_duration_since(Instant::now()) > RETRY_MARGIN =>
                 {
+                    self.resent.fetch_add(1, Ordering::Relaxed);
                     tokio::time::sleep(RETRY_PAUSE).await;
                     tried.clear();
                 }
                 _ => return Ok(answer??),
             }
         }
+    }
+
+    /// How many times [`Client::plan`] has asked a query again since this client
+    /// opened: of another server, when the one asked was gone, busy, silent or
+    /// answered with an error, or of any server, when none matched. A server that
+    /// lost its link mid-plan may still have computed the first copy, so the
+    /// servers' `served` counts may exceed the plans by up to this figure.
+    pub fn resent(&self) -> u64 {
+        self.resent.load(Ordering::Relaxed)
     }
 
     /// Every server's load and served count for this cell (each reply is also
@@ -526,6 +541,11 @@ pub mod blocking {
 
         pub fn plan(&self, request: &PlanRequest) -> Result<PlanResult, ClientError> {
             self.runtime.block_on(self.inner.plan(request))
+        }
+
+        /// [`super::Client::resent`].
+        pub fn resent(&self) -> u64 {
+            self.inner.resent()
         }
 
         pub fn objects(&self) -> Result<ObjectList, ClientError> {

@@ -156,7 +156,7 @@ fn two_servers_behind_zenohd_with_tls_and_access_control() {
         }
         let mut r = PlanRequest::scenario("stick-one-transition");
         r.options.motion = false;
-        let before = c.server_status().await.unwrap();
+        let (before, resent_before) = (c.server_status().await.unwrap(), c.resent());
         for _ in 0..60 {
             assert_eq!(c.plan(&r).await.unwrap().droop_runs, 1);
         }
@@ -169,7 +169,7 @@ fn two_servers_behind_zenohd_with_tls_and_access_control() {
         // Once each, but for a query the client asked again (its server's
         // liveliness token dropped, or no answer): that one may have been
         // computed by both. A broadcast would read 120.
-        let (sum, resent) = (served.iter().sum::<u64>(), c.resent());
+        let (sum, resent) = (served.iter().sum::<u64>(), c.resent() - resent_before);
         assert!(
             (60..=60 + resent).contains(&sum) && resent <= 3,
             "each query computed once: {served:?}, asked again {resent}"

@@ -50,13 +50,13 @@ fn two_servers_share_the_queries_and_survive_a_kill() {
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
         // Shared, each query once.
-        let before = c.server_status().await.unwrap();
+        let (before, resent_before) = (c.server_status().await.unwrap(), c.resent());
         run(&c, 200, 4, &Arc::new(AtomicUsize::new(0))).await;
         let after = c.server_status().await.unwrap();
         let served: Vec<u64> =
             after.iter().zip(&before).map(|(a, b)| (assert_eq!(a.id, b.id), a.served - b.served).1).collect();
         // Once each, but for a query asked again (see `Client::resent`).
-        let (sum, resent) = (served.iter().sum::<u64>(), c.resent());
+        let (sum, resent) = (served.iter().sum::<u64>(), c.resent() - resent_before);
         assert!(
             (200..=200 + resent).contains(&sum) && resent <= 3,
             "each query computed once: {served:?}, asked again {resent}"

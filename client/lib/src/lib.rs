@@ -116,7 +116,7 @@ pub struct Client {
     /// before the query goes to another.
     pub per_try: Duration,
     registry: balance::Registry,
-    /// Plan queries passed to another server ([`Client::resent`]).
+    /// Plan queries asked again ([`Client::resent`]).
     resent: AtomicU64,
     _loads: zenoh::pubsub::Subscriber<()>,
     _alive: zenoh::pubsub::Subscriber<()>,

@@ -8,7 +8,7 @@ use crate::Pose;
 
 /// The protocol version; a request of another version gets
 /// [`PlanError::VersionMismatch`].
-pub const PROTOCOL_VERSION: u16 = 4;
+pub const PROTOCOL_VERSION: u16 = 5;
 
 /// Which adjustments the planner may use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, JsonSchema)]
@@ -43,6 +43,12 @@ pub struct PlanOptions {
     /// Also write the plan's 3D viewer page (`PlanResult::viewer_html`: one
     /// self-contained HTML file, about 1.5 MB).
     pub viewer: bool,
+    /// Answer only a plan whose every step's mechanics hold over the cell's whole
+    /// uncertainty box (pad friction and torsion, grip force, table friction,
+    /// mass), each with the cell's `min_margin` to spare (default). `false`: plan
+    /// at the nominal figures; [`PlanResult::robustness`] says how the plan fares
+    /// over the box.
+    pub robust: bool,
 }
 
 impl Default for PlanOptions {
@@ -55,6 +61,7 @@ impl Default for PlanOptions {
             pictures: false,
             verify: false,
             viewer: false,
+            robust: true,
         }
     }
 }
@@ -171,7 +178,27 @@ pub struct PlanResult {
     /// without motion): what a ROS 2 bridge or a joint trajectory controller takes.
     /// The jaws' commands are in the replay and the URScript.
     pub joint_trajectory: Option<JointTrajectory>,
+    /// How surely the plan's mechanics hold over the uncertainty box.
+    pub robustness: Robustness,
     pub stats: PlanStats,
+}
+
+/// The least margin of a plan's mechanics over the cell's uncertainty box: every
+/// criterion's `1 − demand / capacity` at its worst corner, the smallest over the
+/// plan's steps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Robustness {
+    /// The smallest margin (0: at the limit; negative: fails at some corner; 1: a
+    /// plan without mechanics to fail).
+    pub margin: f64,
+    /// The criterion it belongs to: `droops`, `soft hold`, `no jam`, `firm slide`,
+    /// `lifted hold` or `payload`.
+    pub criterion: String,
+    /// Whether every step holds over the box with the cell's `min_margin` to spare.
+    pub robust: bool,
+    /// Where it was measured: `motion` (along the planned trajectory) or `task`
+    /// (the graph edges' margins; the criterion is the edge's main one).
+    pub level: String,
 }
 
 /// `trajectory_msgs/msg/JointTrajectory`, field for field.

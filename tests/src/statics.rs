@@ -9,24 +9,29 @@ use repose_planner::math::{Pt3, Vec3};
 
 pub const G: f64 = 9.81;
 
-/// The object's and the cell's figures that the statics need.
-#[derive(Debug, Clone, Copy)]
+/// The object's and the cell's figures that the statics need, and the box of
+/// their uncertainty (`[mechanics.uncertainty]`, read from the cell file's fields).
+#[derive(Debug, Clone)]
 pub struct Figures {
     pub weight: f64,
     /// Object–table friction coefficient.
     pub mu_table: f64,
     pub mu_pad: f64,
-    /// Torsional friction of one pad per newton, m.
-    pub gamma: f64,
     pub force_range: [f64; 2],
-    pub safety: f64,
     pub payload: f64,
     pub mass: f64,
     pub gripper_mass: f64,
-    /// The most torsional friction per newton the pads can have on this object:
-    /// on a box's flat face the whole pad patch, `μ_p` times the pad rectangle's
-    /// mean radius (closed form); on a cylinder the cell's estimate.
-    pub gamma_max: f64,
+    /// `[low, high]` factors of the box.
+    pub pad_friction_box: [f64; 2],
+    pub force_box: [f64; 2],
+    pub table_friction_box: [f64; 2],
+    pub mass_box: [f64; 2],
+    /// The weakest torsion lever, × the uniform-pressure figure.
+    pub torsion_low: f64,
+    pub min_margin: f64,
+    shape: repose_planner::cell::ShapeSpec,
+    pad_size: [f64; 2],
+    compliance: f64,
 }
 
 impl Figures {
@@ -35,26 +40,80 @@ impl Figures {
     pub fn of(cell: &Cell, object: &str) -> Figures {
         let o = cell.object(object).expect("object in the cell");
         let s = &cell.spec;
-        let [a, b] = s.gripper.pad_size.map(|x| x / 2.0);
-        let d = a.hypot(b);
-        let mean_radius = (2.0 * a * b * d + a.powi(3) * ((b + d) / a).ln() + b.powi(3) * ((a + d) / b).ln())
-            / (6.0 * a * b);
-        let gamma_max = match o.shape {
-            repose_planner::cell::ShapeSpec::Box { .. } => s.gripper.pad_friction * mean_radius,
-            _ => s.gripper.pad_torsional_friction,
-        };
+        let u = &s.mechanics.uncertainty;
         Figures {
-            gamma_max,
             weight: o.mass * G,
             mu_table: o.table_friction.unwrap_or(o.friction.max(s.table.friction)),
             mu_pad: s.gripper.pad_friction,
-            gamma: s.gripper.pad_torsional_friction,
             force_range: s.gripper.grip_force,
-            safety: s.mechanics.safety,
             payload: s.robot.payload,
             mass: o.mass,
             gripper_mass: s.gripper.mass,
+            pad_friction_box: u.pad_friction,
+            force_box: u.grip_force,
+            table_friction_box: u.table_friction,
+            mass_box: u.mass,
+            torsion_low: u.pad_torsion_low,
+            min_margin: s.mechanics.min_margin,
+            shape: o.shape.clone(),
+            pad_size: s.gripper.pad_size,
+            compliance: s.gripper.pad_compliance,
         }
+    }
+
+    /// The pads' torsion levers `(uniform, cap)` of a hand at `object_from_tcp`
+    /// (object frame) closed to `width`, by this module's own sampling: a cylinder's
+    /// axis sampled every 0.05 mm and kept where it lies over the pad (a line; the
+    /// cap adds the rubber's strip, `√(2 R δ)`), a box's face sampled on a 0.5 mm
+    /// grid over the pad.
+    pub fn torsion(&self, object_from_tcp: &repose_planner::math::Iso, width: f64) -> (f64, f64) {
+        use repose_planner::cell::ShapeSpec;
+        let tcp_from_object = object_from_tcp.inverse();
+        let [hw, hl] = self.pad_size.map(|x| x / 2.0);
+        let on_pad = |p: &Pt3| p.x.abs() <= hw && p.z.abs() <= hl;
+        match &self.shape {
+            ShapeSpec::Cylinder { radius, length } => {
+                let step = 5e-5;
+                let n = (length / step) as i64;
+                let inside: Vec<f64> = (0..=n)
+                    .map(|k| -length / 2.0 + k as f64 * step)
+                    .filter(|&x| on_pad(&(tcp_from_object * Pt3::new(x, 0.0, 0.0))))
+                    .collect();
+                let axis = tcp_from_object.rotation * Vec3::x();
+                let l = (inside.len().max(1) - 1) as f64 * step * axis.x.hypot(axis.z);
+                (l / 4.0, (l / 2.0).hypot((2.0 * radius * self.compliance).sqrt()))
+            }
+            ShapeSpec::Box { size } => {
+                let jaw = object_from_tcp.rotation * Vec3::y();
+                let k = (0..3).max_by(|&i, &j| jaw[i].abs().total_cmp(&jaw[j].abs())).unwrap();
+                let mut sums = (0.0, 0.0);
+                for side in [-1.0, 1.0] {
+                    let step = 5e-4;
+                    let pts: Vec<(f64, f64)> = (0..=(2.0 * hw / step) as i64)
+                        .flat_map(|i| (0..=(2.0 * hl / step) as i64).map(move |j| (i, j)))
+                        .map(|(i, j)| (-hw + (i as f64 + 0.5) * step, -hl + (j as f64 + 0.5) * step))
+                        .filter(|&(u, v)| u.abs() <= hw && v.abs() <= hl)
+                        .filter(|&(u, v)| {
+                            let q = object_from_tcp * Pt3::new(u, side * width / 2.0, v);
+                            (0..3).all(|i| i == k || q[i].abs() <= size[i] / 2.0)
+                        })
+                        .collect();
+                    let n = pts.len() as f64;
+                    let c = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
+                    let d = |p: &(f64, f64)| (p.0 - c.0).hypot(p.1 - c.1);
+                    sums.0 += pts.iter().map(d).sum::<f64>() / n / 2.0;
+                    sums.1 += pts.iter().map(d).fold(0.0, f64::max) / 2.0;
+                }
+                sums
+            }
+            _ => panic!("the statics know cylinders and boxes"),
+        }
+    }
+
+    /// The stiffest the pads resist a soft grip's turn at commanded `force` over the
+    /// box, N·m: the most pad friction and force, all pressure at the rim.
+    pub fn stiffest_torque(&self, cap: f64, force: f64) -> f64 {
+        2.0 * self.mu_pad * self.pad_friction_box[1] * force * self.force_box[1] * cap
     }
 
     /// The table's normal force while the object turns in hand about the jaw axis
@@ -84,13 +143,18 @@ impl Figures {
     }
 
     /// Whether a firm grip at full force holds the object lifted at any
-    /// orientation with the safety factor: the whole lever.
-    pub fn holds_lifted(&self, com: &Pt3, grasp: &Pt3) -> bool {
-        let f = self.force_range[1];
+    /// orientation at the weakest corner of the box (least pad friction, force and
+    /// torsion, the heaviest object) with `accel` m/s² on top of gravity: the whole
+    /// lever. `uniform`: the pads' uniform-pressure torsion lever.
+    pub fn holds_lifted(&self, com: &Pt3, grasp: &Pt3, uniform: f64, accel: f64) -> bool {
+        let f = self.force_range[1] * self.force_box[0];
+        let mu = self.mu_pad * self.pad_friction_box[0];
+        let mass = self.mass * self.mass_box[1];
+        let load = mass * (G + accel);
         let lever = (com - grasp).norm();
-        self.mass + self.gripper_mass <= self.payload
-            && self.weight * lever * self.safety <= 2.0 * self.gamma * f
-            && self.weight * self.safety <= 2.0 * self.mu_pad * f
+        mass + self.gripper_mass <= self.payload
+            && load * lever <= 2.0 * mu * f * self.torsion_low * uniform
+            && load <= 2.0 * mu * f
     }
 }
 

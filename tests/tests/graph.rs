@@ -81,7 +81,7 @@ fn droop_edges_satisfy_the_mechanics_and_eq2() {
     let com = Pt3::from(object.com);
     let step = f.graph.settings.pitch_step_deg.to_radians();
     let max_tilt = f.graph.settings.mechanics.max_jaw_tilt_deg.to_radians();
-    let mut droops = 0;
+    let (mut droops, mut nominal_only) = (0, 0);
     for (n, node) in f.graph.nodes.iter().enumerate() {
         let Node::Held { pose, grasp, .. } = *node else { continue };
         for e in f.graph.out_edges(n as u32) {
@@ -115,31 +115,41 @@ fn droop_edges_satisfy_the_mechanics_and_eq2() {
             let up = pb.z > pa.z;
             let d = droop_height_change(l, t0, step, up);
             assert!((d - (pb.z - pa.z).abs()).abs() < 1e-9, "Eq. 2/3: {d} vs {}", pb.z - pa.z);
-            // Independent statics at 7 angles of the turn about the contact: with
-            // pads `safety` times stiffer than estimated at the softest grip, the
+            // Independent statics at 7 angles of the turn about the contact, for
+            // the edges a robust search takes: at the stiffest corner of the box
+            // (most pad friction and force at the softest command, the pads'
+            // pressure at the rim of their contact line, the lightest object) the
             // table still carries part of the weight going up (it droops, the far
-            // end stays down); going down, no jam.
+            // end stays down); going down, no jam at the most table friction.
+            if e.margin() < fig.min_margin {
+                nominal_only += 1;
+                continue;
+            }
             let rel = b.iso().rotation * a.iso().rotation.inverse();
             let (axis, angle) = rel.axis_angle().expect("a droop turns the object");
-            let stiff = fig.safety * 2.0 * fig.gamma_max * fig.force_range[0];
+            let light =
+                repose_tests::statics::Figures { weight: fig.weight * fig.mass_box[0], ..fig.clone() };
             for k in 0..=6 {
                 let turn = repose_planner::math::Iso::rotation(axis.into_inner() * angle * k as f64 / 6.0);
                 let about_c = repose_planner::math::Iso::translation(c.x, c.y, c.z)
                     * turn
                     * repose_planner::math::Iso::translation(-c.x, -c.y, -c.z);
                 let o = about_c * a.iso();
+                let (_, cap) = fig.torsion(&(o.inverse() * ta), ga.width);
+                let stiff = fig.stiffest_torque(cap, fig.force_range[0]);
                 let (g, cm) = (o * ga.grasp_point(), o * com);
-                let n = fig.droop_table_load(&c, &g, &cm, &jaw, up, stiff);
-                assert!(n > 0.0, "droop edge {n}->{}: table load {n:.3} N with stiffer pads", e.to);
+                let n = light.droop_table_load(&c, &g, &cm, &jaw, up, stiff);
+                assert!(n > 0.0, "droop edge {n}->{}: table load {n:.3} N at the stiffest corner", e.to);
                 if !up {
                     let theta = (g.z - c.z).atan2(Vec3::new(g.x - c.x, g.y - c.y, 0.0).norm());
-                    assert!(theta.tan() < 1.0 / fig.mu_table, "down past the jamming angle");
+                    let mu = fig.mu_table * fig.table_friction_box[1];
+                    assert!(theta.tan() < 1.0 / mu, "down past the jamming angle");
                 }
             }
             droops += 1;
         }
     }
-    assert!(droops > 50, "{droops} droop edges");
+    assert!(droops > 50 && nominal_only > 0, "{droops} robust droop edges, {nominal_only} nominal only");
 }
 
 #[test]
@@ -148,10 +158,45 @@ fn lifted_transfers_only_with_grasps_that_hold() {
     let fig = repose_tests::statics::Figures::of(&f.cell, "stick");
     let com = Pt3::from(f.cell.object("stick").unwrap().com);
     let (mut hubs, mut refused) = (0, 0);
+    let accel = f.graph.settings.mechanics.transfer_acceleration;
+    let nominal = repose_tests::statics::Figures {
+        pad_friction_box: [1.0; 2],
+        force_box: [1.0; 2],
+        mass_box: [1.0; 2],
+        torsion_low: 1.0,
+        ..fig.clone()
+    };
+    let (mut robust, mut weak) = (0, 0);
     for g in &f.db.grasps {
-        let holds = fig.holds_lifted(&com, &g.grasp_point());
-        let hub = f.graph.nodes.iter().any(|n| matches!(n, Node::Lifted { grasp } if *grasp == g.id));
-        assert_eq!(hub, holds, "grasp {} at {:.3} m from the COM", g.id, (com - g.grasp_point()).norm());
+        let (uniform, _) = fig.torsion(&g.object_from_tcp(), g.width);
+        // A hub where the nominal grip holds it (at rest); its edges robust where
+        // the weakest corner holds it accelerating.
+        let holds = nominal.holds_lifted(&com, &g.grasp_point(), uniform, 0.0);
+        let hub = f.graph.nodes.iter().position(|n| matches!(n, Node::Lifted { grasp } if *grasp == g.id));
+        assert_eq!(
+            hub.is_some(),
+            holds,
+            "grasp {} at {:.3} m from the COM",
+            g.id,
+            (com - g.grasp_point()).norm()
+        );
+        if let Some(hub) = hub {
+            let held_weakest = fig.holds_lifted(&com, &g.grasp_point(), uniform, accel);
+            for e in f.graph.out_edges(hub as u32) {
+                // 2 % of slack for the sampled contact line against the planner's clipping.
+                if e.margin() >= fig.min_margin + 0.02 {
+                    assert!(held_weakest, "grasp {}: a robust place that the weakest grip drops", g.id);
+                } else if e.margin() < -0.02 {
+                    assert!(
+                        !held_weakest,
+                        "grasp {}: margin {} but the weakest grip holds",
+                        g.id,
+                        e.margin()
+                    );
+                }
+            }
+            if held_weakest { robust += 1 } else { weak += 1 }
+        }
         if hub {
             hubs += 1;
         } else {
@@ -159,6 +204,7 @@ fn lifted_transfers_only_with_grasps_that_hold() {
         }
     }
     assert!(hubs > 0 && refused > 0, "{hubs} grasps lift, {refused} do not");
+    assert!(robust > 0 && weak > 0, "{robust} hubs hold at the weakest corner, {weak} only nominally");
 }
 
 #[test]

@@ -47,37 +47,44 @@ fn solve(name: &str) {
             plan.primitives().into_iter().skip(1).find(|p| *p != Primitive::Lift && *p != Primitive::Place);
         assert_eq!(first, Some(Primitive::Slide), "{name}: {:?}", plan.primitives());
     }
-    // Physical validity of every step, by independent statics: a droop droops
-    // with pads `safety` times stiffer than estimated at the softest grip (the
-    // table keeps part of the weight, so the far end stays down) and does not
-    // jam going down; a lifted transfer holds at any orientation.
+    // Physical validity of every step, by independent statics over the box: a
+    // droop droops at the stiffest corner (most pad friction and force at the
+    // softest command, the pads' pressure at the rim of their contact, the
+    // lightest object: the table keeps part of the weight, so the far end stays
+    // down) and does not jam going down at the most table friction; a lifted
+    // transfer holds at any orientation at the weakest corner.
     let object = cell.object(&scenario.object).unwrap();
     let fig = repose_tests::statics::Figures::of(cell, &scenario.object);
+    let light = repose_tests::statics::Figures { weight: fig.weight * fig.mass_box[0], ..fig.clone() };
     let com = Pt3::from(object.com);
-    let stiff = fig.safety * 2.0 * fig.gamma_max * fig.force_range[0];
     for w in plan.steps.windows(2) {
         match w[1].primitive {
             Some(Primitive::Droop) => {
                 let (ga, gb) =
                     (&db.grasps[w[0].grasp.unwrap() as usize], &db.grasps[w[1].grasp.unwrap() as usize]);
                 let (a, b) = (iso_from_wire(&w[0].object), iso_from_wire(&w[1].object));
-                let jaw = (a * ga.object_from_tcp()).rotation * Vec3::y();
+                let tcp = a * ga.object_from_tcp();
+                let jaw = tcp.rotation * Vec3::y();
                 assert!(((b * gb.object_from_tcp()).rotation * Vec3::y() - jaw).norm() < 1e-2);
                 let up = (b * gb.grasp_point()).z > (a * ga.grasp_point()).z;
-                for o in [a, b] {
-                    let g = o * ga.grasp_point();
+                for (o, g_) in [(a, ga), (b, gb)] {
+                    let g = o * g_.grasp_point();
                     let c = repose_tests::statics::table_contact(&object.shape, &o, &g);
-                    let n = fig.droop_table_load(&c, &g, &(o * com), &jaw, up, stiff);
+                    let (_, cap) = fig.torsion(&(o.inverse() * tcp), g_.width);
+                    let stiff = fig.stiffest_torque(cap, fig.force_range[0]);
+                    let n = light.droop_table_load(&c, &g, &(o * com), &jaw, up, stiff);
                     assert!(n > 0.0, "{name}: a droop that would not droop ({n:.3} N on the table)");
                     let theta = (g.z - c.z).atan2(Vec3::new(g.x - c.x, g.y - c.y, 0.0).norm());
-                    assert!(up || theta.tan() < 1.0 / fig.mu_table, "{name}: jams going down");
+                    let mu = fig.mu_table * fig.table_friction_box[1];
+                    assert!(up || theta.tan() < 1.0 / mu, "{name}: jams going down");
                 }
             }
             Some(Primitive::Lift) | Some(Primitive::Place) => {
                 let g = &db.grasps[w[0].grasp.or(w[1].grasp).unwrap() as usize];
+                let (uniform, _) = fig.torsion(&g.object_from_tcp(), g.width);
                 assert!(
-                    fig.holds_lifted(&com, &g.grasp_point()),
-                    "{name}: lifted by a grasp that does not hold"
+                    fig.holds_lifted(&com, &g.grasp_point(), uniform, 2.0),
+                    "{name}: lifted by a grasp that does not hold at the weakest corner"
                 );
             }
             _ => {}

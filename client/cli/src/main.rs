@@ -61,6 +61,10 @@ enum Command {
         /// Task level only (no motion, no files).
         #[arg(long)]
         task_only: bool,
+        /// Plan at the nominal figures, not over the cell's whole uncertainty box
+        /// (the answer says how the plan fares over it).
+        #[arg(long)]
+        nominal: bool,
         #[arg(long, default_value_t = 30_000)]
         deadline_ms: u32,
         /// Write the replay here.
@@ -197,6 +201,7 @@ async fn run(cli: Cli) -> Result<()> {
             strict_roll,
             verify,
             task_only,
+            nominal,
             deadline_ms,
             replay,
             urscript,
@@ -212,6 +217,7 @@ async fn run(cli: Cli) -> Result<()> {
             request.options.strict_roll = strict_roll;
             request.options.verify = verify;
             request.options.motion = !task_only;
+            request.options.robust = !nominal;
             request.deadline_ms = deadline_ms;
             request.options.pictures = pictures.is_some();
             request.options.viewer = html.is_some();
@@ -228,6 +234,14 @@ async fn run(cli: Cli) -> Result<()> {
                 println!(
                     "{} ({}): {:?}, cost {:.1}, {} regrasps, {} droop runs",
                     plan.name, plan.object, plan.mode, plan.cost, plan.regrasps, plan.droop_runs
+                );
+                let r = &plan.robustness;
+                println!(
+                    "  {}: margin {:.2} ({}) over the uncertainty box, {} level",
+                    if r.robust { "robust" } else { "NOT ROBUST" },
+                    r.margin,
+                    r.criterion,
+                    r.level
                 );
                 for (i, c) in plan.critical.iter().enumerate() {
                     println!(

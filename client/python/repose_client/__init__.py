@@ -28,7 +28,7 @@ import zenoh
 __all__ = ["Client", "Plan", "PlanError", "ReposeError", "NoReply", "pose", "PROTOCOL_VERSION"]
 
 #: The wire contract's version (``repose_proto::PROTOCOL_VERSION``).
-PROTOCOL_VERSION = 4
+PROTOCOL_VERSION = 5
 
 MODES = ("Combined", "DroopOnly", "RegraspOnly")
 
@@ -75,6 +75,9 @@ class Plan:
     replay_json: str
     urscript: str
     joint_trajectory: Optional[Dict[str, Any]]
+    #: ``Robustness``: the least ``margin`` of the plan's mechanics over the cell's
+    #: uncertainty box, its ``criterion``, whether it is ``robust`` and the ``level``.
+    robustness: Dict[str, Any]
     stats: Dict[str, Any]
     raw: Dict[str, Any] = field(repr=False)
 
@@ -200,10 +203,12 @@ class Client:
         verify: bool = False,
         max_researches: int = 200,
         deadline_ms: int = 30_000,
+        robust: bool = True,
     ) -> Plan:
         """Plans a scenario the server knows by name, or ``object`` from
         ``start`` to ``goal`` (object poses: ``pose(...)`` dicts or 7 numbers
-        ``x, y, z, qw, qx, qy, qz``)."""
+        ``x, y, z, qw, qx, qy, qz``). ``robust=False`` plans at the nominal
+        figures; ``Plan.robustness`` says how the plan fares over the box."""
         if mode not in MODES:
             raise ValueError(f"mode is one of {MODES}, not {mode!r}")
         request: Dict[str, Any] = {
@@ -215,6 +220,7 @@ class Client:
                 "motion": motion,
                 "verify": verify,
                 "max_researches": max_researches,
+                "robust": robust,
             },
             "deadline_ms": deadline_ms,
         }

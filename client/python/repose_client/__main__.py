@@ -35,6 +35,8 @@ def main(argv=None) -> int:
     plan.add_argument("--strict-roll", action="store_true")
     plan.add_argument("--verify", action="store_true", help="the server replays the plan in its physics check")
     plan.add_argument("--task-only", action="store_true", help="no motion")
+    plan.add_argument("--nominal", action="store_true",
+                      help="plan at the nominal figures, not over the whole uncertainty box")
     plan.add_argument("--deadline-ms", type=int, default=30_000)
     plan.add_argument("--json", action="store_true", help="print the whole result as JSON")
     plan.add_argument("--joint-trajectory", metavar="FILE", help="write the JointTrajectory as JSON here")
@@ -65,6 +67,7 @@ def main(argv=None) -> int:
                 scenario=args.scenario, object=args.object, start=args.start, goal=args.goal,
                 mode=args.mode, lift=not args.no_lift, strict_roll=args.strict_roll,
                 motion=not args.task_only, verify=args.verify, deadline_ms=args.deadline_ms,
+                robust=not args.nominal,
             )
     except PlanError as e:
         if getattr(args, "json", False):
@@ -84,6 +87,9 @@ def main(argv=None) -> int:
         print(f"{p.name} ({p.object}, {p.mode}): {' → '.join(p.primitives)}")
         print(f"{p.regrasps} regrasps, {p.droop_runs} droop runs, {p.points} points, {p.duration_s:.1f} s, "
               f"planned in {p.stats['total_ms']:.1f} ms")
+        r = p.robustness
+        print(f"{'robust' if r['robust'] else 'NOT ROBUST'}: margin {r['margin']:.2f} ({r['criterion']}) "
+              f"over the uncertainty box, {r['level']} level")
     return 0
 
 

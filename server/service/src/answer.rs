@@ -82,6 +82,7 @@ fn query_of(cell: &CellState, r: &PlanRequest, deadline: Instant) -> Result<Plan
         }
     };
     query.motion = r.options.motion;
+    query.robust = r.options.robust;
     query.max_researches = r.options.max_researches.min(cell.max_researches) as usize;
     query.deadline = Some(deadline);
     Ok(query)
@@ -178,8 +179,19 @@ fn result_of(
         graph_svg,
         viewer_html,
         joint_trajectory: planner.joint_trajectory(outcome),
+        robustness: robustness_of(&outcome.robustness),
         stats: PlanStats::default(),
     })
+}
+
+/// The planner's robustness on the wire.
+pub fn robustness_of(r: &repose_planner::planner::Robustness) -> proto::Robustness {
+    proto::Robustness {
+        margin: r.margin.value,
+        criterion: r.margin.criterion.as_str().into(),
+        robust: r.robust,
+        level: if r.motion { "motion" } else { "task" }.into(),
+    }
 }
 
 /// The plan's replay through `repose-verify` at its nominal figures: the first

@@ -41,9 +41,9 @@ pub async fn run(out: &Path) -> Result<()> {
     let dir = out.join("plans");
     println!();
     println!(
-        "| scenario | sequence | regrasps | droop runs | points | motion | plan (server) | round trip | physics (nominal) | robust (corners passed) |"
+        "| scenario | sequence | regrasps | droop runs | points | motion | margin (criterion) | plan (server) | round trip | physics (nominal) | robust (corners passed) |"
     );
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     let mut failures = 0;
     let mut notes = Vec::new();
     for name in PAPER_SCENARIOS {
@@ -56,12 +56,14 @@ pub async fn run(out: &Path) -> Result<()> {
                 let rtt = t.elapsed().as_secs_f64() * 1e3;
                 let (nominal, robust) = verify(&p.replay_json, name, &mut notes);
                 println!(
-                    "| {name} | {} | {} | {} | {} | {:.1} s | {:.0} ms | {:.0} ms | {nominal} | {robust} |",
+                    "| {name} | {} | {} | {} | {} | {:.1} s | {:.2} ({}) | {:.0} ms | {:.0} ms | {nominal} | {robust} |",
                     p.primitives.join(", "),
                     p.regrasps,
                     p.droop_runs,
                     p.points,
                     p.duration_s,
+                    p.robustness.margin,
+                    p.robustness.criterion,
                     p.stats.total_ms,
                     rtt
                 );
@@ -82,7 +84,7 @@ pub async fn run(out: &Path) -> Result<()> {
             Err(e) => {
                 failures += 1;
                 println!(
-                    "| {name} | **failed**: {e} | | | | | | {:.0} ms |",
+                    "| {name} | **failed**: {e} | | | | | | | {:.0} ms |",
                     t.elapsed().as_secs_f64() * 1e3
                 );
             }

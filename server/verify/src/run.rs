@@ -274,6 +274,22 @@ impl Run<'_> {
                     if grip == Grip::Closed {
                         hold.closed_reference = (hand.inverse() * object).rotation;
                     }
+                    if grip != hold.grip {
+                        // The grip changes its hold where the object is now: a soft
+                        // grip's in-hand turn (15° and more in a droop) left in the
+                        // joint would couple its angular axes, which rapier measures
+                        // one by one and are only independent near zero.
+                        let max_width = self.replay.gripper.max_width as f32;
+                        if let Some(patch) =
+                            Patch::sample(scene, hand, max_width, self.model.pad_compliance as f32)
+                        {
+                            hold.patch = patch;
+                        }
+                        scene.world.remove_impulse_joint(hold.joint);
+                        let joint = grasp::joint(&hold.patch, hand, object);
+                        hold.anchors = grasp::coordinates(&joint, hand, object);
+                        hold.joint = scene.world.insert_impulse_joint(scene.hand, scene.object, joint);
+                    }
                     hold.grip = grip;
                     hold.force = force;
                     hold.capacity = capacity(self.model, &hold.patch, force);

@@ -91,9 +91,15 @@ pub struct GripperSection {
     pub grip_force: [f64; 2],
     /// Coulomb friction between pad and object.
     pub pad_friction: f64,
-    /// Soft-finger torsional friction: the torque one pad resists about its normal,
-    /// per newton of normal force (metres).
-    pub pad_torsional_friction: f64,
+    /// How far the pads' rubber yields into the object under grip, metres: the
+    /// width of a cylinder's contact strip and which facets a mesh touches
+    /// ([`crate::mechanics::contact`]). Default 0.5 mm.
+    #[serde(default = "default_pad_compliance")]
+    pub pad_compliance: f64,
+    /// No longer read: the pads' torsion is computed from their contact with the
+    /// object. Kept so that an old cell file gets an explanation, not "unknown field".
+    #[serde(default, skip_serializing)]
+    pub pad_torsional_friction: Option<f64>,
     /// Gripper + coupling mass, kg.
     pub mass: f64,
     /// Flange-to-TCP transform (TCP: z approach, y jaw opening, x = y × z).
@@ -103,14 +109,25 @@ pub struct GripperSection {
     pub finger: FingerBox,
 }
 
-/// `[mechanics]`: how much the planner trusts its own friction estimates.
+fn default_pad_compliance() -> f64 {
+    0.0005
+}
+
+/// `[mechanics]`: how uncertain the planner's figures are, and how much margin it keeps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MechanicsSection {
-    /// Safety factor: every hold, slide and droop must work with the pads'
-    /// capacities divided (or their resisting torque multiplied) by it.
-    #[serde(default = "default_safety")]
-    pub safety: f64,
+    /// The box of uncertain figures every criterion must hold over.
+    #[serde(default)]
+    pub uncertainty: crate::mechanics::Uncertainty,
+    /// The share of its capacity each criterion keeps to spare at its worst corner
+    /// of the box (default 0.05).
+    #[serde(default = "default_min_margin")]
+    pub min_margin: f64,
+    /// No longer read: the uncertainty box replaced the safety factor. Kept so that
+    /// an old cell file gets an explanation.
+    #[serde(default, skip_serializing)]
+    pub safety: Option<f64>,
     /// Grip forces a droop may be commanded at, `[min, max]` N (default: the
     /// gripper's whole range); the planner picks the softest that works.
     #[serde(default)]
@@ -119,12 +136,17 @@ pub struct MechanicsSection {
 
 impl Default for MechanicsSection {
     fn default() -> Self {
-        MechanicsSection { safety: default_safety(), soft_force: None }
+        MechanicsSection {
+            uncertainty: Default::default(),
+            min_margin: default_min_margin(),
+            safety: None,
+            soft_force: None,
+        }
     }
 }
 
-fn default_safety() -> f64 {
-    2.0
+fn default_min_margin() -> f64 {
+    0.05
 }
 
 /// See [`GripperSection::finger`].

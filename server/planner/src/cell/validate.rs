@@ -120,7 +120,14 @@ pub(super) fn resolve_and_check(cell: &mut Cell, dir: &Path) -> Result<(), CellE
         return Err(c.fail("gripper.grip_force[1]", "the maximum grip force must be > 0"));
     }
     c.range("gripper.pad_friction", g.pad_friction, 1e-3, 3.0)?;
-    c.range("gripper.pad_torsional_friction", g.pad_torsional_friction, 0.0, 0.1)?;
+    if g.pad_torsional_friction.is_some() {
+        return Err(c.fail(
+            "gripper.pad_torsional_friction",
+            "is no longer read: the pads' torsion is computed from their contact with the object \
+             (set gripper.pad_compliance, and the torsion's range in [mechanics.uncertainty])",
+        ));
+    }
+    c.range("gripper.pad_compliance", g.pad_compliance, 0.0, 0.01)?;
     c.positive("gripper.mass", &[g.mass])?;
     c.pose("gripper.tcp", &g.tcp)?;
     let f = &g.finger;
@@ -138,7 +145,30 @@ pub(super) fn resolve_and_check(cell: &mut Cell, dir: &Path) -> Result<(), CellE
     }
 
     let m = &s.mechanics;
-    c.range("mechanics.safety", m.safety, 1.0, 10.0)?;
+    if m.safety.is_some() {
+        return Err(c.fail(
+            "mechanics.safety",
+            "is no longer read: every criterion now holds over the box [mechanics.uncertainty] \
+             with mechanics.min_margin to spare",
+        ));
+    }
+    c.range("mechanics.min_margin", m.min_margin, 0.0, 0.9)?;
+    let u = &m.uncertainty;
+    for (name, r) in [
+        ("pad_friction", u.pad_friction),
+        ("grip_force", u.grip_force),
+        ("table_friction", u.table_friction),
+        ("mass", u.mass),
+    ] {
+        c.interval(&format!("mechanics.uncertainty.{name}"), r, 0.01, 10.0)?;
+        if r[0] > 1.0 || r[1] < 1.0 {
+            return Err(c.fail(
+                format!("mechanics.uncertainty.{name}"),
+                "the range must hold 1 (the nominal figure)",
+            ));
+        }
+    }
+    c.range("mechanics.uncertainty.pad_torsion_low", u.pad_torsion_low, 0.01, 1.0)?;
     if let Some(f) = m.soft_force {
         c.interval("mechanics.soft_force", f, g.grip_force[0], g.grip_force[1])?;
     }

@@ -85,6 +85,8 @@ struct Marker {
 #[derive(Serialize)]
 struct SceneData<'a> {
     title: &'a str,
+    /// The plan's margin over the uncertainty box, in words.
+    robustness: &'a str,
     camera: Camera,
     table: &'a super::replay::Table,
     table_thickness: f64,
@@ -249,7 +251,7 @@ pub fn html(
     robot: &RobotModel,
     replay: &Replay,
     critical: &[(String, repose_proto::Pose)],
-    title: &str,
+    (title, robustness): (&str, &str),
     official: &Path,
 ) -> Result<String, ExportError> {
     let joints = &cell.spec.robot.joints;
@@ -297,6 +299,7 @@ pub fn html(
     let goal = replay.frames.last().map(|f| packed(&iso_from_wire(&f.object))).ok_or(ExportError::Empty)?;
     let scene = SceneData {
         title,
+        robustness,
         camera: CAMERA,
         table: &replay.table,
         table_thickness: cell.spec.table.thickness,

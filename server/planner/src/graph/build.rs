@@ -14,7 +14,7 @@ use crate::cell::Cell;
 use crate::collision::{CollisionModel, Scratch};
 use crate::grasp::{Grasp, GraspDb};
 use crate::math::{Iso, Pt3, Rot, Vec3};
-use crate::mechanics::{DroopSample, Mechanics};
+use crate::mechanics::{DroopSample, Mechanics, PadContact};
 use crate::placement::{PlacementSettings, stable_placements};
 use crate::robot::{Joints, RobotModel};
 
@@ -183,14 +183,16 @@ fn held_nodes(world: &World, db: &GraspDb, poses: &[ObjectPose], com: &Pt3, s: &
 }
 
 /// Per held node, what its edges need first: whether a firm grip can slide from
-/// and to it (the mechanics with the safety factor, drag in its worst
-/// direction), and whether the hand can back out of it (release / regrasp, flat
-/// poses only).
+/// and to it at the nominal figures (drag in its worst direction), with its margin
+/// over the uncertainty box, and whether the hand can back out of it (release /
+/// regrasp, flat poses only).
 struct Gates {
-    slides: Vec<bool>,
+    /// The margin over the box, where the nominal figures let it slide.
+    slides: Vec<Option<f64>>,
     backs_out: Vec<bool>,
-    /// Per grasp: a firm grip holds the object lifted at any orientation.
-    holds_lifted: Vec<bool>,
+    /// Per grasp: a firm grip holds the object lifted at any orientation at the
+    /// nominal figures; its margin over the box.
+    holds_lifted: Vec<Option<f64>>,
     /// The node's grasp holds lifted, and the arm lifts the object straight up
     /// from the node (and so lowers it onto it): without this a transfer's lift
     /// or descent fails at the motion level, once per place the re-search tries.
@@ -206,14 +208,18 @@ impl Gates {
         com: &Pt3,
         s: &GraphSettings,
     ) -> Gates {
+        let (robust, nominal) = (&world.mechanics, world.mechanics.nominal());
         let slides = nodes
             .par_iter()
             .map(|node| match node {
                 Node::Held { pose, grasp, .. } => {
-                    let p = &poses[*pose as usize];
-                    world.slide_mechanics(&p.iso(), &db.grasps[*grasp as usize], p.is_flat()).is_ok()
+                    let (p, g) = (&poses[*pose as usize], &db.grasps[*grasp as usize]);
+                    world.slide_mechanics(&nominal, &p.iso(), g, p.is_flat()).ok()?;
+                    world
+                        .slide_mechanics(robust, &p.iso(), g, p.is_flat())
+                        .map_or(Some(-1.0), |m| Some(m.value))
                 }
-                _ => false,
+                _ => None,
             })
             .collect();
         let backs_out = nodes
@@ -226,17 +232,22 @@ impl Gates {
                 _ => false,
             })
             .collect();
-        let holds_lifted: Vec<bool> = db
+        let holds_lifted: Vec<Option<f64>> = db
             .grasps
             .iter()
-            .map(|g| world.mechanics.holds_lifted_anywhere(com, &g.grasp_point(), world.torsion(g)).is_ok())
+            .map(|g| {
+                let (lever, torsion) = ((com - g.grasp_point()).norm(), world.torsion(g));
+                nominal.hold_margin(lever, &torsion).ok()?;
+                Some(robust.hold_assess(lever, &torsion, robust.settings.transfer_acceleration).0.value)
+            })
             .collect();
         let lifts = nodes
             .par_iter()
             .map_init(Scratch::default, |scratch, node| match node {
                 Node::Held { pose, grasp, joints } => {
                     let (p, g) = (&poses[*pose as usize], &db.grasps[*grasp as usize]);
-                    holds_lifted[*grasp as usize] && world.lifts_clear(&p.iso(), g, joints, s, scratch)
+                    holds_lifted[*grasp as usize].is_some()
+                        && world.lifts_clear(&p.iso(), g, joints, s, scratch)
                 }
                 _ => false,
             })
@@ -263,8 +274,8 @@ impl Hubs {
             }
         }
         let mut lifted = HashMap::new();
-        for (g, &holds) in db.grasps.iter().zip(&gates.holds_lifted) {
-            if holds {
+        for (g, holds) in db.grasps.iter().zip(&gates.holds_lifted) {
+            if holds.is_some() {
                 lifted.insert(g.id, held.nodes.len() as u32);
                 held.nodes.push(Node::Lifted { grasp: g.id });
             }
@@ -366,25 +377,33 @@ impl Layout<'_> {
                 if let Some(&hub) = self.hubs.released.get(&pose)
                     && self.gates.backs_out[n as usize]
                 {
-                    out.push(Edge { to: hub, cost: regrasp, primitive: Primitive::Release });
+                    out.push(Edge::new(hub, regrasp, Primitive::Release, 1.0));
                 }
                 if let Some(&hub) = self.hubs.lifted.get(&grasp)
                     && self.gates.lifts[n as usize]
+                    && let Some(margin) = self.gates.holds_lifted[grasp as usize]
                 {
-                    out.push(Edge { to: hub, cost: transfer, primitive: Primitive::Lift });
+                    out.push(Edge::new(hub, transfer, Primitive::Lift, margin));
                 }
                 out
             }
             Node::Released { pose } => (self.held.pose_offsets[pose as usize]
                 ..self.held.pose_offsets[pose as usize + 1])
                 .filter(|&to| self.gates.backs_out[to as usize])
-                .map(|to| Edge { to, cost: regrasp, primitive: Primitive::Regrasp })
+                .map(|to| Edge::new(to, regrasp, Primitive::Regrasp, 1.0))
                 .collect(),
             // Every node of this grasp (the object may be placed anywhere it reaches).
             Node::Lifted { grasp } => self.near.nodes_of_grasp[grasp as usize]
                 .iter()
                 .filter(|&&to| self.gates.lifts[to as usize])
-                .map(|&to| Edge { to, cost: transfer, primitive: Primitive::Place })
+                .map(|&to| {
+                    Edge::new(
+                        to,
+                        transfer,
+                        Primitive::Place,
+                        self.gates.holds_lifted[grasp as usize].unwrap_or(-1.0),
+                    )
+                })
                 .collect(),
         }
     }
@@ -448,18 +467,13 @@ impl Layout<'_> {
         let slides = &self.gates.slides;
         for q in neighbours {
             for to in self.held.index.get(&(q, grasp)).cloned().into_iter().flatten() {
-                if !slides[n as usize]
-                    || !slides[to as usize]
-                    || !self.midway(pose, g, joints, to, None, scratch)
-                {
+                let (Some(ma), Some(mb)) = (slides[n as usize], slides[to as usize]) else { continue };
+                if !self.midway(pose, g, joints, to, None, scratch) {
                     continue;
                 }
                 let d = (p.iso().translation.vector - self.poses[q as usize].iso().translation.vector).norm();
-                out.push(Edge {
-                    to,
-                    cost: (c.slide + c.slide_per_metre * d) as f32,
-                    primitive: Primitive::Slide,
-                });
+                let cost = (c.slide + c.slide_per_metre * d) as f32;
+                out.push(Edge::new(to, cost, Primitive::Slide, ma.min(mb)));
             }
         }
     }
@@ -491,11 +505,10 @@ impl Layout<'_> {
         let slides = &self.gates.slides;
         for q in self.next_pitches(pose, base, pitch) {
             for to in self.held.index.get(&(q, grasp)).cloned().into_iter().flatten() {
-                if slides[n as usize]
-                    && slides[to as usize]
+                if let (Some(ma), Some(mb)) = (slides[n as usize], slides[to as usize])
                     && self.midway(pose, g, joints, to, None, scratch)
                 {
-                    out.push(Edge { to, cost: self.s.costs.pivot as f32, primitive: Primitive::Slide });
+                    out.push(Edge::new(to, self.s.costs.pivot as f32, Primitive::Slide, ma.min(mb)));
                 }
             }
         }
@@ -521,19 +534,18 @@ impl Layout<'_> {
                 let Some(&g2) = self.near.family_members.get(&(g.family, r)) else { continue };
                 let Some(targets) = self.held.index.get(&(q, g2)).cloned() else { continue };
                 let gb = &self.db.grasps[g2 as usize];
-                let gamma = self.world.torsion(g);
-                if !droop_valid(
+                let Some(margin) = droop_valid(
                     (p, &self.poses[q as usize]),
                     (g, gb),
                     &self.com,
                     &self.world.mechanics,
-                    gamma,
-                ) {
+                    self.world.pad_contact(),
+                ) else {
                     continue;
-                }
+                };
                 for to in targets {
                     if self.midway(pose, g, joints, to, Some(gb), scratch) {
-                        out.push(Edge { to, cost: self.s.costs.droop as f32, primitive: Primitive::Droop });
+                        out.push(Edge::new(to, self.s.costs.droop as f32, Primitive::Droop, margin));
                     }
                 }
             }
@@ -562,27 +574,39 @@ pub fn graph_digest(
 
 /// The droop from bouquet pose `a` (grasp `ga`) to `b` (grasp `gb`): the TCP keeps
 /// its world orientation, the jaw axis is level, and the mechanics allow the
-/// in-hand rotation at every intermediate angle at some soft force
-/// ([`Mechanics::droop_force`]).
+/// in-hand rotation at every intermediate angle at some soft force at the nominal
+/// figures ([`Mechanics::droop_force`], the pads' torsion from their contact at
+/// each angle). Its margin over `m`'s box, when it does.
 pub fn droop_valid(
+    poses: (&ObjectPose, &ObjectPose),
+    grasps: (&Grasp, &Grasp),
+    com: &Pt3,
+    m: &Mechanics,
+    pads: &PadContact,
+) -> Option<f64> {
+    let (samples, up) = droop_samples(poses, grasps, com, m, pads)?;
+    m.nominal().droop_force(&samples, up).ok()?;
+    Some(m.droop_best(&samples, up).1.0.value)
+}
+
+/// The statics samples of a droop edge at 7 angles, and whether it goes up;
+/// `None` where it is no droop (the TCP turns, the jaw axis is tilted).
+pub fn droop_samples(
     (a, b): (&ObjectPose, &ObjectPose),
     (ga, gb): (&Grasp, &Grasp),
     com: &Pt3,
     m: &Mechanics,
-    gamma: f64,
-) -> bool {
+    pads: &PadContact,
+) -> Option<(Vec<DroopSample>, bool)> {
     let (ia, ib) = (a.iso(), b.iso());
     let (ta, tb) = (ia * ga.object_from_tcp(), ib * gb.object_from_tcp());
     if ta.rotation.angle_to(&tb.rotation) > 0.5f64.to_radians() {
-        return false;
+        return None;
     }
-    if m.jaw_level(&(ta.rotation * Vec3::y())).is_err() {
-        return false;
-    }
+    m.jaw_level(&(ta.rotation * Vec3::y())).ok()?;
     let contact = Pt3::from(a.contact);
     let long = ia.rotation * Vec3::x();
-    let axis = long.cross(&Vec3::z());
-    let Some(axis) = nalgebra::Unit::try_new(axis, 1e-9) else { return false };
+    let axis = nalgebra::Unit::try_new(long.cross(&Vec3::z()), 1e-9)?;
     // Signed pitch from a to b about the bouquet axis.
     let lb = ib.rotation * Vec3::x();
     let delta = long.cross(&lb).dot(&axis).atan2(long.dot(&lb));
@@ -594,8 +618,9 @@ pub fn droop_valid(
                 Iso::from_parts(nalgebra::Translation3::from(contact.coords), Rot::from_axis_angle(&axis, t))
                     * Iso::translation(-contact.x, -contact.y, -contact.z);
             let pose = turn * ia;
-            DroopSample::at(&contact, &(pose * center), &(pose * com))
+            let torsion = pads.torsion(&(pose.inverse() * ta), ga.width);
+            DroopSample::at(&contact, &(pose * center), &(pose * com), torsion)
         })
         .collect();
-    samples.is_some_and(|samples| m.droop_force(&samples, delta > 0.0, gamma).is_ok())
+    Some((samples?, delta > 0.0))
 }

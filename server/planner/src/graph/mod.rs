@@ -17,7 +17,7 @@
 //!   (down) at every intermediate angle.
 //! * `Release` / `Regrasp`: node ↔ release hub of a flat pose.
 //! * `Lift` / `Place`: node ↔ lifted hub of its grasp, where the grasp holds the
-//!   object at any orientation with the safety factor, and the arm lifts it from
+//!   object at any orientation at the nominal figures, and the arm lifts it from
 //!   the node straight up by [`GraphSettings::lift_height`] (IK on the node's
 //!   branch, collision-free).
 //!
@@ -30,6 +30,11 @@
 //! approach axis, jaws open) reachable and clear of the resting object.
 //!
 //! Costs favour few adjustments: a regrasp (release + regrasp) costs most.
+//!
+//! An edge is in the graph when its mechanics hold at the nominal figures; it
+//! carries its margin over the whole uncertainty box ([`Edge::margin`]), so one graph
+//! serves robust queries (which take only edges whose margin reaches the cell's
+//! `min_margin`) and nominal ones (which take them all).
 
 mod bounds;
 pub mod build;
@@ -80,7 +85,7 @@ pub struct GraphSettings {
     pub include_flat: bool,
     /// Bouquet grasps hold the far end: at least this far beyond the COM, metres.
     pub droop_min_lever: f64,
-    /// The mechanical model's settings (hold safety, droop grip, jaw tilt, jam margin).
+    /// The mechanical model's settings (droop force step, jaw tilt, transfer acceleration).
     pub mechanics: MechanicsSettings,
     pub costs: Costs,
     /// IK seed when choosing a node's branch.
@@ -197,6 +202,38 @@ pub struct Edge {
     pub to: u32,
     pub cost: f32,
     pub primitive: Primitive,
+    /// The mechanics' margin over the uncertainty box, in thousandths
+    /// ([`Edge::margin`]): it fits the padding beside `primitive`, so an edge stays
+    /// 12 bytes.
+    pub margin_milli: i16,
+}
+
+impl Edge {
+    /// An edge with its margin over the box (1 for an edge without mechanics).
+    pub fn new(to: u32, cost: f32, primitive: Primitive, margin: f64) -> Edge {
+        Edge {
+            to,
+            cost,
+            primitive,
+            margin_milli: (margin * 1000.0).floor().clamp(-30_000.0, 30_000.0) as i16,
+        }
+    }
+
+    /// The mechanics' least margin over the uncertainty box, rounded down to a
+    /// thousandth ([`crate::mechanics::Margin`]).
+    pub fn margin(&self) -> f64 {
+        self.margin_milli as f64 / 1000.0
+    }
+
+    /// Whether a search that keeps at least `floor` of margin may take it.
+    pub fn robust_at(&self, floor: Option<i16>) -> bool {
+        floor.is_none_or(|f| self.margin_milli >= f)
+    }
+}
+
+/// The floor [`Edge::robust_at`] takes for a margin `min_margin`.
+pub fn margin_floor(min_margin: f64) -> i16 {
+    (min_margin * 1000.0).ceil() as i16
 }
 
 /// The built graph.
@@ -248,7 +285,7 @@ pub struct GraphStats {
 
 /// The graph file format.
 pub const FORMAT: crate::codec::Format =
-    crate::codec::Format { magic: *b"REPOSEGR", name: "repose graph", version: 1 };
+    crate::codec::Format { magic: *b"REPOSEGR", name: "repose graph", version: 2 };
 
 impl Graph {
     /// The derived search data (components, heuristic bound), built on first call.

@@ -123,6 +123,9 @@ pub struct Query<'g> {
     pub(super) near_goal: Vec<Vec<(u32, f64)>>,
     pub(super) goal_stable: bool,
     pub(super) allow_lift: bool,
+    /// The least margin over the uncertainty box ([`super::Edge::robust_at`]) an
+    /// edge must have: the cell's `min_margin` by default, `None` for a nominal plan.
+    pub(super) margin_floor: Option<i16>,
     /// A* with component rejection (default) or plain Dijkstra.
     pub(super) informed: bool,
     /// The one mode this query was connected for ([`Query::for_mode`]).
@@ -426,6 +429,7 @@ impl<'g> Query<'g> {
             near_goal,
             goal_stable,
             allow_lift: lift,
+            margin_floor: Some(super::margin_floor(world.mechanics.min_margin)),
             informed,
             mode,
             deadline: None,
@@ -459,6 +463,18 @@ impl<'g> Query<'g> {
         }
     }
 
+    /// Plan at the nominal figures: edges whose mechanics fail somewhere in the
+    /// uncertainty box are taken too (`robust: false`; the plan says how it fares).
+    pub fn nominal(mut self) -> Self {
+        self.margin_floor = None;
+        self
+    }
+
+    /// Whether this query takes only edges that hold over the uncertainty box.
+    pub fn is_robust(&self) -> bool {
+        self.margin_floor.is_some()
+    }
+
     /// Forbid lifted transfers: the object stays on the table throughout (the
     /// paper's premise for objects the arm "cannot fully lift").
     pub fn without_lifts(mut self) -> Self {
@@ -470,9 +486,10 @@ impl<'g> Query<'g> {
     /// connected (so the query is connected again). Same answers, slower; the
     /// reference the tests hold the informed search to.
     pub fn uninformed(self) -> Self {
-        let Query { graph, world, start, goal_variants, allow_lift, mode, arm_side, .. } = self;
+        let Query { graph, world, start, goal_variants, allow_lift, mode, arm_side, margin_floor, .. } = self;
         let mut q = Self::connect(graph, world, &start, goal_variants, allow_lift, mode, false);
         q.arm_side = arm_side;
+        q.margin_floor = margin_floor;
         q
     }
 

@@ -484,6 +484,7 @@ fn astar(
         if node < n {
             for e in graph.out_edges(node) {
                 if edge_allowed(e.primitive, mode)
+                    && e.robust_at(query.margin_floor)
                     && (lift || !matches!(e.primitive, Primitive::Lift | Primitive::Place))
                     && index.allowed(mode, e.to)
                     && !blocked.contains(e.to)

@@ -8,7 +8,7 @@ use crate::cell::Cell;
 use crate::collision::{CollisionModel, Held, ObjectGeometry, Resting, Scratch, SupportForm};
 use crate::grasp::Grasp;
 use crate::math::{Iso, Pt3, Vec3};
-use crate::mechanics::Mechanics;
+use crate::mechanics::{Margin, Mechanics, MechanicsFailure, PadContact, PadTorsion};
 use crate::robot::{Joints, RobotModel};
 use nalgebra::Matrix3;
 use std::borrow::Cow;
@@ -98,9 +98,11 @@ pub struct World<'a> {
     pub home: Joints,
     /// The object's mechanics (default settings; a graph build uses its own).
     pub mechanics: Mechanics,
-    /// Each grasp's pad torsional friction per newton, m, computed when first
-    /// asked ([`World::torsion`]): a query uses few of the database's grasps.
-    torsion: Vec<std::sync::OnceLock<f64>>,
+    /// Each grasp's pad torsion levers, computed when first asked
+    /// ([`World::torsion`]): a query uses few of the database's grasps.
+    torsion: Vec<std::sync::OnceLock<PadTorsion>>,
+    /// How the pads meet the object, made when first asked.
+    pad_contact: std::sync::OnceLock<PadContact>,
     /// The outward normals (object frame) of the object's stable placements'
     /// supports, found when first asked ([`World::stable_normals`]).
     stable_normals: std::sync::OnceLock<Vec<Vec3>>,
@@ -146,6 +148,7 @@ impl<'a> World<'a> {
             hand_box: crate::collision::geometry::bounding_box(&hand_open),
             mechanics: Mechanics::new(cell, section, Default::default()),
             torsion: (0..grasps.len()).map(|_| std::sync::OnceLock::new()).collect(),
+            pad_contact: std::sync::OnceLock::new(),
             stable_normals: std::sync::OnceLock::new(),
             cell,
             robot,
@@ -423,29 +426,47 @@ impl<'a> World<'a> {
         self.collision.is_free(self.robot, &q, width, Some(&held), scratch)
     }
 
-    /// Grasp `g`'s pad torsional friction per newton on this object, m
-    /// ([`crate::mechanics::pad_torsion`]).
-    pub fn torsion(&self, g: &Grasp) -> f64 {
-        *self.torsion[g.id as usize].get_or_init(|| {
+    /// How the cell's pads meet this object ([`crate::mechanics::contact`]).
+    pub fn pad_contact(&self) -> &PadContact {
+        self.pad_contact.get_or_init(|| {
             let section = self.cell.object(&self.object.name).expect("the world's object is in its cell");
-            crate::mechanics::pad_torsion(self.cell, section, g)
+            let g = &self.cell.spec.gripper;
+            PadContact::new(&section.shape, None, g.pad_size, g.pad_compliance)
         })
     }
 
+    /// Grasp `g`'s pad torsion levers on this object, as annotated.
+    pub fn torsion(&self, g: &Grasp) -> PadTorsion {
+        *self.torsion[g.id as usize].get_or_init(|| self.pad_contact().torsion(&g.object_from_tcp(), g.width))
+    }
+
     /// The mechanics of sliding (or pivoting) the object at `object_pose` in a firm
-    /// grasp `g`; `flat`: it lies on a face, else on one end.
+    /// grasp `g`; `flat`: it lies on a face, else on one end. `mechanics`: the
+    /// world's over the box, or [`Mechanics::nominal`].
     pub fn slide_mechanics(
         &self,
+        mechanics: &Mechanics,
         object_pose: &Iso,
         g: &Grasp,
         flat: bool,
-    ) -> Result<(), crate::mechanics::MechanicsFailure> {
+    ) -> Result<Margin, MechanicsFailure> {
+        mechanics.judge(self.slide_assess(mechanics, object_pose, g, flat))
+    }
+
+    /// [`World::slide_mechanics`]'s margin, judged or not.
+    pub fn slide_assess(
+        &self,
+        mechanics: &Mechanics,
+        object_pose: &Iso,
+        g: &Grasp,
+        flat: bool,
+    ) -> crate::mechanics::Assessed {
         let section = self.cell.object(&self.object.name).expect("the world's object is in its cell");
         let tcp = object_pose.rotation * g.object_from_tcp().rotation;
         let grasp = object_pose * g.grasp_point();
         let com = object_pose * Pt3::from(section.com);
         let contact = crate::droop::table_contact(&self.object, object_pose, &grasp, &com);
-        self.mechanics.slide_check(&grasp, &tcp, &com, &contact, flat, self.torsion(g))
+        mechanics.slide_assess(&grasp, &tcp, &com, &contact, flat, &self.torsion(g))
     }
 
     /// The IK solution at `tcp` nearest `from`, if no joint changes more than `bound`.

@@ -4,63 +4,62 @@
 //! both ask, for every kind of edge.
 //!
 //! Symbols: `m` object mass, `W = m g`, `F` grip force (each pad presses with
-//! `F`), `μ_p` pad friction, `γ` pad torsional friction (m: the torque one pad
-//! resists about its normal per newton of normal force), `μ_t` the object–table
-//! friction coefficient, `s` the cell's safety factor (`[mechanics] safety`,
-//! default 2: pad friction and torsion are estimates, so every check holds with
-//! the capacity divided or the resisting torque multiplied by `s`).
+//! `F`), `μ_p` pad friction, `r` the pads' torsion lever ([`contact`]: between
+//! the uniform-pressure figure and the cap of the pads' real contact), `μ_t` the
+//! object–table friction coefficient.
+//!
+//! **Every criterion holds at its worst corner** of the cell's box of uncertain
+//! figures ([`uncertainty`], `[mechanics.uncertainty]`), with `min_margin` of its
+//! capacity to spare: its [`Margin`] is `1 − demand / capacity` there. With the box
+//! collapsed ([`Uncertainty::NOMINAL`]) the same checks are the nominal ones.
 //!
 //! * **Gravity torque about the jaw axis** `ŷ` at grasp point `G`, any pose:
 //!   `τ_g = ((p_com − p_G) × W) · ŷ` ([`gravity_torque`]). The paper's Eq. 1
 //!   ([`paper_eq1`]) is the same torque for its parametrisation, per pad.
-//! * **Soft-finger capacities** of the two pads: torsional `τ_max = 2 γ F`,
-//!   tangential `f_max = 2 μ_p F` ([`Grip`]), combined on the elliptic limit
-//!   surface `(f_t / f_max)² + (τ_n / τ_max)² ≤ 1`; a moment about an axis in the
-//!   pad plane is carried by the pads' pressure shifting across them, up to
-//!   `F · a` with `a` the pad's width (flat pads, opposite shifts on the two).
-//! * **Holds** (a lifted transfer, [`Mechanics::holds_lifted_anywhere`]): at full
-//!   force, `W · |p_com − p_G| · s ≤ 2 γ F_max` (the whole lever: any orientation
-//!   on the way), `W s ≤ 2 μ_p F_max`, and object + gripper within the payload.
-//!   The stick holds by grasps within 0.26 m of its COM; no duck-board grasp holds.
-//! * **Droops** ([`Mechanics::droop_force`]), in the vertical plane through the
-//!   table contact `C` (origin) and the grasp point `G = (G_x, G_z)`, COM at
-//!   horizontal `x_m`, the pads slipping at `τ_f` against the in-hand rotation and
-//!   the contact sliding with `μ_t`:
-//!   - *up* (G rises, C slides towards G): `N = (W (G_x − x_m) − τ_f) / (G_x + μ_t G_z)`;
-//!     it droops only while `N > 0`;
-//!   - *down* (G descends, C slides away): `N = (W (G_x − x_m) + τ_f) / (G_x − μ_t G_z)`,
-//!     jamming once `tan θ ≥ 1/μ_t` (kept below `jam_margin` of it).
+//! * **Soft-finger capacities** of the two pads: torsional `τ_max = 2 μ_p F r`,
+//!   tangential `f_max = 2 μ_p F`, combined on the elliptic limit surface
+//!   `(f_t / f_max)² + (τ_n / τ_max)² ≤ 1`; a moment about an axis in the pad plane
+//!   is carried by the pads' pressure shifting across them, up to `F · a` with `a`
+//!   the pad's width (flat pads, opposite shifts on the two).
+//! * **Holds lifted** ([`Mechanics::hold_margin`]): at the weakest grip (least
+//!   `μ_p`, `F`, `r`; most mass), the gravity and inertial load `m (g + a)` times
+//!   the whole lever within `τ_max`, the load within `f_max`, object + gripper
+//!   within the payload.
+//! * **Droops** ([`drooping`]), in the vertical plane through the table contact
+//!   `C` (origin) and the grasp point `G = (G_x, G_z)`, COM at horizontal `x_m`,
+//!   the pads slipping at `τ` against the in-hand rotation and the contact sliding
+//!   with `μ_t`:
+//!   - *up* (G rises, C slides towards G): `N = (W (G_x − x_m) − τ) / (G_x + μ_t G_z)`;
+//!     it droops while `τ < W (G_x − x_m)`: checked at the stiffest pads;
+//!   - *down* (G descends, C slides away): `N = (W (G_x − x_m) + τ) / (G_x − μ_t G_z)`,
+//!     jamming once `μ_t tan θ ≥ 1`: checked at the most table friction;
+//!   - at every corner the pads carry the hand's share `H = |(μ_t N, W − N)|`
+//!     within `2 μ_p F`, and the arm within its payload.
 //!
-//!   A droop is valid at soft force `F` when it still droops with pads `s` times
-//!   stiffer (`τ_f = s · 2γF`: `N` above `droop_margin · W`, so the far end keeps
-//!   touching the table) and the pads still carry the hand's share
-//!   `H = |(μ_t N, W − N)|` with `s` to spare at either torsion (`2γF / s` and
-//!   `s · 2γF`): `s H ≤ 2 μ_p F`. The softest such `F` in the cell's soft range is
-//!   the droop's commanded force (softer droops more surely). Also the jaw axis
-//!   must be within `max_jaw_tilt_deg` of horizontal.
-//! * **Slides, tilted slides and pivots** ([`Mechanics::slide_check`]): the table
+//!   The soft force is chosen within the soft range to maximise the worst margin.
+//!   The jaw axis must be within `max_jaw_tilt_deg` of horizontal.
+//! * **Slides, tilted slides and pivots** ([`Mechanics::slide_margin`]): the table
 //!   carries `N` (all the weight when the object lies flat; with one end on the
 //!   table, the share that needs no torque from the hand about the jaw axis), and
 //!   drags `μ_t N` in the *worst* horizontal direction (36 directions tried). The
-//!   firm grip must carry the resulting wrench about `G` (gravity, table normal
-//!   and drag) within its capacities divided by `s`, and the hand's vertical share
-//!   must be within the payload.
+//!   firm grip's weakest corner must carry the resulting wrench about `G`.
 //! * **Transition criterion** (Eq. 2, and Eq. 3 with its bracket put right): with
 //!   `l = |C G|` and `θ` the angle of the line `C → G` above the table, changing the
 //!   in-hand angle by `Δ` moves `G` up by `l (sin(θ+Δ) − sin θ)` or down by
 //!   `l (sin θ − sin(θ−Δ))` ([`droop_height_change`]). These are exact only with
 //!   that `θ` and `l`, not the object axis' angle and length along it.
-//!
-//! `μ_t` is the object–table pair's coefficient (`objects[].table_friction`, by
-//! default the larger of the two surface figures): friction resists every motion
-//! the planner makes in contact (drag, droop-up load, jamming), so a larger
-//! coefficient is the conservative side; the smaller of the two is not.
+
+pub mod contact;
+pub mod drooping;
+pub mod uncertainty;
 
 use serde::{Deserialize, Serialize};
 
-use crate::cell::{Cell, ObjectSection, ShapeSpec};
-use crate::grasp::Grasp;
+use crate::cell::{Cell, ObjectSection};
 use crate::math::{Pt3, Rot, Vec3};
+pub use contact::{PadContact, PadTorsion};
+pub use drooping::{DroopForce, DroopSample, DroopState};
+pub use uncertainty::{Corner, Criterion, Margin, Uncertainty};
 
 /// Standard gravity, m/s².
 pub const G: f64 = 9.81;
@@ -93,168 +92,92 @@ pub fn paper_eq3_as_printed(l: f64, theta: f64, delta: f64) -> f64 {
     l * (theta - (theta - delta).sin()).sin()
 }
 
-/// The torsional friction per newton of grip (m) of grasp `g`'s pads on
-/// `object`, the mean of its two pads. On a flat face of a box a flat pad
-/// presses with its whole patch, the pad rectangle clipped to the face: under
-/// uniform pressure the patch resists `μ_p r̄` per newton, `r̄` the mean distance
-/// of the patch from its centroid (11.6 mm for a whole 22 × 37.5 mm pad). On
-/// curved surfaces and meshes: the cell's `pad_torsional_friction`, an estimate
-/// for a small patch (see the cell file).
-pub fn pad_torsion(cell: &Cell, object: &ObjectSection, g: &Grasp) -> f64 {
-    let gr = &cell.spec.gripper;
-    let ShapeSpec::Box { size } = object.shape else { return gr.pad_torsional_friction };
-    let tcp = g.object_from_tcp();
-    let (along_x, along_z) = (tcp.rotation * Vec3::x(), tcp.rotation * Vec3::z());
-    let [a, b] = gr.pad_size;
-    let (nu, nv) = (12, 20);
-    let per_pad = |side: f64, normal: &Vec3| {
-        // The face this pad presses on: the box axis of the contact normal.
-        let axis = (0..3).max_by(|&i, &j| normal[i].abs().total_cmp(&normal[j].abs())).expect("three axes");
-        let centre = tcp * Pt3::new(0.0, side * g.width / 2.0, 0.0);
-        let patch: Vec<Pt3> = (0..nu)
-            .flat_map(|i| (0..nv).map(move |j| (i, j)))
-            .map(|(i, j)| {
-                let cell = |k: usize, n: usize| (k as f64 + 0.5) / n as f64 - 0.5;
-                let (u, v) = (a * cell(i, nu), b * cell(j, nv));
-                centre + along_x * u + along_z * v
-            })
-            .filter(|q| (0..3).all(|k| k == axis || q[k].abs() <= size[k] / 2.0 + 1e-9))
-            .collect();
-        if patch.len() < 2 {
-            return gr.pad_torsional_friction;
-        }
-        let c = patch.iter().fold(Vec3::zeros(), |acc, q| acc + q.coords) / patch.len() as f64;
-        let mean = patch.iter().map(|q| (q.coords - c).norm()).sum::<f64>() / patch.len() as f64;
-        gr.pad_friction * mean
-    };
-    let normals = g.normals.map(Vec3::from);
-    0.5 * (per_pad(-1.0, &normals[0]) + per_pad(1.0, &normals[1]))
-}
-
-/// Grip capacities at one grip force.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Grip {
-    pub force: f64,
-    pub pad_friction: f64,
-    pub torsional_friction: f64,
-}
-
-impl Grip {
-    /// Torque both pads resist about the jaw axis before slipping, N·m.
-    pub fn torsional_capacity(&self) -> f64 {
-        2.0 * self.torsional_friction * self.force
-    }
-    /// Force both pads transmit along their faces before slipping, N.
-    pub fn tangential_capacity(&self) -> f64 {
-        2.0 * self.pad_friction * self.force
-    }
-}
-
 /// Settings of the mechanical model that are not properties of the cell.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MechanicsSettings {
     /// Largest tilt of the jaw axis from horizontal for drooping, degrees.
     pub max_jaw_tilt_deg: f64,
-    /// Drooping down must keep `tan θ` below `jam_margin / μ_t`.
-    pub jam_margin: f64,
-    /// Drooping up must keep the table load `N` above this share of the weight.
-    pub droop_margin: f64,
     /// Soft forces a droop may be commanded at are tried in steps of this, N.
     pub force_step: f64,
+    /// The acceleration a lifted transfer may give the object, m/s², on top of
+    /// gravity: the motion's timing keeps the held object's within it.
+    pub transfer_acceleration: f64,
 }
 
 impl Default for MechanicsSettings {
     fn default() -> Self {
-        MechanicsSettings { max_jaw_tilt_deg: 10.0, jam_margin: 0.9, droop_margin: 0.02, force_step: 1.0 }
+        MechanicsSettings { max_jaw_tilt_deg: 10.0, force_step: 1.0, transfer_acceleration: 2.0 }
     }
 }
 
-/// Forces during one instant of constrained drooping.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DroopState {
-    /// Table normal force, N (the table's share of the weight).
-    pub table_load: f64,
-    /// Vertical force the hand carries, N (`m g − N`).
-    pub hand_load: f64,
-    /// Magnitude of the force the pads transmit, N.
-    pub hand_force: f64,
-}
-
-/// One instant of a droop in its vertical plane: the grasp point at `(gx, gz)`
-/// from the table contact, the COM at horizontal `xm`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DroopSample {
-    pub gx: f64,
-    pub gz: f64,
-    pub xm: f64,
-}
-
-impl DroopSample {
-    /// The sample of world points: table contact, grasp point, COM. `None` when
-    /// the grasp point is straight above the contact (no vertical plane).
-    pub fn at(contact: &Pt3, grasp: &Pt3, com: &Pt3) -> Option<DroopSample> {
-        let h = Vec3::new(grasp.x - contact.x, grasp.y - contact.y, 0.0).try_normalize(1e-9)?;
-        Some(DroopSample {
-            gx: (grasp - contact).dot(&h),
-            gz: grasp.z - contact.z,
-            xm: (com - contact).dot(&h),
-        })
-    }
-
-    /// Angle of the line contact → grasp above the table, radians.
-    pub fn theta(&self) -> f64 {
-        self.gz.atan2(self.gx)
-    }
-}
-
-/// Why the mechanics refuse a motion: what a failure explanation quotes.
+/// Why the mechanics refuse a motion: what a failure explanation quotes. Each names
+/// the corner of the uncertainty box it fails at.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MechanicsFailure {
     #[error(
-        "the pads would not let it droop at {theta_deg:.0}°: the gravity lever leaves {load:.2} N on the table with \
-         pads {safety}× stiffer than estimated at {force:.0} N"
+        "a droop needs {pads:.2} N·m of gravity torque about the jaws to turn the pads at their stiffest \
+         ({force:.0} N commanded, {theta_deg:.0}°); the grasp gives {gravity:.2} N·m: the far end would lift"
     )]
-    WouldNotDroop { theta_deg: f64, load: f64, force: f64, safety: f64 },
-    #[error("drooping down jams at {theta_deg:.0}° (limit {limit_deg:.0}°)")]
-    Jams { theta_deg: f64, limit_deg: f64 },
+    WouldNotDroop { theta_deg: f64, gravity: f64, pads: f64, force: f64 },
     #[error(
-        "the soft grip slips out at {theta_deg:.0}°: {need:.1} N to carry, {capacity:.1} N at {force:.0} N"
+        "drooping down at {theta_deg:.0}° the object would tip towards the hand: the pads resist {pads:.2} N·m \
+         at their weakest ({force:.0} N commanded), {need:.2} N·m needed"
+    )]
+    Tips { theta_deg: f64, pads: f64, need: f64, force: f64 },
+    #[error(
+        "drooping down jams at {theta_deg:.0}° at the highest table friction {mu:.2} (limit {limit_deg:.0}°)"
+    )]
+    Jams { theta_deg: f64, limit_deg: f64, mu: f64 },
+    #[error(
+        "the soft grip slips out at {theta_deg:.0}°: {need:.1} N to carry, {capacity:.1} N at the weakest corner \
+         ({force:.0} N commanded)"
     )]
     SlipsOut { theta_deg: f64, need: f64, capacity: f64, force: f64 },
     #[error("the jaw axis is tilted {tilt_deg:.1}° from horizontal (at most {limit_deg:.0}° to droop)")]
     JawTilted { tilt_deg: f64, limit_deg: f64 },
-    #[error("the firm grip slips while sliding: {utilisation:.2}× its capacity with the safety factor")]
+    #[error("the firm grip slips while sliding: {utilisation:.2}× its capacity at the weakest corner")]
     SlideSlips { utilisation: f64 },
     #[error("the arm would carry {load:.2} kg, beyond its {payload:.2} kg payload")]
     Payload { load: f64, payload: f64 },
     #[error(
-        "the grip cannot hold it lifted: {torque:.2} N·m about the jaws × {safety}, {capacity:.2} N·m capacity"
+        "the grip cannot hold it lifted: {torque:.2} N·m about the jaws, {capacity:.2} N·m capacity at the weakest \
+         corner"
     )]
-    WouldNotHold { torque: f64, capacity: f64, safety: f64 },
+    WouldNotHold { torque: f64, capacity: f64 },
+    #[error("{why} (margin {margin:.2} at the worst corner, {floor:.2} required)")]
+    Marginal { why: Box<MechanicsFailure>, margin: f64, floor: f64 },
 }
 
-/// The mechanics of one object in one cell.
+/// The mechanics of one object in one cell, over one box of uncertain figures.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Mechanics {
     pub mass: f64,
     pub gripper_mass: f64,
     pub payload: f64,
-    /// The object–table pair's friction coefficient.
+    /// The object–table pair's nominal friction coefficient.
     pub table_friction: f64,
-    /// Loads × `safety` ≤ capacities.
-    pub safety: f64,
+    /// The pads' nominal friction on the object.
+    pub pad_friction: f64,
     /// The pad's `[width along TCP x, length along TCP z]`, m: the levers of the
     /// pads' pressure.
     pub pad_size: [f64; 2],
-    /// The firm grip (full force).
-    pub firm: Grip,
+    /// The firm grip's commanded force (full force), N.
+    pub firm_force: f64,
     /// The soft forces a droop may be commanded at, N.
     pub soft_range: [f64; 2],
+    /// The box every criterion must hold over.
+    pub uncertainty: Uncertainty,
+    /// The share of its capacity each criterion keeps to spare at its worst corner.
+    pub min_margin: f64,
     pub settings: MechanicsSettings,
 }
 
+/// A criterion's margin, and why it fails when it does.
+pub type Assessed = (Margin, Option<MechanicsFailure>);
+
 impl Mechanics {
+    /// The cell's mechanics of `object` over the cell's uncertainty box.
     pub fn new(cell: &Cell, object: &ObjectSection, settings: MechanicsSettings) -> Mechanics {
         let g = &cell.spec.gripper;
         let m = &cell.spec.mechanics;
@@ -263,75 +186,74 @@ impl Mechanics {
             gripper_mass: g.mass,
             payload: cell.spec.robot.payload,
             table_friction: cell.table_friction(object),
-            safety: m.safety,
+            pad_friction: g.pad_friction,
             pad_size: g.pad_size,
-            firm: Grip {
-                force: g.grip_force[1],
-                pad_friction: g.pad_friction,
-                torsional_friction: g.pad_torsional_friction,
-            },
+            firm_force: g.grip_force[1],
             soft_range: m.soft_force.unwrap_or(g.grip_force),
+            uncertainty: m.uncertainty,
+            min_margin: m.min_margin,
             settings,
         }
     }
 
-    /// The grip at force `force` with pads of torsional friction `gamma` (m per
-    /// newton: [`pad_torsion`] of the grasp).
-    pub fn grip(&self, force: f64, gamma: f64) -> Grip {
-        Grip { force, torsional_friction: gamma, ..self.firm }
+    /// The same mechanics at the nominal figures only (no box).
+    pub fn nominal(&self) -> Mechanics {
+        Mechanics { uncertainty: Uncertainty::NOMINAL, ..*self }
     }
 
-    /// Weight, N.
+    /// Weight at the nominal mass, N.
     pub fn weight(&self) -> f64 {
         self.mass * G
     }
 
-    /// Whether the arm may carry the object at all.
+    /// The pads' torsion lever at a corner: the cap when stiff, else the low end of
+    /// the uniform-pressure figure (both the uniform figure at the nominal point).
+    pub fn torsion_lever(&self, t: &PadTorsion, c: &Corner) -> f64 {
+        let u = &self.uncertainty;
+        if c.stiff_torsion && !u.is_nominal() { t.cap } else { u.pad_torsion_low * t.uniform }
+    }
+
+    /// Whether the arm may carry the object at all (its heaviest).
     pub fn within_payload(&self) -> bool {
-        self.mass + self.gripper_mass <= self.payload
+        self.mass * self.uncertainty.mass[1] + self.gripper_mass <= self.payload
     }
 
-    /// Whether a firm grasp at `grasp` with jaw axis `jaw` holds the object lifted
-    /// at this orientation (no drooping, no slipping), with the safety factor.
-    pub fn holds_lifted(
-        &self,
-        com: &Pt3,
-        grasp: &Pt3,
-        jaw: &Vec3,
-        gamma: f64,
-    ) -> Result<(), MechanicsFailure> {
-        self.holds_with_torque(gravity_torque(com, grasp, jaw, self.mass).abs(), gamma)
-    }
-
-    /// Whether a firm grasp holds the object lifted at *any* orientation (the
-    /// whole lever): the test of a graph's lift and place edges.
-    pub fn holds_lifted_anywhere(&self, com: &Pt3, grasp: &Pt3, gamma: f64) -> Result<(), MechanicsFailure> {
-        self.holds_with_torque(self.weight() * (com - grasp).norm(), gamma)
-    }
-
-    fn holds_with_torque(&self, torque: f64, gamma: f64) -> Result<(), MechanicsFailure> {
-        let firm = self.grip(self.firm.force, gamma);
-        if !self.within_payload() {
-            return Err(MechanicsFailure::Payload {
-                load: self.mass + self.gripper_mass,
-                payload: self.payload,
-            });
+    /// An assessment against the floor: its margin, or why it falls short.
+    pub fn judge(&self, (margin, why): Assessed) -> Result<Margin, MechanicsFailure> {
+        if margin.value >= self.min_margin {
+            return Ok(margin);
         }
-        let s = self.safety;
-        if torque * s > firm.torsional_capacity() || self.weight() * s > firm.tangential_capacity() {
-            return Err(MechanicsFailure::WouldNotHold {
-                torque,
-                capacity: firm.torsional_capacity(),
-                safety: s,
-            });
-        }
-        Ok(())
+        let why = why.expect("a margin below the floor has its failure");
+        Err(if margin.value < 0.0 {
+            why
+        } else {
+            MechanicsFailure::Marginal { why: Box::new(why), margin: margin.value, floor: self.min_margin }
+        })
     }
 
-    /// Whether a soft grasp at force `force` droops when lifted free (gravity
-    /// beats the pads).
-    pub fn droops_free(&self, com: &Pt3, grasp: &Pt3, jaw: &Vec3, force: f64, gamma: f64) -> bool {
-        gravity_torque(com, grasp, jaw, self.mass).abs() > self.grip(force, gamma).torsional_capacity()
+    /// Whether a firm grasp holds the object lifted at *any* orientation (the whole
+    /// `lever` from the grasp point to the COM, m) at the weakest grip, with the
+    /// transfer's acceleration on top of gravity.
+    pub fn hold_margin(&self, lever: f64, torsion: &PadTorsion) -> Result<Margin, MechanicsFailure> {
+        self.judge(self.hold_assess(lever, torsion, self.settings.transfer_acceleration))
+    }
+
+    /// [`Mechanics::hold_margin`]'s margin, with acceleration `accel` (m/s²).
+    pub fn hold_assess(&self, lever: f64, torsion: &PadTorsion, accel: f64) -> Assessed {
+        let c = self.uncertainty.weakest_grip();
+        let load_kg = self.mass * c.mass + self.gripper_mass;
+        let payload = Margin { value: 1.0 - load_kg / self.payload, criterion: Criterion::Payload };
+        let load = self.mass * c.mass * (G + accel);
+        let (mu, f) = (self.pad_friction * c.pad_friction, self.firm_force * c.grip_force);
+        let capacity = 2.0 * mu * f * self.torsion_lever(torsion, &c);
+        let torque = load * lever;
+        let use_ = (torque / capacity).max(load / (2.0 * mu * f));
+        let hold = Margin { value: 1.0 - use_, criterion: Criterion::LiftedHold };
+        if payload.value < hold.value {
+            (payload, Some(MechanicsFailure::Payload { load: load_kg, payload: self.payload }))
+        } else {
+            (hold, Some(MechanicsFailure::WouldNotHold { torque, capacity }))
+        }
     }
 
     /// Whether the jaw axis is level enough for drooping.
@@ -344,128 +266,42 @@ impl Mechanics {
         }
     }
 
-    /// The forces of drooping `up` or down at one instant with the pads resisting
-    /// the in-hand turn with torque `resisting`. `None` when the motion is
-    /// impossible there: down past the jamming angle, or a table load `N ≤ 0`.
-    pub fn droop_state(&self, p: &DroopSample, up: bool, resisting: f64) -> Option<DroopState> {
-        let (w, mu) = (self.weight(), self.table_friction);
-        let n = if up {
-            (w * (p.gx - p.xm) - resisting) / (p.gx + mu * p.gz)
-        } else {
-            if p.gx <= mu * p.gz {
-                return None;
-            }
-            (w * (p.gx - p.xm) + resisting) / (p.gx - mu * p.gz)
-        };
-        (n > 0.0).then(|| {
-            let hand_load = w - n;
-            DroopState { table_load: n, hand_load, hand_force: hand_load.hypot(mu * n) }
-        })
-    }
-
-    /// Whether drooping through `samples` works at soft force `force`, with the
-    /// safety factor (see the module documentation).
-    pub fn droop_at(
-        &self,
-        samples: &[DroopSample],
-        up: bool,
-        force: f64,
-        gamma: f64,
-    ) -> Result<(), MechanicsFailure> {
-        let (s, w) = (self.safety, self.weight());
-        let grip = self.grip(force, gamma);
-        let tau = grip.torsional_capacity();
-        let jam = (self.settings.jam_margin / self.table_friction).atan();
-        for p in samples {
-            let theta_deg = p.theta().to_degrees();
-            if !up && p.theta() >= jam {
-                return Err(MechanicsFailure::Jams { theta_deg, limit_deg: jam.to_degrees() });
-            }
-            let stiff = self.droop_state(p, up, s * tau);
-            let load = stiff.map_or(0.0, |d| d.table_load);
-            if up && load <= self.settings.droop_margin * w {
-                return Err(MechanicsFailure::WouldNotDroop { theta_deg, load, force, safety: s });
-            }
-            for state in [stiff, self.droop_state(p, up, tau / s)] {
-                let Some(state) = state else {
-                    return Err(MechanicsFailure::WouldNotDroop { theta_deg, load: 0.0, force, safety: s });
-                };
-                if s * state.hand_force > grip.tangential_capacity() {
-                    return Err(MechanicsFailure::SlipsOut {
-                        theta_deg,
-                        need: s * state.hand_force,
-                        capacity: grip.tangential_capacity(),
-                        force,
-                    });
-                }
-                let carried = state.hand_load.max(0.0) / G + self.gripper_mass;
-                if carried > self.payload {
-                    return Err(MechanicsFailure::Payload { load: carried, payload: self.payload });
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// The softest force in the soft range at which drooping through `samples`
-    /// works ([`Mechanics::droop_at`]); else why the softest fails.
-    pub fn droop_force(
-        &self,
-        samples: &[DroopSample],
-        up: bool,
-        gamma: f64,
-    ) -> Result<f64, MechanicsFailure> {
-        let [lo, hi] = self.soft_range;
-        let step = self.settings.force_step.max(1e-3);
-        let mut first = None;
-        let mut f = lo;
-        while f <= hi + 1e-9 {
-            match self.droop_at(samples, up, f, gamma) {
-                Ok(()) => return Ok(f),
-                // A jam does not depend on the force; going up, stiffer pads only
-                // make "would not droop" worse (going down a larger force raises
-                // the table's load, so the search goes on).
-                Err(e @ MechanicsFailure::Jams { .. }) => return Err(first.unwrap_or(e)),
-                Err(e @ MechanicsFailure::WouldNotDroop { .. }) if up => return Err(first.unwrap_or(e)),
-                Err(e) => {
-                    first.get_or_insert(e);
-                }
-            }
-            f += step;
-        }
-        Err(first.expect("the soft range is not empty"))
-    }
-
-    /// Whether a whole droop of a straight object from line angle `theta0` to
-    /// `theta1` (contact→grasp distance `l`, COM at distance `d` along the same
-    /// line), checked at `steps + 1` angles, works at some soft force.
-    pub fn droop_possible(&self, l: f64, d: f64, theta0: f64, theta1: f64, steps: usize) -> bool {
-        let samples: Vec<DroopSample> = (0..=steps)
-            .map(|k| {
-                let t = theta0 + (theta1 - theta0) * k as f64 / steps.max(1) as f64;
-                DroopSample { gx: l * t.cos(), gz: l * t.sin(), xm: d * t.cos() }
-            })
-            .collect();
-        self.droop_force(&samples, theta1 > theta0, self.firm.torsional_friction).is_ok()
-    }
-
     /// Whether the firm grip at `grasp` (TCP orientation `tcp`: jaw axis its y)
-    /// slides the object with
-    /// its COM at `com` over the table with the safety factor. `contact`: the
-    /// object's lowest point; `flat`: it lies on a face (the table then carries
-    /// all of it, the pressure centred under the COM), else it rests on one end.
-    pub fn slide_check(
+    /// slides the object with its COM at `com` over the table, at the weakest grip
+    /// and the most and least table friction. `contact`: the object's lowest point;
+    /// `flat`: it lies on a face (the table then carries all of it, the pressure
+    /// centred under the COM), else it rests on one end.
+    ///
+    /// Why one grip corner: every capacity (tangential, torsion, tilt) grows with
+    /// `μ_p`, `F` and `r`, and every load is proportional to the weight, so the
+    /// least grip and the most mass are worst; the drag's direction is swept, and
+    /// both table frictions are tried because the table's share shifts with it.
+    pub fn slide_margin(
         &self,
         grasp: &Pt3,
         tcp: &Rot,
         com: &Pt3,
         contact: &Pt3,
         flat: bool,
-        gamma: f64,
-    ) -> Result<(), MechanicsFailure> {
+        torsion: &PadTorsion,
+    ) -> Result<Margin, MechanicsFailure> {
+        self.judge(self.slide_assess(grasp, tcp, com, contact, flat, torsion))
+    }
+
+    /// [`Mechanics::slide_margin`]'s margin.
+    pub fn slide_assess(
+        &self,
+        grasp: &Pt3,
+        tcp: &Rot,
+        com: &Pt3,
+        contact: &Pt3,
+        flat: bool,
+        torsion: &PadTorsion,
+    ) -> Assessed {
         let (pad_x, jaw, pad_z) = (tcp * Vec3::x(), tcp * Vec3::y(), tcp * Vec3::z());
         let jaw = &jaw;
-        let w = self.weight();
+        let weakest = self.uncertainty.weakest_grip();
+        let w = self.weight() * weakest.mass;
         let (c, n) = if flat {
             (Pt3::new(com.x, com.y, contact.z), w)
         } else {
@@ -477,30 +313,34 @@ impl Mechanics {
             (*contact, n)
         };
         let carried = (w - n) / G + self.gripper_mass;
-        if carried > self.payload {
-            return Err(MechanicsFailure::Payload { load: carried, payload: self.payload });
-        }
-        let s = self.safety;
-        let firm = self.grip(self.firm.force, gamma);
-        let (f_max, t_max) = (firm.tangential_capacity(), firm.torsional_capacity());
+        let payload = Margin { value: 1.0 - carried / self.payload, criterion: Criterion::Payload };
+        let force = self.firm_force * weakest.grip_force;
+        let mu_p = self.pad_friction * weakest.pad_friction;
+        let (f_max, t_max) = (2.0 * mu_p * force, 2.0 * mu_p * force * self.torsion_lever(torsion, &weakest));
         // A moment about the pad's x is carried by the pressure shifting along its
         // length (z), one about its z by shifting across its width (x).
         let [width, length] = self.pad_size;
-        let (tilt_x, tilt_z) = (self.firm.force * length, self.firm.force * width);
+        let (tilt_x, tilt_z) = (force * length, force * width);
         let mut worst: f64 = 0.0;
-        for k in 0..36 {
-            let phi = k as f64 * std::f64::consts::TAU / 36.0;
-            let drag = Vec3::new(phi.cos(), phi.sin(), 0.0) * (self.table_friction * n);
-            let force = Vec3::new(0.0, 0.0, n - w) + drag;
-            let moment =
-                (com - grasp).cross(&Vec3::new(0.0, 0.0, -w)) + (c - grasp).cross(&(Vec3::z() * n + drag));
-            let f_t = (force - jaw * force.dot(jaw)).norm();
-            let m_n = moment.dot(jaw);
-            let u = s * (f_t / f_max).hypot(m_n / t_max);
-            let tilt = s * (moment.dot(&pad_x) / tilt_x).hypot(moment.dot(&pad_z) / tilt_z);
-            worst = worst.max(u).max(tilt);
+        for mu_t in self.uncertainty.table_friction.map(|k| k * self.table_friction) {
+            for k in 0..36 {
+                let phi = k as f64 * std::f64::consts::TAU / 36.0;
+                let drag = Vec3::new(phi.cos(), phi.sin(), 0.0) * (mu_t * n);
+                let f = Vec3::new(0.0, 0.0, n - w) + drag;
+                let moment = (com - grasp).cross(&Vec3::new(0.0, 0.0, -w))
+                    + (c - grasp).cross(&(Vec3::z() * n + drag));
+                let f_t = (f - jaw * f.dot(jaw)).norm();
+                let u = (f_t / f_max).hypot(moment.dot(jaw) / t_max);
+                let tilt = (moment.dot(&pad_x) / tilt_x).hypot(moment.dot(&pad_z) / tilt_z);
+                worst = worst.max(u).max(tilt);
+            }
         }
-        if worst > 1.0 { Err(MechanicsFailure::SlideSlips { utilisation: worst }) } else { Ok(()) }
+        let slide = Margin { value: 1.0 - worst, criterion: Criterion::FirmSlide };
+        if payload.value < slide.value {
+            (payload, Some(MechanicsFailure::Payload { load: carried, payload: self.payload }))
+        } else {
+            (slide, Some(MechanicsFailure::SlideSlips { utilisation: worst }))
+        }
     }
 }
 

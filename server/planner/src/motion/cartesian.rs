@@ -235,12 +235,15 @@ fn slide_from(
     let points = follow(b, q0, &path, b.firm(g.width), true)?;
     // The mechanics along the path actually executed, each point as it rests:
     // flat, or on one end (a pivot from flat is tilted after its first step).
+    let (robust, nominal) = (b.world.mechanics, b.world.mechanics.nominal());
     for (k, w) in points.iter().enumerate() {
         let flat = super::rests_stably(b.world, &w.object);
-        b.world.slide_mechanics(&w.object, g, flat).map_err(|e| SegmentFailure::Mechanics {
-            at: 100.0 * k as f64 / (points.len() - 1).max(1) as f64,
-            why: e,
-        })?;
+        let world = b.world;
+        b.judge(
+            world.slide_assess(&robust, &w.object, g, flat),
+            || world.slide_assess(&nominal, &w.object, g, flat),
+            100.0 * k as f64 / (points.len() - 1).max(1) as f64,
+        )?;
     }
     Ok(points)
 }
@@ -275,25 +278,36 @@ pub(super) fn droop(
         v
     };
     // The mechanics along the path actually executed (the TCP's chord moves the
-    // table contact): the softest force that droops at every sample.
+    // table contact), every fourth of its samples, the pads' torsion from their
+    // contact at each in-hand angle: the force with the most margin.
     let section = b.world.cell.object(&b.world.object.name).expect("the world's object is in its cell");
     let com = crate::math::Pt3::from(section.com);
+    let pads = b.world.pad_contact();
     let drooping: Option<Vec<DroopSample>> = samples
         .iter()
-        .map(|(_, _, o)| {
+        .step_by(4)
+        .map(|(_, t, o)| {
             let (grasp, com) = (o * ga.grasp_point(), o * com);
             let contact = crate::droop::table_contact(&b.world.object, o, &grasp, &com);
-            DroopSample::at(&contact, &grasp, &com)
+            DroopSample::at(&contact, &grasp, &com, pads.torsion(&(o.inverse() * t), ga.width))
         })
         .collect();
     let drooping =
         drooping.ok_or(SegmentFailure::Inconsistent("the grasp is above the table contact".into()))?;
     let up = samples.last().expect("sampled").1.translation.z > samples[0].1.translation.z;
-    let force = b.world.mechanics.droop_force(&drooping, up, b.world.torsion(ga)).map_err(|why| {
+    let robust = b.world.mechanics;
+    let (force, over_box) = if b.settings.robust {
+        robust.droop_best(&drooping, up)
+    } else {
+        // Nominal: the force with the most nominal margin, judged over the box too.
+        let (f, _) = robust.nominal().droop_best(&drooping, up);
+        (f, robust.droop_margin(&drooping, up, f))
+    };
+    let nominal = || robust.nominal().droop_margin(&drooping, up, force);
+    b.judge(over_box, nominal, 0.0).inspect_err(|_| {
         if std::env::var_os("REPOSE_DEBUG_MOTION").is_some() {
             eprintln!("droop samples (up {up}): first {:?} last {:?}", drooping.first(), drooping.last());
         }
-        SegmentFailure::Mechanics { at: 0.0, why }
     })?;
     let lookup = move |s: f64| -> Result<(Iso, Iso), SegmentFailure> {
         // Piecewise interpolation of the finely solved path.

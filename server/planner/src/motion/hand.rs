@@ -8,7 +8,7 @@
 use super::{Builder, Jaws, Motion, SegmentFailure, Waypoint, cartesian, transit};
 use crate::collision::Held;
 use crate::grasp::Grasp;
-use crate::math::{Iso, Vec3};
+use crate::math::Iso;
 use crate::robot::Joints;
 
 /// The collision check of configuration `q` with the object resting at `object`
@@ -177,20 +177,32 @@ pub(super) fn transfer(
         (transit::held_context(g.id, g.width), held),
     )?;
     let dense = transit::densify(b, &path, |tcp| tcp * tcp_from_object, firm, transit::Split::Fine);
-    // The grip holds the lifted object at every orientation it passes through.
+    // The grip holds the lifted object at every orientation it passes through
+    // (the whole lever), with the acceleration the timing gives it.
     let section = b.world.cell.object(&b.world.object.name).expect("the world's object is in its cell");
     let com = crate::math::Pt3::from(section.com);
-    let n = (lift.len() + dense.len() + lower_rev.len()) as f64;
-    for (k, w) in lift.iter().chain(&dense).chain(&lower_rev).enumerate() {
-        let jaw = w.tcp.rotation * Vec3::y();
-        b.world
-            .mechanics
-            .holds_lifted(&(w.object * com), &(w.object * g.grasp_point()), &jaw, b.world.torsion(g))
-            .map_err(|why| SegmentFailure::Mechanics { at: 100.0 * k as f64 / n, why })?;
-    }
+    let lever = (com - g.grasp_point()).norm();
+    let torsion = b.world.torsion(g);
     let scale = b.settings.velocity_scale;
+    let first = b.points.len() - 1;
     b.append(Motion::Transfer, lift, scale);
     b.append(Motion::Transfer, dense, scale);
     b.append(Motion::Transfer, lower_rev.into_iter().rev().collect(), scale);
-    Ok(())
+    let accel = peak_acceleration(&b.points[first..], &com);
+    let (robust, nominal) = (b.world.mechanics, b.world.mechanics.nominal());
+    b.judge(robust.hold_assess(lever, &torsion, accel), || nominal.hold_assess(lever, &torsion, accel), 0.0)
+}
+
+/// The largest acceleration of the object's COM (`com`, object frame) between the
+/// timed points `points`, m/s² (central differences).
+fn peak_acceleration(points: &[super::Waypoint], com: &crate::math::Pt3) -> f64 {
+    let at = |w: &super::Waypoint| (w.t, w.object * com);
+    points
+        .windows(3)
+        .filter_map(|w| {
+            let ((t0, p0), (t1, p1), (t2, p2)) = (at(&w[0]), at(&w[1]), at(&w[2]));
+            let (d0, d1) = (t1 - t0, t2 - t1);
+            (d0 > 1e-9 && d1 > 1e-9).then(|| (2.0 * ((p2 - p1) / d1 - (p1 - p0) / d0) / (d0 + d1)).norm())
+        })
+        .fold(0.0, f64::max)
 }

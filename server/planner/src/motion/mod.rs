@@ -39,6 +39,7 @@ use crate::graph::build::World;
 use crate::graph::{Plan, Primitive, SearchError};
 use crate::grasp::Grasp;
 use crate::math::{Iso, Vec3, iso_from_wire};
+use crate::mechanics::Margin;
 use crate::robot::Joints;
 
 /// What the robot does from a trajectory point to the next (the replay format's
@@ -127,6 +128,10 @@ pub struct MotionSettings {
     pub gripper_seconds: f64,
     /// Where the arm starts (default: [`ready`]).
     pub start: Option<Joints>,
+    /// Every segment's mechanics must hold over the cell's uncertainty box (else at
+    /// the nominal figures only; the trajectory's margin says how it fares).
+    #[serde(default = "robust_by_default")]
+    pub robust: bool,
     pub transit: transit::TransitSettings,
     /// Motion planning still running at this instant gives up between segments
     /// ([`MotionError::DeadlineExceeded`]). Not part of a settings file.
@@ -147,10 +152,15 @@ impl Default for MotionSettings {
             contact_velocity_scale: 0.1,
             gripper_seconds: 0.6,
             start: None,
+            robust: true,
             transit: transit::TransitSettings::default(),
             deadline: None,
         }
     }
+}
+
+fn robust_by_default() -> bool {
+    true
 }
 
 /// Why a segment could not be planned.
@@ -215,6 +225,9 @@ pub struct Trajectory {
     /// Seconds spent planning, per segment kind (Cartesian, transit), and counts.
     pub cartesian_seconds: Vec<f64>,
     pub transit_seconds: Vec<f64>,
+    /// The least margin of any segment's mechanics over the uncertainty box, and
+    /// its criterion ([`Margin::FREE`] for a plan without mechanics).
+    pub margin: Margin,
 }
 
 impl Trajectory {
@@ -259,6 +272,7 @@ struct Mark {
     cartesian: usize,
     transit: usize,
     holding: Option<u32>,
+    margin: Margin,
 }
 
 /// Untimed points of a segment under construction.
@@ -273,9 +287,25 @@ struct Builder<'w> {
     scratch: Scratch,
     /// The grasp now holding the object.
     holding: Option<u32>,
+    /// The least margin over the box of the segments so far.
+    margin: Margin,
 }
 
 impl Builder<'_> {
+    /// A segment's mechanics at one point: `assessed` over the box goes into the
+    /// plan's margin; the segment is refused where the required mechanics (the
+    /// box, or the nominal figures `nominal` when not robust) fall short.
+    fn judge(
+        &mut self,
+        assessed: crate::mechanics::Assessed,
+        nominal: impl FnOnce() -> crate::mechanics::Assessed,
+        at: f64,
+    ) -> Result<(), SegmentFailure> {
+        self.margin = self.margin.min(assessed.0);
+        let required = if self.settings.robust { assessed } else { nominal() };
+        self.world.mechanics.judge(required).map(|_| ()).map_err(|why| SegmentFailure::Mechanics { at, why })
+    }
+
     /// Where the motion of step `k` begins, `edges` edges done.
     fn mark(&self, k: usize, edges: usize) -> Mark {
         Mark {
@@ -285,6 +315,7 @@ impl Builder<'_> {
             cartesian: self.cartesian_seconds.len(),
             transit: self.transit_seconds.len(),
             holding: self.holding,
+            margin: self.margin,
         }
     }
 
@@ -305,6 +336,7 @@ impl Builder<'_> {
         self.cartesian_seconds = last.cartesian_seconds[..mark.cartesian].to_vec();
         self.transit_seconds = last.transit_seconds[..mark.transit].to_vec();
         self.holding = mark.holding;
+        self.margin = mark.margin;
         (mark.k, last.edges[..mark.edges].to_vec(), last.marks[..at].to_vec())
     }
 
@@ -342,7 +374,7 @@ impl Builder<'_> {
 
     /// A firm grip at `width`, full force.
     fn firm(&self, width: f64) -> Jaws {
-        Jaws { width, grip: Grip::Closed, force: self.world.mechanics.firm.force }
+        Jaws { width, grip: Grip::Closed, force: self.world.mechanics.firm_force }
     }
 
     /// The jaws fully open.
@@ -410,6 +442,7 @@ pub fn plan_motion_remembering(
         transit_seconds: Vec::new(),
         scratch: Scratch::default(),
         holding: None,
+        margin: Margin::FREE,
     };
     let steps = &plan.steps;
     let (k, mut edges, mut marks) = b.resume(plan);
@@ -443,6 +476,7 @@ pub fn plan_motion_remembering(
         edges,
         cartesian_seconds: b.cartesian_seconds,
         transit_seconds: b.transit_seconds,
+        margin: b.margin,
     })
 }
 

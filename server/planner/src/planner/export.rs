@@ -53,6 +53,14 @@ impl Planner {
     /// of [`viewer::official_dir`].
     pub fn viewer(&self, outcome: &PlanOutcome, replay: &Replay, title: &str) -> Result<String, PlanError> {
         let critical = viewer::critical_labels(&outcome.plan);
-        Ok(viewer::html(&self.cell, &self.robot, replay, &critical, title, &viewer::official_dir())?)
+        let robustness = outcome.robustness.describe();
+        Ok(viewer::html(
+            &self.cell,
+            &self.robot,
+            replay,
+            &critical,
+            (title, &robustness),
+            &viewer::official_dir(),
+        )?)
     }
 }

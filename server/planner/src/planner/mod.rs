@@ -14,13 +14,14 @@ mod capability;
 mod error;
 mod export;
 mod plan;
+mod robustness;
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, RwLock};
 
 pub use capability::ModeAnswer;
 pub use error::{End, PlanError};
-pub use plan::{PlanOutcome, PlanQuery, Timings};
+pub use plan::{PlanOutcome, PlanQuery, Robustness, Timings};
 
 use crate::cell::Cell;
 use crate::collision::{CollisionModel, CollisionSettings, ObjectGeometry};

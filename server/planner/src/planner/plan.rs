@@ -30,11 +30,14 @@ pub struct PlanQuery {
     pub max_researches: usize,
     /// Searching and motion planning give up at this instant.
     pub deadline: Option<Instant>,
+    /// Only plans whose mechanics hold over the cell's whole uncertainty box
+    /// (default); `false` plans at the nominal figures and says how it fares.
+    pub robust: bool,
 }
 
 impl PlanQuery {
     /// Combined mode, lifts allowed, any roll, task and motion level, 200
-    /// re-searches, no deadline.
+    /// re-searches, no deadline, robust over the uncertainty box.
     pub fn new(object: &str, start: Iso, goal: Iso) -> PlanQuery {
         PlanQuery {
             object: object.into(),
@@ -46,6 +49,7 @@ impl PlanQuery {
             motion: true,
             max_researches: 200,
             deadline: None,
+            robust: true,
         }
     }
 }
@@ -70,8 +74,34 @@ pub struct PlanOutcome {
     /// Re-searches the motion level needed.
     pub researches: usize,
     pub timings: Timings,
+    /// The least margin of its mechanics over the uncertainty box.
+    pub robustness: Robustness,
     /// The object's state it was planned on (the exports draw on it).
     pub prepared: std::sync::Arc<Prepared>,
+}
+
+/// How surely a plan's mechanics hold over the cell's uncertainty box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Robustness {
+    /// The least margin and its criterion.
+    pub margin: crate::mechanics::Margin,
+    /// Whether it reaches the cell's `min_margin`: the plan holds over the box.
+    pub robust: bool,
+    /// Measured along the motion (else from the graph edges' margins).
+    pub motion: bool,
+}
+
+impl Robustness {
+    /// In words: "robust: margin 0.18 (droops) over the uncertainty box", or
+    /// "NOT ROBUST: …".
+    pub fn describe(&self) -> String {
+        format!(
+            "{}: margin {:.2} ({}) over the uncertainty box",
+            if self.robust { "robust" } else { "NOT ROBUST" },
+            self.margin.value,
+            self.margin.criterion.as_str()
+        )
+    }
 }
 
 /// Why a pose is not a pose: not finite, or not a unit quaternion
@@ -135,6 +165,9 @@ impl Planner {
         let options =
             QueryOptions { mode: Some(query.mode), lift: query.lift, strict_roll: query.strict_roll };
         let mut q = Query::with_options(graph, &world, &query.start, &query.goal, options);
+        if !query.robust {
+            q = q.nominal();
+        }
         if let Some(deadline) = query.deadline {
             q = q.with_deadline(deadline);
         }
@@ -147,7 +180,11 @@ impl Planner {
         let connect_ms = t.elapsed().as_secs_f64() * 1e3;
         let mode = query.mode;
         let search_error = |e: SearchError| {
-            let why = q.explain(&world, mode, &e);
+            let mut why = q.explain(&world, mode, &e);
+            if matches!(e, SearchError::NoPath(_)) && query.robust {
+                let ends = (&query.start, &query.goal);
+                why += &super::robustness::why_not_robust(graph, &world, ends, options, mode);
+            }
             match e {
                 SearchError::StartUnreachable => PlanError::StartUnreachable(why),
                 SearchError::GoalUnreachable => PlanError::GoalUnreachable(why),
@@ -157,7 +194,11 @@ impl Planner {
         };
         let t_search = Instant::now();
         let (plan, trajectory, researches, [search_ms, motion_ms]) = if query.motion {
-            let settings = MotionSettings { deadline: query.deadline, ..MotionSettings::default() };
+            let settings = MotionSettings {
+                deadline: query.deadline,
+                robust: query.robust,
+                ..MotionSettings::default()
+            };
             match motion::solve_timed(&q, &world, mode, &settings, query.max_researches, check) {
                 Ok(s) => (s.plan, Some(s.trajectory), s.researches, [s.search_ms, s.motion_ms]),
                 Err(MotionError::Search(e)) => return Err(search_error(e)),
@@ -169,9 +210,26 @@ impl Planner {
             (plan, None, 0, [t_search.elapsed().as_secs_f64() * 1e3, 0.0])
         };
         let timings = Timings { connect_ms, search_ms, motion_ms };
+        let margin = match &trajectory {
+            Some(t) => t.margin,
+            None => super::robustness::task_margin(graph, &plan),
+        };
+        let robustness = Robustness {
+            margin,
+            robust: margin.value >= world.mechanics.min_margin,
+            motion: trajectory.is_some(),
+        };
         drop(q);
         drop(world);
-        Ok(PlanOutcome { object: query.object.clone(), plan, trajectory, researches, timings, prepared })
+        Ok(PlanOutcome {
+            object: query.object.clone(),
+            plan,
+            trajectory,
+            researches,
+            timings,
+            robustness,
+            prepared,
+        })
     }
 
     /// Why `pose` does not rest on the table: the object must touch the table top

@@ -29,9 +29,9 @@ pub struct Figures {
     /// The weakest torsion lever, × the uniform-pressure figure.
     pub torsion_low: f64,
     pub min_margin: f64,
-    shape: repose_planner::cell::ShapeSpec,
-    pad_size: [f64; 2],
-    compliance: f64,
+    pub shape: repose_planner::cell::ShapeSpec,
+    pub pad_size: [f64; 2],
+    pub compliance: f64,
 }
 
 impl Figures {

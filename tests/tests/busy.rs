@@ -36,7 +36,7 @@ fn a_full_queue_refuses_at_once_and_the_server_keeps_serving() {
         for a in asks {
             match a.await.unwrap() {
                 (Ok(plan), took) => {
-                    assert!(plan.droop_runs >= 1, "a real plan");
+                    assert!(plan.points > 0 && plan.primitives.len() >= 2, "a real plan");
                     planned += 1;
                     fastest_plan = fastest_plan.min(took);
                 }

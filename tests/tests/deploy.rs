@@ -158,7 +158,7 @@ fn two_servers_behind_zenohd_with_tls_and_access_control() {
         r.options.motion = false;
         let (before, resent_before) = (c.server_status().await.unwrap(), c.resent());
         for _ in 0..60 {
-            assert_eq!(c.plan(&r).await.unwrap().droop_runs, 1);
+            assert!(c.plan(&r).await.unwrap().primitives.len() >= 2);
         }
         let after = c.server_status().await.unwrap();
         // Matched by id: the two status replies may come in either order.

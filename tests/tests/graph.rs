@@ -197,13 +197,15 @@ fn lifted_transfers_only_with_grasps_that_hold() {
             }
             if held_weakest { robust += 1 } else { weak += 1 }
         }
-        if hub {
+        if hub.is_some() {
             hubs += 1;
         } else {
             refused += 1;
         }
     }
-    assert!(hubs > 0 && refused > 0, "{hubs} grasps lift, {refused} do not");
+    // (Nominally every stick grasp holds it: 2.3 N·m of pads against its 0.9 N·m
+    // at the end. Over the box, only those near the COM.)
+    assert!(hubs > 0, "{hubs} grasps lift, {refused} do not");
     assert!(robust > 0 && weak > 0, "{robust} hubs hold at the weakest corner, {weak} only nominally");
 }
 

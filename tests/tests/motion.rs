@@ -390,7 +390,7 @@ fn random_duckboard_tasks_pass_every_check() {
 /// re-search. The check here fails the first plan's first droop frame.
 #[test]
 fn a_failed_check_re_searches_around_its_edge() {
-    let scenario = Scenario::load("stick-one-transition").unwrap();
+    let scenario = Scenario::load("stick-two-transitions").unwrap();
     let b = repose_tests::built(&scenario.object);
     let world = b.world();
     let (start, goal) = scenario.poses(&b.cell, &b.graph.settings).unwrap();

@@ -16,7 +16,7 @@ fn verify(path: &std::path::Path) -> (i32, String) {
 
 #[test]
 fn verify_exit_codes_and_verdicts() {
-    let scenario = Scenario::load("stick-one-transition").unwrap();
+    let scenario = Scenario::load("duckboard-slide-droop").unwrap();
     let b = repose_tests::built(&scenario.object);
     let world = b.world();
     let (start, goal) = scenario.poses(&b.cell, &b.graph.settings).unwrap();
@@ -31,7 +31,7 @@ fn verify_exit_codes_and_verdicts() {
     assert_eq!(code, 0, "{verdict}");
     assert!(verdict.contains("PASS"), "{verdict}");
 
-    // The droop in a closed grip at full force: the stick is lifted level instead.
+    // The droop in a closed grip at full force: the board is lifted level instead.
     let mut doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&good).unwrap()).unwrap();
     for f in doc["frames"].as_array_mut().unwrap() {
         if f["primitive"] == "droop" {

@@ -61,7 +61,7 @@ fn json_requests_get_json_answers() {
         let plan = "repose/ur3-2f85/plan";
         let request = json!({
             "version": repose_proto::PROTOCOL_VERSION,
-            "scenario": "stick-one-transition",
+            "scenario": "stick-two-transitions",
         });
         let (encoding, bytes) = ask(&session, plan, Some((request.to_string().into_bytes(), true))).await;
         assert_eq!(encoding, "application/json");

@@ -355,7 +355,17 @@ impl Run<'_> {
             return Err(Fault::SlippedOutOfGrasp { slip_m: slip });
         }
         if hold.grip == Grip::Closed {
-            let turn = hold.closed_reference.angle_between(in_hand.rotation).to_degrees() as f64;
+            // A cylinder's roll about its own axis is invisible here too (as in
+            // `error_against`): it leaves the contact lines where they are on the
+            // pads and the object's pose as planned.
+            let turn = match self.replay.object.shape {
+                Shape::Cylinder { .. } => {
+                    let (a, b) = (hold.closed_reference * Vec3::X, in_hand.rotation * Vec3::X);
+                    a.dot(b).clamp(-1.0, 1.0).acos()
+                }
+                _ => hold.closed_reference.angle_between(in_hand.rotation),
+            };
+            let turn = turn.to_degrees() as f64;
             if turn > CLOSED_GRIP_TURN_DEG {
                 return Err(Fault::TurnedInClosedGrip { angle_deg: turn });
             }

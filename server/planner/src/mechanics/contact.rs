@@ -34,13 +34,20 @@ use crate::math::{Iso, Pt3, Vec3};
 use crate::surface::Surface;
 
 /// The torsion levers of both pads, the mean of the two, m: together they resist
-/// `2 μ_p F r` about the jaw axis with `r` between `uniform` and `cap`.
+/// `2 μ_p F r` about the jaw axis with `r` between `uniform` and `cap`; and how far
+/// the pressure can shift across the contact to carry a moment about an axis in the
+/// pad plane.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PadTorsion {
     /// Uniform pressure over the contact: its mean distance from its centroid.
     pub uniform: f64,
     /// All pressure at the contact's rim: its farthest point from its centroid.
     pub cap: f64,
+    /// The contact's half extents from its centroid along TCP x and z, m: a moment
+    /// about TCP z (x) is carried up to `2 F extent[0]` (`2 F extent[1]`), the
+    /// pressure all at one edge. A line has only its rubber strip across it, and
+    /// that at half its width (the rubber may be harder than estimated).
+    pub extent: [f64; 2],
 }
 
 /// Pad cells across the pad's width and along its length (about 2 mm each).
@@ -91,9 +98,11 @@ impl PadContact {
     /// closed to `width` on the object.
     pub fn torsion(&self, object_from_tcp: &Iso, width: f64) -> PadTorsion {
         let per_pad = [-1.0, 1.0].map(|side| self.pad_torsion(object_from_tcp, side * width / 2.0));
+        let mean = |f: fn(&PadTorsion) -> f64| 0.5 * (f(&per_pad[0]) + f(&per_pad[1]));
         PadTorsion {
-            uniform: 0.5 * (per_pad[0].uniform + per_pad[1].uniform),
-            cap: 0.5 * (per_pad[0].cap + per_pad[1].cap),
+            uniform: mean(|t| t.uniform),
+            cap: mean(|t| t.cap),
+            extent: [mean(|t| t.extent[0]), mean(|t| t.extent[1])],
         }
     }
 
@@ -148,9 +157,12 @@ impl PadContact {
             let (a, b) = ((-h - p) / v, (h - p) / v);
             range = [range[0].max(a.min(b)), range[1].min(a.max(b))];
         }
-        let l = (range[1] - range[0]).max(0.0) * d.x.hypot(d.z);
+        let along = d.x.hypot(d.z);
+        let l = (range[1] - range[0]).max(0.0) * along;
         let strip = (2.0 * radius * self.compliance).sqrt().min(radius);
-        PadTorsion { uniform: l / 4.0, cap: (l / 2.0).hypot(strip) }
+        let (ux, uz) = if along > 1e-12 { (d.x.abs() / along, d.z.abs() / along) } else { (1.0, 0.0) };
+        let extent = [ux * l / 2.0 + uz * strip / 2.0, uz * l / 2.0 + ux * strip / 2.0];
+        PadTorsion { uniform: l / 4.0, cap: (l / 2.0).hypot(strip), extent }
     }
 
     /// A patch of pad cells: those whose point on the pad face (object frame) is
@@ -164,16 +176,18 @@ impl PadContact {
             .filter(|&[u, v]| touches(&(object_from_tcp * Pt3::new(u, y_pad, v))))
             .collect();
         if touch.is_empty() {
-            return PadTorsion { uniform: 0.0, cap: 0.0 };
+            return PadTorsion { uniform: 0.0, cap: 0.0, extent: [0.0; 2] };
         }
         let n = touch.len() as f64;
         let c = touch.iter().fold([0.0, 0.0], |acc, p| [acc[0] + p[0] / n, acc[1] + p[1] / n]);
         let dist = |p: &[f64; 2]| (p[0] - c[0]).hypot(p[1] - c[1]);
         // The cells stand for squares of the pad: a patch's rim is half a cell out.
         let half_cell = 0.5 * (a / nu as f64).hypot(b / nv as f64);
+        let reach = |k: usize| touch.iter().map(|p| (p[k] - c[k]).abs()).fold(0.0, f64::max);
         PadTorsion {
             uniform: touch.iter().map(dist).sum::<f64>() / n,
             cap: touch.iter().map(dist).fold(0.0, f64::max) + half_cell,
+            extent: [reach(0), reach(1)],
         }
     }
 }

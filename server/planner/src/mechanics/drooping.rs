@@ -101,7 +101,7 @@ impl Mechanics {
 
     /// [`Mechanics::droop_margin`] apart: the friction criteria (droops, soft hold,
     /// no jam), and the payload.
-    fn droop_margins(&self, samples: &[DroopSample], up: bool, force: f64) -> [Assessed; 2] {
+    pub fn droop_margins(&self, samples: &[DroopSample], up: bool, force: f64) -> [Assessed; 2] {
         let all = self.uncertainty.corners();
         let corners = if self.uncertainty.is_nominal() { &all[..1] } else { &all[..] };
         let mut worst: [Assessed; 2] = [(Margin::FREE, None), (Margin::FREE, None)];

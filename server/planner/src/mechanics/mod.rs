@@ -19,8 +19,9 @@
 //! * **Soft-finger capacities** of the two pads: torsional `τ_max = 2 μ_p F r`,
 //!   tangential `f_max = 2 μ_p F`, combined on the elliptic limit surface
 //!   `(f_t / f_max)² + (τ_n / τ_max)² ≤ 1`; a moment about an axis in the pad plane
-//!   is carried by the pads' pressure shifting across them, up to `F · a` with `a`
-//!   the pad's width (flat pads, opposite shifts on the two).
+//!   is carried by the pads' pressure shifting across their contact, up to `2 F e`
+//!   with `e` the contact's half extent across that axis (a face: half the pad; a
+//!   cylinder's line: its rubber strip).
 //! * **Holds lifted** ([`Mechanics::hold_margin`]): at the weakest grip (least
 //!   `μ_p`, `F`, `r`; most mass), the gravity and inertial load `m (g + a)` times
 //!   the whole lever within `τ_max`, the load within `f_max`, object + gripper
@@ -317,10 +318,11 @@ impl Mechanics {
         let force = self.firm_force * weakest.grip_force;
         let mu_p = self.pad_friction * weakest.pad_friction;
         let (f_max, t_max) = (2.0 * mu_p * force, 2.0 * mu_p * force * self.torsion_lever(torsion, &weakest));
-        // A moment about the pad's x is carried by the pressure shifting along its
-        // length (z), one about its z by shifting across its width (x).
-        let [width, length] = self.pad_size;
-        let (tilt_x, tilt_z) = (force * length, force * width);
+        // A moment about the pad's x is carried by the pressure shifting along z
+        // across the contact, one about its z by shifting along x: as far as the
+        // contact reaches, the pad's length for a face, the rubber strip across a
+        // cylinder's line.
+        let (tilt_x, tilt_z) = (2.0 * force * torsion.extent[1], 2.0 * force * torsion.extent[0]);
         let mut worst: f64 = 0.0;
         for mu_t in self.uncertainty.table_friction.map(|k| k * self.table_friction) {
             for k in 0..36 {

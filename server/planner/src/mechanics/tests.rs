@@ -10,7 +10,7 @@ fn stick() -> Mechanics {
 }
 
 /// A top grasp's pads on the stick: a 22 mm line, 5.5 mm uniform, cap √(11² + 4²) mm.
-const TOP: PadTorsion = PadTorsion { uniform: 0.0055, cap: 0.011_705 };
+const TOP: PadTorsion = PadTorsion { uniform: 0.0055, cap: 0.011_705, extent: [0.011, 0.002] };
 
 fn sample(l: f64, d: f64, t: f64) -> DroopSample {
     DroopSample { gx: l * t.cos(), gz: l * t.sin(), xm: d * t.cos(), torsion: TOP }
@@ -94,7 +94,7 @@ fn a_cylinder_touches_a_flat_pad_along_its_clipped_axis() {
     let at = |a: f64, x: f64| {
         crate::math::Iso::translation(x, 0.0, 0.0) * crate::math::Iso::rotation(Vec3::y() * -a)
     };
-    let line = |l: f64| PadTorsion { uniform: l / 4.0, cap: (l / 2.0).hypot(strip) };
+    let line = |l: f64| PadTorsion { uniform: l / 4.0, cap: (l / 2.0).hypot(strip), extent: [0.0; 2] };
     let close =
         |t: PadTorsion, e: PadTorsion| (t.uniform - e.uniform).abs() < 1e-9 && (t.cap - e.cap).abs() < 1e-9;
     // Across the 22 mm pad, along its 37.5 mm, and on the 45° chord 22/cos 45°.
@@ -106,6 +106,9 @@ fn a_cylinder_touches_a_flat_pad_along_its_clipped_axis() {
         let t = pads.torsion(&at(a, 0.0), 0.032);
         assert!(close(t, line(l)), "at {:.0}°: {t:?}, expected a {:.1} mm line", a.to_degrees(), l * 1e3);
     }
+    // Across the pad the line reaches 11 mm along x and its strip 2 mm along z.
+    let t = pads.torsion(&at(0.0, 0.0), 0.032);
+    assert!((t.extent[0] - 0.011).abs() < 1e-9 && (t.extent[1] - strip / 2.0).abs() < 1e-9, "{t:?}");
     // The TCP 5 mm inside the stick's end: the line runs from the end to the pad's
     // far edge, 5 + 11 mm.
     let t = pads.torsion(&at(0.0, 0.328 - 0.005), 0.032);
@@ -161,17 +164,19 @@ fn a_droop_near_the_com_is_refused_over_the_box_and_one_far_out_is_not() {
 #[test]
 fn the_droop_force_maximises_the_worst_margin() {
     let m = stick();
-    // A long droop up far out: the stiff pads want the least force, the weak
-    // pads' hold the most; the chosen force's margin is the best of every newton.
+    // A long droop far out: the stiff pads want the least force, the weak pads'
+    // hold the most; the chosen force's friction margin is the best of every
+    // newton's (within the tie), the softest of those, its payload above the floor.
     for (l, up) in [(0.62, true), (0.55, false)] {
         let samples: Vec<_> = (0..=8).map(|k| sample(l, 0.328, 0.05 + 0.03 * k as f64)).collect();
         let (force, (margin, _)) = m.droop_best(&samples, up);
-        let best =
-            (20..=235).map(|f| m.droop_margin(&samples, up, f as f64).0.value).fold(f64::MIN, f64::max);
-        assert!(margin.value >= best - 0.01, "up {up}: {force} N gives {} < {best}", margin.value);
-        let softest =
-            (20..=235).find(|&f| m.droop_margin(&samples, up, f as f64).0.value >= best - 0.01).unwrap();
+        let friction = |f: f64| m.droop_margins(&samples, up, f)[0].0.value;
+        let best = (20..=235).map(|f| friction(f as f64)).fold(f64::MIN, f64::max);
+        assert!(friction(force) >= best - 0.01, "up {up}: {force} N gives {} < {best}", friction(force));
+        let softest = (20..=235).find(|&f| friction(f as f64) >= best - 0.01).unwrap();
         assert!(force <= softest as f64 + 1.0, "up {up}: {force} N, but {softest} N is as good");
+        assert!(m.droop_margins(&samples, up, force)[1].0.value >= m.min_margin);
+        assert!(margin.value <= friction(force) + 1e-12, "the margin reported is the least of all");
         assert!((m.soft_range[0]..=m.soft_range[1]).contains(&force));
     }
 }
@@ -197,7 +202,7 @@ fn every_criterion_is_worst_at_a_corner_the_box_visits() {
             let r = if c.stiff_torsion { TOP.cap } else { m.uncertainty.pad_torsion_low * TOP.uniform };
             let at: Vec<_> = samples
                 .iter()
-                .map(|p| DroopSample { torsion: PadTorsion { uniform: r, cap: r }, ..*p })
+                .map(|p| DroopSample { torsion: PadTorsion { uniform: r, cap: r, extent: TOP.extent }, ..*p })
                 .collect();
             least = least.min(Mechanics { uncertainty: u, ..m }.droop_margin(&at, up, 30.0).0.value);
         }
@@ -244,7 +249,7 @@ fn holding_lifted_depends_on_the_lever_at_the_weakest_grip() {
     assert!(m.nominal().hold_margin(limit * 1.01, &TOP).is_ok(), "nominal holds farther out");
     let cell = Cell::builtin();
     let board = Mechanics::new(&cell, cell.object("duckboard").unwrap(), MechanicsSettings::default());
-    let face = PadTorsion { uniform: 0.0116, cap: 0.0217 };
+    let face = PadTorsion { uniform: 0.0116, cap: 0.0217, extent: [0.011, 0.01875] };
     assert!(board.hold_margin(0.35, &face).is_err());
 }
 
@@ -261,7 +266,7 @@ fn slide_drag_is_checked_in_its_worst_direction_at_the_weakest_grip() {
     // 3.02 N × 0.52 × 0.3 m = 0.47 N·m) is pad torsion: at the weakest grip
     // 0.61 N·m, it holds; with the 3 mm pads the grip only turns 0.35 N·m.
     assert!(m.slide_margin(&g, &jaw_z, &com, &floor, true, &TOP).is_ok());
-    let small = PadTorsion { uniform: 0.003, cap: 0.006 };
+    let small = PadTorsion { uniform: 0.003, cap: 0.006, extent: TOP.extent };
     assert!(m.slide_margin(&g, &jaw_z, &com, &floor, true, &small).is_err());
     assert!(m.nominal().slide_margin(&g, &jaw_z, &com, &floor, true, &small).is_ok());
     // A payload too small for the hand's share.

@@ -308,7 +308,7 @@ fn duckboard_slide_droop_motion() {
 /// comes back passes every check above, the open hand clear of the object in
 /// every frame among them, and its motion planned again from nothing is the
 /// same (the transits a query remembers across re-searches are exact).
-fn random_tasks(object: &str, seed: u64, tasks: usize) -> usize {
+fn random_tasks(object: &str, seed: u64, tasks: usize, robust: bool) -> usize {
     use rand::{Rng, SeedableRng};
     let b = repose_tests::built(object);
     let world = b.world();
@@ -339,13 +339,16 @@ fn random_tasks(object: &str, seed: u64, tasks: usize) -> usize {
             start *= Iso::rotation(Vec3::x() * rng.random_range(-3.1..3.1));
             goal *= Iso::rotation(Vec3::x() * rng.random_range(-3.1..3.1));
         }
-        let query = repose_planner::graph::Query::new(&b.graph, &world, &start, &goal);
+        let mut query = repose_planner::graph::Query::new(&b.graph, &world, &start, &goal);
+        if !robust {
+            query = query.nominal();
+        }
         let mode = repose_planner::graph::Mode::Combined;
-        if let Ok((p, t, researches)) = motion::solve(&query, &world, mode, &MotionSettings::default(), 30) {
+        let settings = MotionSettings { robust, ..MotionSettings::default() };
+        if let Ok((p, t, researches)) = motion::solve(&query, &world, mode, &settings, 30) {
             check_plan(&format!("{object} task {k}"), object, &t, &goal, axisymmetric);
             // Transits remembered across the re-searches are the ones planned
             // afresh: the plan's motion again, with none remembered, is the same.
-            let settings = MotionSettings::default();
             let fresh = motion::plan_motion(&world, &p, &settings).unwrap();
             let differs = |a: &Trajectory, b: &Trajectory| {
                 (a.points.len() != b.points.len() || a.points != b.points).then(|| {
@@ -373,14 +376,17 @@ fn random_tasks(object: &str, seed: u64, tasks: usize) -> usize {
 
 #[test]
 fn random_stick_tasks_pass_every_check() {
-    let planned = random_tasks("stick", 3, 10);
+    let planned = random_tasks("stick", 3, 10, true);
     eprintln!("stick: {planned} of 10 random tasks planned");
     assert!(planned >= 5, "{planned} of 10 planned");
 }
 
 #[test]
 fn random_duckboard_tasks_pass_every_check() {
-    let planned = random_tasks("duckboard", 5, 8);
+    // At the nominal figures: these checks are of the motion, not the mechanics
+    // (over the box the board's end-held slides mostly exceed the weakest grip:
+    // tests/tests/robust.rs sweeps robust plans).
+    let planned = random_tasks("duckboard", 5, 8, false);
     eprintln!("duck-board: {planned} of 8 random tasks planned");
     assert!(planned >= 2, "{planned} of 8 planned");
 }
@@ -390,7 +396,7 @@ fn random_duckboard_tasks_pass_every_check() {
 /// re-search. The check here fails the first plan's first droop frame.
 #[test]
 fn a_failed_check_re_searches_around_its_edge() {
-    let scenario = Scenario::load("stick-two-transitions").unwrap();
+    let scenario = Scenario::load("duckboard-slide-droop").unwrap();
     let b = repose_tests::built(&scenario.object);
     let world = b.world();
     let (start, goal) = scenario.poses(&b.cell, &b.graph.settings).unwrap();

@@ -129,7 +129,7 @@ fn json_requests_get_json_answers() {
         assert!(status["served"].as_u64().unwrap() >= 4);
 
         // Bincode as before.
-        let mut r = repose_proto::PlanRequest::scenario("stick-one-transition");
+        let mut r = repose_proto::PlanRequest::scenario("stick-two-transitions");
         r.options.motion = false;
         let (encoding, bytes) = ask(&session, plan, Some((repose_proto::codec::encode(&r), false))).await;
         assert_ne!(encoding, "application/json");

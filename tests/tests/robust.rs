@@ -115,9 +115,8 @@ fn robust_plans_hold_at_every_corner_and_nominal_ones_say_when_they_do_not() {
         "{planned} of 9 planned robustly ({droops} droop runs); {} nominal plans fail the box",
         weak_nominal.len()
     );
-    // Known limit (README, "Known limits"): a firm-grip pivot that starts from flat
-    // can turn in the verifier's hand at its weakest corners, where the planner's
-    // pivot statics give the table the share that needs no torque about the jaws.
+    // Known limit (README, "Known limits"): a firm-grip slide or pivot can turn in
+    // the verifier's hand at some corners although the planner's statics hold it.
     eprintln!("{held} of {planned} robust plans pass all 32 corners; the others:\n{}", failures.join("\n"));
     assert!(planned >= 5 && 2 * held >= planned, "{held} of {planned} robust plans hold at every corner");
     // Nominal plans that the mechanics say fail somewhere in the box fail the

@@ -43,10 +43,16 @@ class ClientTest(unittest.TestCase):
         cls.client.close()
 
     def test_scenario(self):
-        plan = self.client.plan(scenario="stick-one-transition")
+        plan = self.client.plan(scenario="stick-two-transitions")
         conforms({"Ok": plan.raw}, "plan-reply.json")
         self.assertEqual(plan.droop_runs, 1)
         self.assertIn("droop", plan.primitives)
+        # Robust by default: its least margin over the uncertainty box, and where.
+        r = plan.robustness
+        self.assertTrue(r["robust"])
+        self.assertEqual(r["level"], "motion")
+        self.assertGreaterEqual(r["margin"], 0.05)
+        self.assertIn(r["criterion"], ["droops", "soft hold", "no jam", "firm slide", "lifted hold", "payload"])
         replay = plan.replay()
         self.assertEqual(replay["format"], "repose-replay/1")
         jt = plan.joint_trajectory
@@ -135,7 +141,7 @@ class ClientTest(unittest.TestCase):
         run = lambda *a: subprocess.run(
             [sys.executable, "-m", "repose_client", "--connect", ENDPOINT, *a],
             capture_output=True, text=True, timeout=120)
-        out = run("plan", "--scenario", "stick-one-transition", "--json")
+        out = run("plan", "--scenario", "stick-two-transitions", "--json")
         self.assertEqual(out.returncode, 0, out.stderr)
         self.assertEqual(json.loads(out.stdout)["Ok"]["droop_runs"], 1)
         out = run("plan", "--object", "stick", "--start", "0.324,-0.033,0.016,0.6087614,0,0,0.7933533",

@@ -124,6 +124,12 @@ fn the_viewer_shows_the_plan_in_chromium() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let html = std::fs::read_to_string(&page).unwrap();
     assert!(html.len() < 3 << 20, "the page is {} bytes", html.len());
+    // The header says how the plan fares over the uncertainty box.
+    // The page says how the plan fares over the uncertainty box.
+    assert!(
+        html.contains("robust: margin") && html.contains("over the uncertainty box"),
+        "no robustness in the page"
+    );
     for outside in ["<script src", "<link ", "<img ", "<iframe", "@import"] {
         assert!(!html.contains(outside), "the page refers outside itself: {outside}");
     }
@@ -138,9 +144,16 @@ fn the_viewer_shows_the_plan_in_chromium() {
     ];
     let mut poses = Vec::new();
     let mut centres = Vec::new();
-    // A resting frame near the start, one mid-droop, one after.
-    let pick = |what: &str| frames.iter().position(|f| f["primitive"] == what).unwrap();
-    let (first_droop, n) = (pick("droop"), frames.len());
+    // A resting frame near the start, one mid-motion (the plan pivots the stick up
+    // in a firm grip: its first tilted slide), one after.
+    let n = frames.len();
+    let first_droop = frames
+        .iter()
+        .position(|f| {
+            f["primitive"] == "droop"
+                || (f["primitive"] == "slide" && f["object"]["p"][2].as_f64().unwrap() > 0.05)
+        })
+        .unwrap_or(n / 2);
     for (k, f) in [(3, &frames[3]), (first_droop + 5, &frames[first_droop + 5]), (n - 20, &frames[n - 20])] {
         let t = f["t"].as_f64().unwrap();
         let shot = screenshot(&exe, &page, t, &dir.join(format!("shot-{k}.png")), &dir.join("profile"));

@@ -125,26 +125,28 @@ fn mesh_objects_load_from_stl_and_obj() {
 
 #[test]
 fn the_uncertainty_box_is_checked_and_the_old_safety_factor_explained() {
-    // A file from before the box gets what replaced its fields, not "unknown field".
-    expect_error(
-        "safety",
-        &edit("min_margin = 0.05", "min_margin = 0.05\nsafety = 2.0"),
-        "mechanics.safety",
-        "uncertainty",
-    );
-    expect_error(
-        "gamma",
-        &edit("pad_compliance = 0.0005", "pad_compliance = 0.0005\npad_torsional_friction = 0.003"),
-        "gripper.pad_torsional_friction",
-        "computed from their contact",
-    );
-    // A range that leaves out the nominal figure.
-    expect_error(
-        "box",
-        &edit("grip_force = [0.75, 1.25]", "grip_force = [1.1, 1.25]"),
-        "mechanics.uncertainty.grip_force",
-        "must hold 1",
-    );
+    // A file from before the box gets what replaced its fields, not "unknown field";
+    // a range that leaves out the nominal figure is refused.
+    let cases = [
+        ("safety", "min_margin = 0.05", "min_margin = 0.05\nsafety = 2.0", "mechanics.safety", "uncertainty"),
+        (
+            "gamma",
+            "pad_compliance = 0.0005",
+            "pad_compliance = 0.0005\npad_torsional_friction = 0.003",
+            "gripper.pad_torsional_friction",
+            "computed from their contact",
+        ),
+        (
+            "box",
+            "grip_force = [0.75, 1.25]",
+            "grip_force = [1.1, 1.25]",
+            "mechanics.uncertainty.grip_force",
+            "must hold 1",
+        ),
+    ];
+    for (name, from, to, field, words) in cases {
+        expect_error(name, &edit(from, to), field, words);
+    }
     // The loaded box is the file's.
     let cell = load_variant("ok", &edit("mass = [0.9, 1.1]", "mass = [0.8, 1.2]")).unwrap();
     assert_eq!(cell.spec.mechanics.uncertainty.mass, [0.8, 1.2]);

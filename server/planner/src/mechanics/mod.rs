@@ -39,7 +39,7 @@
 //!
 //!   The soft force is chosen within the soft range to maximise the worst margin.
 //!   The jaw axis must be within `max_jaw_tilt_deg` of horizontal.
-//! * **Slides, tilted slides and pivots** ([`Mechanics::slide_margin`]): the table
+//! * **Slides, tilted slides and pivots** ([`Mechanics::slide_assess`]): the table
 //!   carries `N` (all the weight when the object lies flat; with one end on the
 //!   table, the share that needs no torque from the hand about the jaw axis), and
 //!   drags `μ_t N` in the *worst* horizontal direction (36 directions tried). The
@@ -277,19 +277,7 @@ impl Mechanics {
     /// `μ_p`, `F` and `r`, and every load is proportional to the weight, so the
     /// least grip and the most mass are worst; the drag's direction is swept, and
     /// both table frictions are tried because the table's share shifts with it.
-    pub fn slide_margin(
-        &self,
-        grasp: &Pt3,
-        tcp: &Rot,
-        com: &Pt3,
-        contact: &Pt3,
-        flat: bool,
-        torsion: &PadTorsion,
-    ) -> Result<Margin, MechanicsFailure> {
-        self.judge(self.slide_assess(grasp, tcp, com, contact, flat, torsion))
-    }
-
-    /// [`Mechanics::slide_margin`]'s margin.
+    /// Judged by [`Mechanics::judge`] (as `World::slide_mechanics` does).
     pub fn slide_assess(
         &self,
         grasp: &Pt3,

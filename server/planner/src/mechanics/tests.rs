@@ -253,6 +253,19 @@ fn holding_lifted_depends_on_the_lever_at_the_weakest_grip() {
     assert!(board.hold_margin(0.35, &face).is_err());
 }
 
+/// A slide's mechanics judged against the floor.
+fn slide(
+    m: &Mechanics,
+    g: &Pt3,
+    tcp: &Rot,
+    com: &Pt3,
+    c: &Pt3,
+    flat: bool,
+    t: &PadTorsion,
+) -> Result<Margin, MechanicsFailure> {
+    m.judge(m.slide_assess(g, tcp, com, c, flat, t))
+}
+
 #[test]
 fn slide_drag_is_checked_in_its_worst_direction_at_the_weakest_grip() {
     let m = stick();
@@ -261,19 +274,19 @@ fn slide_drag_is_checked_in_its_worst_direction_at_the_weakest_grip() {
     let (g, com, floor) = (Pt3::new(0.3, 0.0, 0.016), Pt3::new(0.0, 0.0, 0.016), Pt3::origin());
     let (jaw_y, jaw_z) =
         (Rot::identity(), Rot::from_axis_angle(&Vec3::x_axis(), std::f64::consts::FRAC_PI_2));
-    assert!(m.slide_margin(&g, &jaw_y, &com, &floor, true, &TOP).is_ok());
+    assert!(slide(&m, &g, &jaw_y, &com, &floor, true, &TOP).is_ok());
     // Held from the side (jaw vertical): the same moment (the heaviest stick's
     // 3.02 N × 0.52 × 0.3 m = 0.47 N·m) is pad torsion: at the weakest grip
     // 0.61 N·m, it holds; with the 3 mm pads the grip only turns 0.35 N·m.
-    assert!(m.slide_margin(&g, &jaw_z, &com, &floor, true, &TOP).is_ok());
+    assert!(slide(&m, &g, &jaw_z, &com, &floor, true, &TOP).is_ok());
     let small = PadTorsion { uniform: 0.003, cap: 0.006, extent: TOP.extent };
-    assert!(m.slide_margin(&g, &jaw_z, &com, &floor, true, &small).is_err());
-    assert!(m.nominal().slide_margin(&g, &jaw_z, &com, &floor, true, &small).is_ok());
+    assert!(slide(&m, &g, &jaw_z, &com, &floor, true, &small).is_err());
+    assert!(slide(&m.nominal(), &g, &jaw_z, &com, &floor, true, &small).is_ok());
     // A payload too small for the hand's share.
     let small_arm = Mechanics { payload: 0.5, ..m };
     let c = Pt3::new(-0.3, 0.0, 0.0);
     let tilted =
-        small_arm.slide_margin(&Pt3::new(0.3, 0.0, 0.3), &jaw_y, &Pt3::new(0.0, 0.0, 0.15), &c, false, &TOP);
+        slide(&small_arm, &Pt3::new(0.3, 0.0, 0.3), &jaw_y, &Pt3::new(0.0, 0.0, 0.15), &c, false, &TOP);
     assert!(matches!(tilted, Err(MechanicsFailure::Payload { .. })), "{tilted:?}");
 }
 

@@ -562,7 +562,8 @@ pub fn graph_digest(
     s: &GraphSettings,
 ) -> Result<String, GraphError> {
     let input = (
-        "repose-graph/1",
+        // Bumped when what decides the edges changes (2: the mechanics over the box).
+        "repose-graph/2",
         crate::codec::sha256_hex(&crate::codec::to_bytes(&cell.spec)?),
         crate::codec::sha256_hex(cell.urdf_text.as_bytes()),
         object,

@@ -431,7 +431,7 @@ impl<'a> World<'a> {
         self.pad_contact.get_or_init(|| {
             let section = self.cell.object(&self.object.name).expect("the world's object is in its cell");
             let g = &self.cell.spec.gripper;
-            PadContact::new(&section.shape, None, g.pad_size, g.pad_compliance)
+            PadContact::new(&section.shape, g.pad_size, g.pad_compliance)
         })
     }
 

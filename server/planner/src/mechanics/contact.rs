@@ -78,16 +78,14 @@ pub struct PadContact {
 }
 
 impl PadContact {
-    /// The contact model of an object of `shape` (its `surface`, for shapes other
-    /// than cylinders and boxes) under pads of `pad` size that yield `compliance`.
-    pub fn new(shape: &ShapeSpec, surface: Option<&Surface>, pad: [f64; 2], compliance: f64) -> PadContact {
-        let form = match (shape, surface) {
-            (ShapeSpec::Cylinder { radius, length }, _) => {
-                Form::Cylinder { radius: *radius, length: *length }
-            }
-            (ShapeSpec::Box { size }, _) => Form::Box { half: Vec3::from(*size) / 2.0 },
-            (_, Some(s)) => Form::Surface(s.clone()),
-            (other, None) => {
+    /// The contact model of an object of `shape` under pads of `pad` size that yield
+    /// `compliance`.
+    pub fn new(shape: &ShapeSpec, pad: [f64; 2], compliance: f64) -> PadContact {
+        let form = match shape {
+            ShapeSpec::Cylinder { radius, length } => Form::Cylinder { radius: *radius, length: *length },
+            ShapeSpec::Box { size } => Form::Box { half: Vec3::from(*size) / 2.0 },
+            // (A mesh was read when the object's geometry was made, before any query.)
+            other => {
                 Form::Surface(Surface::new(other).expect("a sphere's or a loaded mesh's surface builds"))
             }
         };

@@ -214,11 +214,6 @@ impl Mechanics {
         if c.stiff_torsion && !u.is_nominal() { t.cap } else { u.pad_torsion_low * t.uniform }
     }
 
-    /// Whether the arm may carry the object at all (its heaviest).
-    pub fn within_payload(&self) -> bool {
-        self.mass * self.uncertainty.mass[1] + self.gripper_mass <= self.payload
-    }
-
     /// An assessment against the floor: its margin, or why it falls short.
     pub fn judge(&self, (margin, why): Assessed) -> Result<Margin, MechanicsFailure> {
         if margin.value >= self.min_margin {

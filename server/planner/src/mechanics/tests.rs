@@ -86,7 +86,7 @@ fn a_cylinder_touches_a_flat_pad_along_its_clipped_axis() {
     let cell = Cell::builtin();
     let stick = cell.object("stick").unwrap();
     let g = &cell.spec.gripper;
-    let pads = PadContact::new(&stick.shape, None, g.pad_size, g.pad_compliance);
+    let pads = PadContact::new(&stick.shape, g.pad_size, g.pad_compliance);
     let strip = (2.0f64 * 0.016 * 0.0005).sqrt();
     assert!((strip - 0.004).abs() < 1e-12);
     // TCP at the stick's centre, jaw along object y; the axis at angle `a` to TCP x
@@ -124,7 +124,7 @@ fn a_whole_pad_on_a_face_resists_by_its_mean_radius_up_to_its_corner() {
     let cell = Cell::builtin();
     let board = cell.object("duckboard").unwrap();
     let g = &cell.spec.gripper;
-    let pads = PadContact::new(&board.shape, None, g.pad_size, g.pad_compliance);
+    let pads = PadContact::new(&board.shape, g.pad_size, g.pad_compliance);
     let mean_radius = |a: f64, b: f64| {
         let d = a.hypot(b);
         (2.0 * a * b * d + a.powi(3) * ((b + d) / a).ln() + b.powi(3) * ((a + d) / b).ln()) / (6.0 * a * b)
@@ -142,6 +142,19 @@ fn a_whole_pad_on_a_face_resists_by_its_mean_radius_up_to_its_corner() {
     let half = pads.torsion(&over, 0.035);
     let expect = mean_radius(0.0055, 0.01875);
     assert!((half.uniform - expect).abs() < 0.03 * expect, "{} vs {expect}", half.uniform);
+}
+
+#[test]
+fn a_round_surface_touches_a_pad_over_the_patch_the_rubber_yields_to() {
+    // A 16 mm sphere pressed 0.5 mm into a flat pad: the cells within 0.5 mm of its
+    // surface, a disc of radius √(2 R δ) = 4 mm; uniform pressure over a disc of
+    // radius a resists with 2a/3 = 2.7 mm, its rim at a (the 2 mm cells blur both).
+    let pads = PadContact::new(&crate::cell::ShapeSpec::Sphere { radius: 0.016 }, [0.022, 0.0375], 0.0005);
+    let t = pads.torsion(&crate::math::Iso::identity(), 0.032);
+    let a = (2.0f64 * 0.016 * 0.0005).sqrt();
+    assert!((t.uniform - 2.0 * a / 3.0).abs() < 0.3 * a, "{t:?} against a = {a}");
+    assert!(t.cap >= a * 0.8 && t.cap < a + 0.002, "{t:?} against a = {a}");
+    assert!(t.cap > t.uniform);
 }
 
 #[test]

@@ -79,9 +79,15 @@ impl Built {
     }
 }
 
-/// [`Built`] for `object`, built once per test binary.
+/// [`Built`] for `object`: built once per test binary, and kept on disk for the
+/// next binaries under `target/debug/repose-test-graphs/`.
+///
+/// Why on disk: eight test binaries ask for the same two graphs, and building one
+/// takes most of a minute on 2 cores. The files are keyed by a fingerprint of every
+/// input of the build (`build.rs`: the planner's and proto's sources, the cells and
+/// robots, `Cargo.lock`), so a change to any of them builds afresh; a file that does
+/// not decode is rebuilt and replaced (written atomically).
 pub fn built(object: &str) -> &'static Built {
-    use repose_planner::graph::{GraphSettings, build};
     use std::collections::HashMap;
     use std::sync::{Mutex, OnceLock};
     static CACHE: OnceLock<Mutex<HashMap<String, &'static Built>>> = OnceLock::new();
@@ -92,16 +98,52 @@ pub fn built(object: &str) -> &'static Built {
         let collision =
             repose_planner::CollisionModel::new(&cell, &robot, repose_planner::CollisionSettings::default())
                 .unwrap();
-        let db = repose_planner::grasp::db::GraspDb::build(
-            &cell,
-            &robot,
-            &collision,
-            object,
-            &repose_planner::grasp::AnnotationSettings::default(),
-        )
-        .unwrap();
-        let settings = GraphSettings::for_object(cell.object(object).unwrap());
-        let graph = build(&cell, &robot, &collision, &db, &settings).unwrap();
+        let (db, graph) = built_on_disk(&cell, &robot, &collision, object);
         Box::leak(Box::new(Built { cell, robot, collision, db, graph }))
     })
+}
+
+/// Where [`built`] keeps its graphs: beside the test binaries.
+pub fn built_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("the test binary's path");
+    // target/debug/deps/<binary>: two levels up is the profile's folder.
+    let profile = exe.parent().and_then(|d| d.parent()).expect("a binary under target/<profile>/deps");
+    profile.join("repose-test-graphs")
+}
+
+fn built_on_disk(
+    cell: &Cell,
+    robot: &RobotModel,
+    collision: &repose_planner::CollisionModel,
+    object: &str,
+) -> (repose_planner::grasp::db::GraspDb, repose_planner::graph::Graph) {
+    use repose_planner::graph::{Graph, GraphSettings, build};
+    use repose_planner::grasp::db::GraspDb;
+    let dir = built_dir();
+    let stem = format!("{object}-{}", env!("REPOSE_GRAPH_INPUTS"));
+    let (db_path, graph_path) = (dir.join(format!("{stem}.grasps")), dir.join(format!("{stem}.graph")));
+    let cached = std::fs::read(&db_path)
+        .ok()
+        .and_then(|bytes| GraspDb::from_bytes(&bytes, &db_path, None).ok())
+        .zip(Graph::load(&graph_path).ok())
+        .filter(|(db, graph)| db.object == object && graph.object == object);
+    if let Some(found) = cached {
+        return found;
+    }
+    let db =
+        GraspDb::build(cell, robot, collision, object, &repose_planner::grasp::AnnotationSettings::default())
+            .unwrap();
+    let settings = GraphSettings::for_object(cell.object(object).unwrap());
+    let graph = build(cell, robot, collision, &db, &settings).unwrap();
+    std::fs::create_dir_all(&dir).expect("the test graphs' folder");
+    // Graphs of older inputs are never read again.
+    for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with(&format!("{object}-")) && !name.starts_with(&stem) {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+    db.save(&db_path).expect("the grasps saved");
+    graph.save(&graph_path).expect("the graph saved");
+    (db, graph)
 }

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use repose_verify::{Model, Replay, Report, VerifyError};
+use repose_verify::{Corner, Model, Replay, Report, VerifyError};
 
 #[derive(Args)]
 pub struct VerifyArgs {
@@ -29,10 +29,34 @@ pub struct VerifyArgs {
     /// Simulation timestep, seconds.
     #[arg(long, default_value_t = Model::default().dt)]
     dt: f64,
+    /// Replay at one corner of the sweep instead of the nominal figures: its five
+    /// factors, as `--sweep` prints them (pad friction, pad torsion, grip force,
+    /// table friction, mass), e.g. `0.7,0.5,0.75,1.3,0.9`. With `TRACE=1` the run
+    /// prints the in-hand turn at every frame.
+    #[arg(long, value_parser = parse_corner)]
+    corner: Option<Corner>,
+}
+
+fn parse_corner(text: &str) -> Result<Corner, String> {
+    let f: Vec<f64> = text
+        .split(',')
+        .map(|t| t.trim().parse::<f64>().map_err(|e| format!("{t:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    match f[..] {
+        [pad_friction, torsion, force, table_friction, mass]
+            if f.iter().all(|x| x.is_finite() && *x > 0.0) =>
+        {
+            Ok(Corner { pad_friction, torsion, force, table_friction, mass })
+        }
+        _ => Err(format!("five positive factors, comma-separated, not {text:?}")),
+    }
 }
 
 pub fn run(args: &VerifyArgs) -> ExitCode {
-    let model = Model { pad_friction: args.pad_friction, dt: args.dt, ..Model::default() };
+    let mut model = Model { pad_friction: args.pad_friction, dt: args.dt, ..Model::default() };
+    if let Some(corner) = &args.corner {
+        model = corner.apply(&model);
+    }
     let mut code = ExitCode::SUCCESS;
     let mut verdicts = Vec::new();
     for file in &args.files {

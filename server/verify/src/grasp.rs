@@ -53,6 +53,8 @@ pub struct Capacity {
     pub torsion: f32,
     pub tilt_x: f32,
     pub tilt_z: f32,
+    /// How far each axis of [`FRICTION_AXES`] yields elastically before it slips.
+    pub yields: [f32; 5],
 }
 
 impl Patch {
@@ -108,12 +110,27 @@ impl Patch {
         })
     }
 
-    pub fn capacity(&self, force: f32, mu: f32, torsion_scale: f32) -> Capacity {
+    /// The capacities at grip `force`, pad friction `mu`, and the pads' rubber
+    /// yielding `compliance` deep.
+    pub fn capacity(&self, force: f32, mu: f32, torsion_scale: f32, compliance: f32) -> Capacity {
+        // A tilt unloads the pad's far rim once it has turned by the rubber's
+        // compression over the contact's half extent (a 25 mm line under 0.5 mm:
+        // 2.3°); until then the pads hold it elastically, as rubber does. Bounded
+        // so that a patch as small as a point still holds to within 2°.
+        let tilt_yield =
+            |half_extent: f32| (compliance / half_extent.max(1e-6)).clamp(YIELD_ANGULAR, MAX_TILT_YIELD);
         Capacity {
             tangential: 2.0 * mu * force,
             torsion: mu * force * (torsion_scale * self.torsion_radius).min(self.torsion_radius_max),
             tilt_x: force * self.extent[1] + mu * force * self.separation,
             tilt_z: force * self.extent[0] + mu * force * self.separation,
+            yields: [
+                YIELD_LINEAR,
+                YIELD_LINEAR,
+                tilt_yield(self.extent[1] / 2.0),
+                YIELD_ANGULAR,
+                tilt_yield(self.extent[0] / 2.0),
+            ],
         }
     }
 }
@@ -123,12 +140,15 @@ impl Patch {
 pub const FRICTION_AXES: [JointAxis; 5] =
     [JointAxis::LinX, JointAxis::LinZ, JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ];
 
-/// How far a friction axis yields elastically before it slips: 0.5 mm, 0.1°. Each
-/// axis is a spring of stiffness capacity / yield towards an anchor that is dragged
-/// along once the spring would pull harder than the capacity (a bristle model of
-/// dry friction): below capacity the object holds without creeping, above it slips.
+/// How far a friction axis yields elastically before it slips: 0.5 mm along the
+/// pads, 0.1° in torsion, and in tilt what the rubber's compression allows
+/// ([`Patch::capacity`]). Each axis is a spring of stiffness capacity / yield
+/// towards an anchor that is dragged along once the spring would pull harder than
+/// the capacity (a bristle model of dry friction): below capacity the object holds
+/// without creeping, above it slips.
 const YIELD_LINEAR: f32 = 0.0005;
 const YIELD_ANGULAR: f32 = 0.1 * std::f32::consts::PI / 180.0;
+const MAX_TILT_YIELD: f32 = 2.0 * std::f32::consts::PI / 180.0;
 
 /// The joint that holds the object in the hand: frame 1 on the hand at the patch
 /// centre with the TCP's axes, frame 2 the same point on the object now.
@@ -173,7 +193,7 @@ pub fn drive(
     inertia: [f32; 2],
 ) {
     for (k, axis) in FRICTION_AXES.into_iter().enumerate() {
-        let (yield_, m) = if k < 2 { (YIELD_LINEAR, inertia[0]) } else { (YIELD_ANGULAR, inertia[1]) };
+        let (yield_, m) = (capacity.yields[k], if k < 2 { inertia[0] } else { inertia[1] });
         let c = capacity.along(k);
         anchors[k] = anchors[k].clamp(now[k] - yield_, now[k] + yield_);
         let stiffness = c / yield_;

@@ -127,7 +127,12 @@ struct Hold {
 }
 
 fn capacity(m: &Model, patch: &Patch, force: f64) -> grasp::Capacity {
-    patch.capacity((force * m.force_scale) as f32, m.pad_friction as f32, m.torsion_scale as f32)
+    patch.capacity(
+        (force * m.force_scale) as f32,
+        m.pad_friction as f32,
+        m.torsion_scale as f32,
+        m.pad_compliance as f32,
+    )
 }
 
 /// Plays `replay` once under `model`.
@@ -214,11 +219,16 @@ impl Run<'_> {
             let (ax, an) = (in_hand.rotation * h.closed_reference.inverse()).to_axis_angle();
             let v = scene.world.bodies[scene.hand].angvel();
             let l = scene.world.bodies[scene.hand].linvel();
+            // Each friction axis' spring as a share of its capacity, %: 100 slips.
+            let used = scene.world.impulse_joints.get(h.joint).map(|j| {
+                let now = grasp::coordinates(&j.data, scene.hand_pose(), scene.object_pose());
+                [0, 1, 2, 3, 4].map(|k| ((h.anchors[k] - now[k]) / h.capacity.yields[k] * 100.0).round())
+            });
             eprintln!(
-                "frame {i} t {:.3} turn {:?} hand w {v:?} v {l:?} cap {:?}",
+                "frame {i} t {:.3} turn {:?} hand w {v:?} v {l:?} cap {:?} used % {used:?}",
                 self.replay.frames[i].t,
                 ax * an.to_degrees(),
-                h.capacity
+                h.capacity,
             );
         }
         if let Some(hold) = &mut self.hold {

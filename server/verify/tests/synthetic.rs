@@ -168,3 +168,47 @@ fn a_rolling_stick_comes_to_rest() {
     let spin = scene.world.bodies[scene.object].angvel().length();
     assert!(spin < 0.1, "still turning at {spin} rad/s after 2 s");
 }
+
+/// Yawed 90° about its centre in 3 s, held 0.16 m from it at the sweep's weakest
+/// grip and most table friction (235 N × 0.75, pad μ 0.9 × 0.7, torsion × 0.5,
+/// table μ 0.4 × 1.3, mass × 0.9), the hand tilted 30° about the jaw axis so that
+/// the stick crosses the pads diagonally (a 25 mm line): the table's friction is at
+/// most μ W L / 2 = 0.52 · 0.25 · 9.81 · 0.328 = 0.42 N·m about the vertical,
+/// against the pads' F (e₊ + e₋) ≥ 176 · 0.0127 = 2.2 N·m in tilt, so it holds.
+/// With the pads' tilt as stiff as their torsion (a 0.1° spring, not the rubber's
+/// δ / e = 2.3° here), a 0.05° mismatch between the hand and the table took half
+/// the capacity and the stick crept 5° in the grasp.
+#[test]
+fn yawing_about_the_centre_held_off_centre_at_the_weakest_grip_passes() {
+    let rest = stick_at(0.35, 0.0);
+    let centre = rest.translation;
+    let grasp = rest * Vec3::new(0.16, 0.0, 0.0);
+    let tcp0 =
+        Pose::from_parts(grasp + Vec3::new(0.0, 0.0, 0.010), down() * Rotation::from_rotation_y(0.5236));
+    let lift = |p: Pose, h: f32| Pose::from_translation(Vec3::new(0.0, 0.0, h)) * p;
+    let held = rest.inverse() * tcp0;
+    let yawed = |s: f32| {
+        Pose::from_translation(centre)
+            * Pose::from_rotation(Rotation::from_rotation_z(std::f32::consts::FRAC_PI_2 * s))
+            * Pose::from_translation(-centre)
+            * rest
+    };
+    let mut plan = Synth::new();
+    plan.segment("approach", "open", (0.085, 0.085), 0.0, 1.0, |s| (lerp(lift(tcp0, 0.08), tcp0, s), rest));
+    plan.segment("grasp", "open", (0.085, 2.0 * RADIUS as f64), 0.0, 0.3, |_| (tcp0, rest));
+    plan.segment("slide", "closed", (0.032, 0.032), 235.0, 3.0, |s| (yawed(s) * held, yawed(s)));
+    let (end, goal) = (yawed(1.0) * held, yawed(1.0));
+    plan.segment("release", "open", (0.032, 0.085), 0.0, 0.3, |_| (end, goal));
+    plan.segment("depart", "open", (0.085, 0.085), 0.0, 1.0, |s| (lerp(end, lift(end, 0.08), s), goal));
+    let weakest = Model {
+        pad_friction: 0.9 * 0.7,
+        torsion_scale: 0.5,
+        force_scale: 0.75,
+        table_friction_scale: 1.3,
+        mass_scale: 0.9,
+        ..Model::default()
+    };
+    let outcome = simulate(&plan.replay(), &weakest).expect("the replay simulates");
+    assert!(outcome.passed(), "{outcome:?}");
+    assert!(outcome.max_deviation[1] < 2.0, "{outcome:?}");
+}

@@ -41,5 +41,5 @@ pub use cell::Cell;
 pub use collision::{
     CollisionModel, CollisionReport, CollisionSettings, Held, ObjectGeometry, Resting, Scratch,
 };
-pub use planner::{PlanOutcome, PlanQuery, Planner, Prepared};
+pub use planner::{NoStore, PlanOutcome, PlanQuery, Planner, Prepared, Store, StoreError};
 pub use robot::{Joints, RobotModel};

@@ -10,11 +10,9 @@ use std::sync::RwLock;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use repose_planner::graph::build::graph_digest;
-use repose_planner::graph::{Graph, GraphSettings};
-use repose_planner::grasp::AnnotationSettings;
+use repose_planner::graph::Graph;
 use repose_planner::grasp::db::GraspDb;
-use repose_planner::{Cell, Planner, Prepared};
+use repose_planner::{Cell, Planner, Prepared, Store, StoreError};
 
 /// One cell's planner and the server's state around it.
 pub struct CellState {
@@ -89,112 +87,32 @@ impl CellState {
         self.cache.join("graphs").join(format!("{digest}.graph"))
     }
 
-    /// The grasp database of `object`: an uploaded one if present and valid, else
-    /// the server's own annotation from the cache (verified) or annotated anew.
-    pub fn grasp_db(&self, object: &str) -> Result<(GraspDb, bool)> {
-        let up = self.grasp_path(object, true);
-        if up.exists() {
-            match GraspDb::load(&up, None).map_err(anyhow::Error::from).and_then(|db| {
-                repose_planner::grasp::validate::validate(self.cell(), &db)?;
-                Ok(db)
-            }) {
-                Ok(db) => return Ok((db, true)),
-                Err(e) => tracing::warn!("{}: {e:#}; using the own annotation", up.display()),
-            }
-        }
-        let settings = AnnotationSettings::default();
-        let digest = repose_planner::grasp::db::digest(&self.planner.cell, object, &settings)?;
-        let own = self.grasp_path(object, false);
-        if let Ok(db) = GraspDb::load(&own, Some(&digest)) {
-            return Ok((db, false));
-        }
-        let db = GraspDb::build(
-            &self.planner.cell,
-            &self.planner.robot,
-            &self.planner.collision,
-            object,
-            &settings,
-        )?;
-        db.save(&own)?;
-        Ok((db, false))
-    }
-
-    /// The digest the graph of `object` over `db` has.
-    pub fn digest(&self, object: &str, db: &GraspDb) -> Result<String> {
-        let settings = GraphSettings::for_object(self.planner.cell.object(object).context("object")?);
-        Ok(graph_digest(&self.planner.cell, &db.digest, object, &settings)?)
-    }
-
-    /// The graph from the cache if a valid file is there (a corrupt or truncated
-    /// one is reported and removed), else from `fetch` (a peer), else built; saved
-    /// atomically to the cache unless it came from there.
-    pub fn graph(
-        &self,
-        object: &str,
-        db: &GraspDb,
-        fetch: &dyn Fn(&str) -> Option<Vec<u8>>,
-    ) -> Result<(Graph, Source)> {
-        let digest = self.digest(object, db)?;
-        let path = self.graph_path(&digest);
-        if path.exists() {
-            match Graph::load(&path) {
-                Ok(g) if g.digest == digest => return Ok((g, Source::Cache)),
-                Ok(g) => {
-                    tracing::warn!("{}: digest {} is not {digest}; rebuilding", path.display(), g.digest)
-                }
-                Err(e) => tracing::warn!("{}: {e}; rebuilding", path.display()),
-            }
-            std::fs::remove_file(&path).ok();
-        }
-        if let Some(bytes) = fetch(&digest) {
-            match repose_planner::codec::decode_framed::<Graph>(&repose_planner::graph::FORMAT, &bytes, &path)
-            {
-                Ok(g) if g.digest == digest => {
-                    repose_planner::codec::write_atomic(&path, &bytes)?;
-                    return Ok((g, Source::Peer));
-                }
-                Ok(_) => tracing::warn!("a peer's graph {digest} has another digest; building"),
-                Err(e) => tracing::warn!("a peer's graph {digest}: {e}; building"),
-            }
-        }
-        let settings = GraphSettings::for_object(self.planner.cell.object(object).context("object")?);
-        let graph = repose_planner::graph::build(
-            &self.planner.cell,
-            &self.planner.robot,
-            &self.planner.collision,
-            db,
-            &settings,
-        )?;
-        graph.save(&path)?;
-        Ok((graph, Source::Built))
-    }
-
     /// Loads (or builds) everything for `object` and makes it current.
     pub fn prepare(&self, object: &str, fetch: &dyn Fn(&str) -> Option<Vec<u8>>) -> Result<(Source, f64)> {
         let _build = self.builds.lock().unwrap_or_else(|e| e.into_inner());
         self.prepare_holding(object, fetch)
     }
 
-    /// [`CellState::prepare`] with the build lock already held.
+    /// [`CellState::prepare`] with the build lock already held: through the
+    /// planner's door, with this server's cache and peers as its store.
     fn prepare_holding(
         &self,
         object: &str,
         fetch: &dyn Fn(&str) -> Option<Vec<u8>>,
     ) -> Result<(Source, f64)> {
         let t = Instant::now();
-        let (db, uploaded) = self.grasp_db(object)?;
-        let (graph, source) = self.graph(object, &db, fetch)?;
-        let prepared = Prepared::new(&self.planner, db, graph)?;
+        let store = ServerStore { state: self, fetch, uploaded: std::cell::Cell::new(false) };
+        let (prepared, origin) = Prepared::from_store(&self.planner, object, &store)?;
         // The flag first: a listing between the two lines says "uploaded" of the
         // old database at worst, never of a new one that is not.
         let mut flags = self.uploaded.write().expect("lock");
-        if uploaded {
+        if store.uploaded.get() {
             flags.insert(object.into());
         } else {
             flags.remove(object);
         }
         self.planner.install(prepared);
-        Ok((source, t.elapsed().as_secs_f64()))
+        Ok((origin.unwrap_or(Source::Built), t.elapsed().as_secs_f64()))
     }
 
     /// Stores an uploaded grasp database (after validation) and rebuilds.
@@ -222,5 +140,77 @@ impl CellState {
         std::fs::remove_file(self.grasp_path(object, true)).ok();
         self.prepare_holding(object, fetch)?;
         Ok(self.planner.prepared(object).context("object")?.db.clone())
+    }
+}
+
+/// The server's [`Store`]: the content-addressed disk cache under `--cache`, then a
+/// peer (`fetch`); an uploaded grasp database wins over the server's own.
+struct ServerStore<'a> {
+    state: &'a CellState,
+    fetch: &'a dyn Fn(&str) -> Option<Vec<u8>>,
+    /// Whether [`Store::grasps`] answered with an upload.
+    uploaded: std::cell::Cell<bool>,
+}
+
+impl Store for ServerStore<'_> {
+    type Origin = Source;
+
+    fn grasps(&self, object: &str, own_digest: &str) -> Option<GraspDb> {
+        let up = self.state.grasp_path(object, true);
+        if up.exists() {
+            match GraspDb::load(&up, None).map_err(anyhow::Error::from).and_then(|db| {
+                repose_planner::grasp::validate::validate(self.state.cell(), &db)?;
+                Ok(db)
+            }) {
+                Ok(db) => {
+                    self.uploaded.set(true);
+                    return Some(db);
+                }
+                Err(e) => tracing::warn!("{}: {e:#}; using the own annotation", up.display()),
+            }
+        }
+        GraspDb::load(&self.state.grasp_path(object, false), Some(own_digest)).ok()
+    }
+
+    fn annotated(&self, db: &GraspDb) -> Result<(), StoreError> {
+        Ok(db.save(&self.state.grasp_path(&db.object, false))?)
+    }
+
+    /// A valid cached file, else a peer's (kept in the cache); a corrupt, truncated
+    /// or mismatched file is reported and removed.
+    fn graph(&self, digest: &str) -> Option<(Graph, Source)> {
+        let path = self.state.graph_path(digest);
+        if path.exists() {
+            match Graph::load(&path) {
+                Ok(g) if g.digest == digest => return Some((g, Source::Cache)),
+                Ok(g) => {
+                    tracing::warn!("{}: digest {} is not {digest}; rebuilding", path.display(), g.digest)
+                }
+                Err(e) => tracing::warn!("{}: {e}; rebuilding", path.display()),
+            }
+            std::fs::remove_file(&path).ok();
+        }
+        let bytes = (self.fetch)(digest)?;
+        match repose_planner::codec::decode_framed::<Graph>(&repose_planner::graph::FORMAT, &bytes, &path) {
+            Ok(g) if g.digest == digest => match repose_planner::codec::write_atomic(&path, &bytes) {
+                Ok(()) => Some((g, Source::Peer)),
+                Err(e) => {
+                    tracing::warn!("{}: {e}; serving the peer's graph uncached", path.display());
+                    Some((g, Source::Peer))
+                }
+            },
+            Ok(_) => {
+                tracing::warn!("a peer's graph {digest} has another digest; building");
+                None
+            }
+            Err(e) => {
+                tracing::warn!("a peer's graph {digest}: {e}; building");
+                None
+            }
+        }
+    }
+
+    fn built(&self, graph: &Graph) -> Result<(), StoreError> {
+        Ok(graph.save(&self.state.graph_path(&graph.digest))?)
     }
 }

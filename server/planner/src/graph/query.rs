@@ -493,42 +493,6 @@ impl<'g> Query<'g> {
         q
     }
 
-    /// The edges out of hub `hub` into an arm whose wrist is on the other side
-    /// from `side` ([`crate::robot::ur::wrist_side`]), as vertex pairs: the
-    /// takes out of a released node or out of the source (the start, unheld;
-    /// its deferred grasps are checked now), the places out of a lifted one.
-    pub fn hub_edges_turning_wrist(&self, hub: u32, side: bool) -> Vec<(u32, u32)> {
-        let turns = |q: &Joints| crate::robot::ur::wrist_side(q) != side;
-        let super::ends::StartStates { source, s0, sd, branches } = super::ends::StartStates::of(self);
-        if hub == source {
-            let mut out: Vec<(u32, u32)> = (self.starts.iter().enumerate())
-                .filter(|(_, t)| turns(&t.joints))
-                .map(|(k, _)| (hub, s0 + k as u32))
-                .collect();
-            let mut scratch = Scratch::default();
-            for k in 0..self.deferred[START].len() {
-                for (b, q) in self.deferred_branches(START, k, &mut scratch).iter().enumerate() {
-                    if turns(q) {
-                        out.push((hub, sd + k as u32 * branches + b as u32));
-                    }
-                }
-            }
-            return out;
-        }
-        if !matches!(self.graph.nodes.get(hub as usize), Some(Node::Released { .. } | Node::Lifted { .. })) {
-            return Vec::new();
-        }
-        self.graph
-            .out_edges(hub)
-            .iter()
-            .filter(|e| match self.graph.nodes[e.to as usize] {
-                Node::Held { joints, .. } => turns(&joints),
-                _ => false,
-            })
-            .map(|e| (hub, e.to))
-            .collect()
-    }
-
     /// The grasps reachable at the start and at the goal (each once, however many
     /// branches reach it).
     /// (Every deferred grasp is checked now.)

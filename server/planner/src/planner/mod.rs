@@ -6,15 +6,17 @@
 //!
 //! Front-ends map their own types to and from these and do nothing else: the
 //! Zenoh service (decode, deadline, queue, encode), the command-line tools, the
-//! tests and the benches. Where an object's database and graph come from (a disk
-//! cache, a peer, a build) is the front-end's business: [`Prepared::new`] takes
-//! them whole, [`Prepared::build`] makes them.
+//! tests and the benches. Where an object's database and graph are kept between
+//! runs (a disk cache, a peer) is the front-end's [`Store`]; the planner decides
+//! whether what it holds is still valid and builds what it lacks
+//! ([`Planner::prepare_with`]).
 
 mod capability;
 mod error;
 mod export;
 mod plan;
 mod robustness;
+mod store;
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, RwLock};
@@ -22,6 +24,7 @@ use std::sync::{Arc, RwLock};
 pub use capability::ModeAnswer;
 pub use error::{End, PlanError};
 pub use plan::{PlanOutcome, PlanQuery, Robustness, Timings};
+pub use store::{NoStore, Store, StoreError};
 
 use crate::cell::Cell;
 use crate::collision::{CollisionModel, CollisionSettings, ObjectGeometry};
@@ -45,6 +48,8 @@ pub enum PrepareError {
     Graph(#[from] GraphError),
     #[error("the grasp database is of `{db}`, the graph of `{graph}`")]
     Mismatch { db: String, graph: String },
+    #[error("keeping the {what} of `{object}`: {source}")]
+    Store { what: &'static str, object: String, source: StoreError },
 }
 
 /// One object ready to plan with: its grasp database, its graph and its
@@ -77,19 +82,53 @@ impl Prepared {
     }
 
     /// Annotates the grasps of `object` and builds its graph with the object's
-    /// default settings ([`GraphSettings::for_object`]).
+    /// default settings ([`GraphSettings::for_object`]), keeping nothing.
     pub fn build(planner: &Planner, object: &str) -> Result<Prepared, PrepareError> {
+        Ok(Self::from_store(planner, object, &NoStore)?.0)
+    }
+
+    /// The object from `store` where it holds a valid database and graph, annotated
+    /// and built (and handed to the store) where not. The origin is `None` for a
+    /// built graph. [`Planner::prepare_with`] also installs it.
+    pub fn from_store<S: Store>(
+        planner: &Planner,
+        object: &str,
+        store: &S,
+    ) -> Result<(Prepared, Option<S::Origin>), PrepareError> {
         let section = planner.cell.object(object).ok_or_else(|| GraphError::UnknownObject(object.into()))?;
         let settings = GraphSettings::for_object(section);
-        let db = GraspDb::build(
-            &planner.cell,
-            &planner.robot,
-            &planner.collision,
-            object,
-            &AnnotationSettings::default(),
-        )?;
-        let graph = crate::graph::build(&planner.cell, &planner.robot, &planner.collision, &db, &settings)?;
-        Self::new(planner, db, graph)
+        let annotation = AnnotationSettings::default();
+        let own_digest = crate::grasp::db::digest(&planner.cell, object, &annotation)?;
+        let db = match store.grasps(object, &own_digest) {
+            Some(db) if db.object == object => db,
+            _ => {
+                let db =
+                    GraspDb::build(&planner.cell, &planner.robot, &planner.collision, object, &annotation)?;
+                store.annotated(&db).map_err(|source| PrepareError::Store {
+                    what: "grasp database",
+                    object: object.into(),
+                    source,
+                })?;
+                db
+            }
+        };
+        let digest = crate::graph::build::graph_digest(&planner.cell, &db.digest, object, &settings)?;
+        let (graph, origin) = match store.graph(&digest) {
+            Some((graph, origin)) if graph.digest == digest && graph.object == object => {
+                (graph, Some(origin))
+            }
+            _ => {
+                let graph =
+                    crate::graph::build(&planner.cell, &planner.robot, &planner.collision, &db, &settings)?;
+                store.built(&graph).map_err(|source| PrepareError::Store {
+                    what: "graph",
+                    object: object.into(),
+                    source,
+                })?;
+                (graph, None)
+            }
+        };
+        Ok((Self::new(planner, db, graph)?, origin))
     }
 }
 
@@ -121,6 +160,29 @@ impl Planner {
     /// Builds `object` ([`Prepared::build`]) and installs it.
     pub fn prepare(&self, object: &str) -> Result<Arc<Prepared>, PrepareError> {
         Ok(self.install(Prepared::build(self, object)?))
+    }
+
+    /// Prepares `object` from what `store` keeps, annotating and building what it
+    /// lacks or holds stale (a digest of other inputs), and installs it. The
+    /// graph's origin in the store, `None` when it was built.
+    pub fn prepare_with<S: Store>(
+        &self,
+        object: &str,
+        store: &S,
+    ) -> Result<(Arc<Prepared>, Option<S::Origin>), PrepareError> {
+        let (prepared, origin) = Prepared::from_store(self, object, store)?;
+        Ok((self.install(prepared), origin))
+    }
+
+    /// The digest a graph of `object` over `db` has: what a [`Store`] is asked for.
+    pub fn graph_digest(&self, object: &str, db: &GraspDb) -> Result<String, PrepareError> {
+        let section = self.cell.object(object).ok_or_else(|| GraphError::UnknownObject(object.into()))?;
+        Ok(crate::graph::build::graph_digest(
+            &self.cell,
+            &db.digest,
+            object,
+            &GraphSettings::for_object(section),
+        )?)
     }
 
     /// The object's current state, if prepared.

@@ -415,6 +415,10 @@ pub struct GraspResource {
     pub grasps: u32,
     pub digest: String,
     /// The database file (empty for put/delete acknowledgements).
+    // One byte string rather than 845,000 one-byte elements (the same bytes in
+    // bincode, the same array in JSON): a read took 0.35 s of serde calls, 0.03 s so.
+    #[serde(with = "serde_bytes")]
+    #[schemars(with = "Vec<u8>")]
     pub bytes: Vec<u8>,
 }
 

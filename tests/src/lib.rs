@@ -103,12 +103,52 @@ pub fn built(object: &str) -> &'static Built {
     })
 }
 
-/// Where [`built`] keeps its graphs: beside the test binaries.
+/// Where [`built`] keeps its graphs: beside the test binaries, one folder per
+/// fingerprint of the build's inputs, laid out as a server's cache (`graphs/`,
+/// `grasps/`) so that [`server::warm_cache`] can hand the files to a server.
 pub fn built_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("the test binary's path");
     // target/debug/deps/<binary>: two levels up is the profile's folder.
     let profile = exe.parent().and_then(|d| d.parent()).expect("a binary under target/<profile>/deps");
-    profile.join("repose-test-graphs")
+    profile.join("repose-test-graphs").join(env!("REPOSE_GRAPH_INPUTS"))
+}
+
+/// The built-in cell's files of `object` in [`built_dir`]: its own grasp database
+/// (as a server names it) and its graph.
+pub fn built_files(object: &str) -> [PathBuf; 2] {
+    use repose_planner::graph::{GraphSettings, build::graph_digest};
+    let cell = Cell::builtin();
+    let (db_path, _) = built_paths(&cell, object, "");
+    let settings = GraphSettings::for_object(cell.object(object).unwrap());
+    // Found by the database's digest alone: a graph is not decoded to be linked.
+    let found = std::fs::read(&db_path)
+        .ok()
+        .and_then(|bytes| repose_planner::grasp::db::GraspDb::from_bytes(&bytes, &db_path, None).ok())
+        .and_then(|db| graph_digest(&cell, &db.digest, object, &settings).ok())
+        .map(|digest| built_paths(&cell, object, &digest))
+        .filter(|(_, graph)| graph.exists());
+    if let Some((db_path, graph_path)) = found {
+        return [db_path, graph_path];
+    }
+    let (cell, robot, collision) = {
+        let cell = Cell::builtin();
+        let robot = RobotModel::from_cell(&cell).unwrap();
+        let collision =
+            repose_planner::CollisionModel::new(&cell, &robot, repose_planner::CollisionSettings::default())
+                .unwrap();
+        (cell, robot, collision)
+    };
+    let (_, graph) = built_on_disk(&cell, &robot, &collision, object);
+    let (db_path, graph_path) = built_paths(&cell, object, &graph.digest);
+    [db_path, graph_path]
+}
+
+fn built_paths(cell: &Cell, object: &str, digest: &str) -> (PathBuf, PathBuf) {
+    let dir = built_dir();
+    (
+        dir.join("grasps").join(format!("{}.{object}.own.grasps", cell.spec.name)),
+        dir.join("graphs").join(format!("{digest}.graph")),
+    )
 }
 
 fn built_on_disk(
@@ -117,33 +157,86 @@ fn built_on_disk(
     collision: &repose_planner::CollisionModel,
     object: &str,
 ) -> (repose_planner::grasp::db::GraspDb, repose_planner::graph::Graph) {
-    use repose_planner::graph::{Graph, GraphSettings, build};
+    use repose_planner::graph::{Graph, GraphSettings, build, build::graph_digest};
     use repose_planner::grasp::db::GraspDb;
-    let dir = built_dir();
-    let stem = format!("{object}-{}", env!("REPOSE_GRAPH_INPUTS"));
-    let (db_path, graph_path) = (dir.join(format!("{stem}.grasps")), dir.join(format!("{stem}.graph")));
+    let settings = GraphSettings::for_object(cell.object(object).unwrap());
+    let (db_path, _) = built_paths(cell, object, "");
     let cached = std::fs::read(&db_path)
         .ok()
         .and_then(|bytes| GraspDb::from_bytes(&bytes, &db_path, None).ok())
-        .zip(Graph::load(&graph_path).ok())
-        .filter(|(db, graph)| db.object == object && graph.object == object);
+        .filter(|db| db.object == object)
+        .and_then(|db| {
+            let digest = graph_digest(cell, &db.digest, object, &settings).ok()?;
+            let graph = Graph::load(&built_paths(cell, object, &digest).1).ok()?;
+            (graph.digest == digest).then_some((db, graph))
+        });
     if let Some(found) = cached {
         return found;
     }
     let db =
         GraspDb::build(cell, robot, collision, object, &repose_planner::grasp::AnnotationSettings::default())
             .unwrap();
-    let settings = GraphSettings::for_object(cell.object(object).unwrap());
     let graph = build(cell, robot, collision, &db, &settings).unwrap();
-    std::fs::create_dir_all(&dir).expect("the test graphs' folder");
-    // Graphs of older inputs are never read again.
-    for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
-        let name = entry.file_name().to_string_lossy().into_owned();
-        if name.starts_with(&format!("{object}-")) && !name.starts_with(&stem) {
-            let _ = std::fs::remove_file(entry.path());
+    // Folders of older inputs are never read again.
+    let dir = built_dir();
+    if let Some(parent) = dir.parent() {
+        for entry in std::fs::read_dir(parent).into_iter().flatten().flatten() {
+            if entry.path() != dir {
+                let _ = std::fs::remove_dir_all(entry.path());
+            }
         }
+    }
+    let (db_path, graph_path) = built_paths(cell, object, &graph.digest);
+    for folder in [&db_path, &graph_path] {
+        std::fs::create_dir_all(folder.parent().unwrap()).expect("the test graphs' folder");
     }
     db.save(&db_path).expect("the grasps saved");
     graph.save(&graph_path).expect("the graph saved");
     (db, graph)
+}
+
+/// A [`repose_planner::Store`] over [`built_dir`], for tests that prepare objects
+/// through the façade ([`repose_planner::Planner::prepare_with`]): what [`built`]
+/// or an earlier test binary annotated and built is loaded, the rest built and kept.
+/// The planner checks every digest, so a cell other than the built-in one builds.
+pub struct BuiltStore {
+    cell: String,
+}
+
+impl BuiltStore {
+    pub fn of(cell: &Cell) -> BuiltStore {
+        BuiltStore { cell: cell.spec.name.clone() }
+    }
+
+    fn grasps_path(&self, object: &str) -> PathBuf {
+        built_dir().join("grasps").join(format!("{}.{object}.own.grasps", self.cell))
+    }
+
+    fn graph_path(digest: &str) -> PathBuf {
+        built_dir().join("graphs").join(format!("{digest}.graph"))
+    }
+}
+
+impl repose_planner::Store for BuiltStore {
+    type Origin = ();
+
+    fn grasps(&self, object: &str, own_digest: &str) -> Option<repose_planner::grasp::db::GraspDb> {
+        repose_planner::grasp::db::GraspDb::load(&self.grasps_path(object), Some(own_digest)).ok()
+    }
+
+    fn annotated(&self, db: &repose_planner::grasp::db::GraspDb) -> Result<(), repose_planner::StoreError> {
+        let path = self.grasps_path(&db.object);
+        std::fs::create_dir_all(path.parent().unwrap())?;
+        Ok(db.save(&path)?)
+    }
+
+    fn graph(&self, digest: &str) -> Option<(repose_planner::graph::Graph, ())> {
+        repose_planner::graph::Graph::load(&Self::graph_path(digest)).ok().map(|g| (g, ()))
+    }
+
+    fn built(&self, graph: &repose_planner::graph::Graph) -> Result<(), repose_planner::StoreError> {
+        let path = Self::graph_path(&graph.digest);
+        std::fs::create_dir_all(path.parent().unwrap())?;
+        Ok(graph.save(&path)?)
+    }
 }

@@ -14,6 +14,7 @@ fn a_full_queue_refuses_at_once_and_the_server_keeps_serving() {
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
     let cache = std::env::temp_dir().join(format!("repose-busy-{}", std::process::id()));
     std::fs::remove_dir_all(&cache).ok();
+    repose_tests::server::warm_cache(&cache, &["stick"]);
     let (server, _) = Server::start_with(&cache, &["stick"], &[], &["--workers", "1", "--queue", "1"]);
     rt.block_on(async {
         let c = Arc::new(Client::connect(&server.endpoint, "ur3-2f85").await.unwrap());

@@ -140,6 +140,7 @@ fn two_servers_behind_zenohd_with_tls_and_access_control() {
     let server_config = dir.join("server.json5");
     std::fs::write(&server_config, config_text("server.json5", &certs, port, "client")).unwrap();
     let endpoint = format!("tls/127.0.0.1:{port}");
+    repose_tests::server::warm_cache(&dir.join("cache-a"), &["stick"]);
     let (a, _) = Server::start_configured(&server_config, &dir.join("cache-a"), &["stick"], &endpoint);
     let (b, seen) = Server::start_configured(&server_config, &dir.join("cache-b"), &["stick"], &endpoint);
     assert!(seen.iter().any(|l| l.contains("stick: graph fetched from a peer")), "{seen:?}");

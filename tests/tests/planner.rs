@@ -17,9 +17,10 @@ fn axis_and_centre(p: &Iso) -> (Vec3, Vec3) {
     (p.rotation * Vec3::x(), p.translation.vector)
 }
 
+/// The stick from the tests' store (built there by the first binary to need it).
 fn planner() -> Planner {
     let planner = Planner::new(Cell::builtin()).unwrap();
-    planner.prepare("stick").unwrap();
+    planner.prepare_with("stick", &repose_tests::BuiltStore::of(&planner.cell)).unwrap();
     planner
 }
 
@@ -92,7 +93,8 @@ fn the_facade_types_its_errors_and_plans_end_to_end() {
     let replay = planner.replay(&outcome).unwrap();
     assert_eq!(replay.frames.len(), trajectory.points.len());
 
-    // Prepared anew: the outcome keeps the state it was planned on.
+    // Prepared anew, annotated and built from nothing (the build the stored graph
+    // came from): the outcome keeps the state it was planned on.
     let before = outcome.prepared.clone();
     planner.prepare("stick").unwrap();
     let now = planner.prepared("stick").unwrap();

@@ -42,6 +42,7 @@ fn the_python_client_against_a_server() {
     }
     let cache = std::env::temp_dir().join(format!("repose-python-{}", std::process::id()));
     std::fs::remove_dir_all(&cache).ok();
+    repose_tests::server::warm_cache(&cache, &["stick"]);
     let (server, _) = Server::start(&cache, &["stick"], &[]);
     let package = repose_tests::workspace().join("client/python");
     let out = Command::new(&python)

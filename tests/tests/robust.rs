@@ -85,7 +85,8 @@ fn robust_plans_hold_at_every_corner_and_nominal_ones_say_when_they_do_not() {
     let (mut planned, mut held, mut droops, mut weak_nominal, mut failures) =
         (0, 0, 0, Vec::new(), Vec::new());
     for (object, seed, n) in [("stick", 27, 6), ("duckboard", 9, 3)] {
-        let prepared = planner.prepare(object).unwrap();
+        let (prepared, _) =
+            planner.prepare_with(object, &repose_tests::BuiltStore::of(&planner.cell)).unwrap();
         for (k, task) in tasks(&planner.cell, &prepared, object, seed, n).into_iter().enumerate() {
             let name = format!("{object} task {k}");
             if let Ok(outcome) = planner.plan(&query(object, task, true)) {
@@ -141,7 +142,7 @@ fn the_drooping_scenarios_hold_at_every_corner() {
     let planner = Planner::new(Cell::builtin()).unwrap();
     for name in ["stick-two-transitions", "duckboard-slide-droop"] {
         let scenario = repose_planner::scenario::Scenario::builtin(name).unwrap();
-        planner.prepare(&scenario.object).unwrap();
+        planner.prepare_with(&scenario.object, &repose_tests::BuiltStore::of(&planner.cell)).unwrap();
         let outcome = planner.plan(&planner.scenario_query(&scenario).unwrap()).unwrap();
         assert!(outcome.plan.droop_runs() >= 1, "{name}: {:?}", outcome.plan.primitives());
         assert!(outcome.robustness.robust, "{name}: {:?}", outcome.robustness);

@@ -40,6 +40,8 @@ async fn run(c: &Arc<Client>, n: usize, tasks: usize, answered: &Arc<AtomicUsize
 fn two_servers_share_the_queries_and_survive_a_kill() {
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
     let (cache_a, cache_b) = (tmp("a"), tmp("b"));
+    // The first from a warm cache; the second fetches from it (the point here).
+    repose_tests::server::warm_cache(&cache_a, &["stick"]);
     let (a, _) = Server::start_with(&cache_a, &["stick"], &[], &["--workers", "1"]);
     let (b, _) = Server::start_with(&cache_b, &["stick"], &[&a.endpoint], &["--workers", "1"]);
     rt.block_on(async {

@@ -41,6 +41,7 @@ fn ten_thousand_bad_payloads_get_typed_answers() {
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
     let cache = std::env::temp_dir().join(format!("repose-wire-fuzz-{}", std::process::id()));
     std::fs::remove_dir_all(&cache).ok();
+    repose_tests::server::warm_cache(&cache, &["stick"]);
     let (server, _) = Server::start(&cache, &["stick"], &[]);
     rt.block_on(async {
         let c = Client::connect(&server.endpoint, "ur3-2f85").await.unwrap();

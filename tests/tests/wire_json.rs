@@ -55,6 +55,7 @@ fn json_requests_get_json_answers() {
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
     let cache = std::env::temp_dir().join(format!("repose-json-{}", std::process::id()));
     std::fs::remove_dir_all(&cache).ok();
+    repose_tests::server::warm_cache(&cache, &["stick"]);
     let (server, _) = Server::start(&cache, &["stick"], &[]);
     rt.block_on(async {
         let session = zenoh::open(repose_client::client_config(&server.endpoint).unwrap()).await.unwrap();

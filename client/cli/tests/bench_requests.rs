@@ -68,6 +68,7 @@ fn exported_random_tasks_rest_on_the_table_and_are_all_answered() {
     }
     assert!(tilted > 0 && flat > 0, "half the goals are tilted: {tilted} tilted, {flat} flat");
 
+    repose_tests::server::warm_cache(&dir.join("cache"), &["stick"]);
     let (server, _) = Server::start(&dir.join("cache"), &["stick"], &[]);
     let out = Command::new(env!("CARGO_BIN_EXE_repose"))
         .args(["--connect", &server.endpoint, "bench", "--task-only", "--clients", "2", "--queries"])

@@ -8,20 +8,18 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 /// Puts the built-in cell's grasp databases and graphs of `objects` into the server
-/// cache `cache` (hard links to [`crate::built`]'s files, built there first if
-/// need be), so that a server started on it loads instead of building: for the
-/// tests that are about something else than a cold start. A cache test keeps its
-/// folder empty. The server replaces files by renaming, so the links are never
-/// written through.
+/// cache `cache` (copies of [`crate::built`]'s files, built there first if need
+/// be), so that a server started on it loads instead of building: for the tests
+/// that are about something else than a cold start. A cache test keeps its folder
+/// empty. Copies, not links: a test that corrupts its cache must not corrupt the
+/// store.
 pub fn warm_cache(cache: &Path, objects: &[&str]) {
     for object in objects {
         for file in crate::built_files(object) {
             let kind = file.parent().and_then(|p| p.file_name()).expect("graphs/ or grasps/");
             let to = cache.join(kind).join(file.file_name().expect("a file"));
             std::fs::create_dir_all(to.parent().unwrap()).unwrap();
-            if !to.exists() && std::fs::hard_link(&file, &to).is_err() {
-                std::fs::copy(&file, &to).unwrap();
-            }
+            std::fs::copy(&file, &to).unwrap();
         }
     }
 }

@@ -116,10 +116,8 @@ fn robust_plans_hold_at_every_corner_and_nominal_ones_say_when_they_do_not() {
         "{planned} of 9 planned robustly ({droops} droop runs); {} nominal plans fail the box",
         weak_nominal.len()
     );
-    // Known limit (README, "Known limits"): a firm-grip slide or pivot can turn in
-    // the verifier's hand at some corners although the planner's statics hold it.
     eprintln!("{held} of {planned} robust plans pass all 32 corners; the others:\n{}", failures.join("\n"));
-    assert!(planned >= 5 && 2 * held >= planned, "{held} of {planned} robust plans hold at every corner");
+    assert!(planned >= 5 && held == planned, "{held} of {planned} robust plans hold at every corner");
     // Nominal plans that the mechanics say fail somewhere in the box fail the
     // verifier's sweep too (at least one of the first two).
     assert!(!weak_nominal.is_empty(), "every nominal plan held over the box: nothing to tell apart");

@@ -36,8 +36,11 @@ fn stick_flat(x: f64, y: f64) -> Pose {
 fn the_service_over_zenoh() {
     let rt = runtime();
     let cache_a = tmp("a");
+    // The stick built cold (what this test is about), the duck-board from a warm cache.
+    repose_tests::server::warm_cache(&cache_a, &["duckboard"]);
     let (a, startup) = Server::start(&cache_a, &["stick", "duckboard"], &[]);
     assert!(startup.iter().any(|l| l.contains("stick: graph built")), "{startup:?}");
+    assert!(startup.iter().any(|l| l.contains("duckboard: graph loaded from the cache")), "{startup:?}");
     rt.block_on(async {
         let c = Client::connect(&a.endpoint, "ur3-2f85").await.unwrap();
 

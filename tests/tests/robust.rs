@@ -84,12 +84,28 @@ fn robust_plans_hold_at_every_corner_and_nominal_ones_say_when_they_do_not() {
     let min_margin = planner.cell.spec.mechanics.min_margin;
     let (mut planned, mut held, mut droops, mut weak_nominal, mut failures) =
         (0, 0, 0, Vec::new(), Vec::new());
+    let mut explained = 0;
     for (object, seed, n) in [("stick", 27, 6), ("duckboard", 9, 3)] {
         let (prepared, _) =
             planner.prepare_with(object, &repose_tests::BuiltStore::of(&planner.cell)).unwrap();
         for (k, task) in tasks(&planner.cell, &prepared, object, seed, n).into_iter().enumerate() {
             let name = format!("{object} task {k}");
-            if let Ok(outcome) = planner.plan(&query(object, task, true)) {
+            let robust = planner.plan(&query(object, task, true));
+            // No robust plan where a nominal one exists: the answer says why, in the
+            // mechanics' words (which step, how much capacity is left, what fails).
+            if let Err(e) = &robust
+                && planner.plan(&query(object, task, false)).is_ok()
+            {
+                let text = e.to_string();
+                assert!(
+                    matches!(e, repose_planner::planner::PlanError::NoPath { .. })
+                        && text.contains("no plan holds over the uncertainty box")
+                        && text.contains("of its capacity at the worst corner"),
+                    "{name}: {text}"
+                );
+                explained += 1;
+            }
+            if let Ok(outcome) = robust {
                 let r = outcome.robustness;
                 assert!(r.motion && r.robust && r.margin.value >= min_margin, "{name}: {r:?}");
                 let (failed, verdict) = sweep(&planner, &outcome, &name);
@@ -113,7 +129,8 @@ fn robust_plans_hold_at_every_corner_and_nominal_ones_say_when_they_do_not() {
         }
     }
     eprintln!(
-        "{planned} of 9 planned robustly ({droops} droop runs); {} nominal plans fail the box",
+        "{planned} of 9 planned robustly ({droops} droop runs); {} nominal plans fail the box; \
+         {explained} answered NoPath with the mechanics",
         weak_nominal.len()
     );
     eprintln!("{held} of {planned} robust plans pass all 32 corners; the others:\n{}", failures.join("\n"));

@@ -57,6 +57,11 @@ fn follow(
     let mut prev = *q0;
     for (k, (tcp, object)) in samples.into_iter().enumerate() {
         let at = 100.0 * k as f64 / n as f64;
+        // A long slide or droop takes tens of milliseconds: a deadline is kept to
+        // within a few points of it, not a whole segment.
+        if k % 16 == 0 && st.deadline.is_some_and(|d| std::time::Instant::now() > d) {
+            return Err(SegmentFailure::DeadlinePassed { at });
+        }
         let q = if k == 0 {
             *q0
         } else {

@@ -133,8 +133,9 @@ pub struct MotionSettings {
     #[serde(default = "robust_by_default")]
     pub robust: bool,
     pub transit: transit::TransitSettings,
-    /// Motion planning still running at this instant gives up between segments
-    /// ([`MotionError::DeadlineExceeded`]). Not part of a settings file.
+    /// Motion planning still running at this instant gives up between segments and
+    /// every 16 points of a Cartesian one ([`MotionError::DeadlineExceeded`]). Not
+    /// part of a settings file.
     #[serde(skip)]
     pub deadline: Option<std::time::Instant>,
 }
@@ -186,6 +187,10 @@ pub enum SegmentFailure {
     Inconsistent(String),
     #[error("the mechanics refuse it at {at:.0} % of the segment: {why}")]
     Mechanics { at: f64, why: crate::mechanics::MechanicsFailure },
+    /// The request's deadline passed inside the segment ([`MotionSettings::deadline`]):
+    /// answered as [`MotionError::DeadlineExceeded`], never as the edge's failure.
+    #[error("the deadline passed at {at:.0} % of the segment")]
+    DeadlinePassed { at: f64 },
 }
 
 /// Why a plan's motion failed.
@@ -502,7 +507,10 @@ fn plan_steps(
         let (prev, cur) = (&steps[k - 1], &steps[k]);
         let primitive = cur.primitive.expect("every step after the first has a primitive");
         let edge = Some((prev.vertex, cur.vertex));
-        let fail = |failure| MotionError::Segment { step: k, primitive, edge, failure };
+        let fail = |failure| match failure {
+            SegmentFailure::DeadlinePassed { .. } => MotionError::DeadlineExceeded,
+            failure => MotionError::Segment { step: k, primitive, edge, failure },
+        };
         let grasp =
             |id: Option<u32>| -> &Grasp { &world.grasps[id.expect("held step has a grasp") as usize] };
         match primitive {

@@ -183,8 +183,10 @@ fn yawing_about_the_centre_held_off_centre_at_the_weakest_grip_passes() {
     let rest = stick_at(0.35, 0.0);
     let centre = rest.translation;
     let grasp = rest * Vec3::new(0.16, 0.0, 0.0);
-    let tcp0 =
-        Pose::from_parts(grasp + Vec3::new(0.0, 0.0, 0.010), down() * Rotation::from_rotation_y(0.5236));
+    let tcp0 = Pose::from_parts(
+        grasp + Vec3::new(0.0, 0.0, 0.010),
+        down() * Rotation::from_rotation_y(std::f32::consts::FRAC_PI_6),
+    );
     let lift = |p: Pose, h: f32| Pose::from_translation(Vec3::new(0.0, 0.0, h)) * p;
     let held = rest.inverse() * tcp0;
     let yawed = |s: f32| {

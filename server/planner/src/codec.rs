@@ -102,7 +102,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CodecError> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(io)?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    // The writer's process and a count: two threads of one process writing the same
+    // file (two tests preparing one object) must not share a temporary.
+    static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".{name}.{}-{n}.tmp", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -116,7 +120,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CodecError> {
 }
 
 /// Removes the temporary files [`write_atomic`] left in `dir` when its writer
-/// died mid-write (killed before the rename): `.NAME.PID.tmp` whose process is
+/// died mid-write (killed before the rename): `.NAME.PID-N.tmp` whose process is
 /// gone. Where `/proc` is missing nothing is removed. Returns how many went.
 pub fn remove_stale_temporaries(dir: &Path) -> usize {
     if !Path::new("/proc/self").exists() {
@@ -130,7 +134,7 @@ pub fn remove_stale_temporaries(dir: &Path) -> usize {
             let Some(stem) = name.strip_prefix('.').and_then(|n| n.strip_suffix(".tmp")) else {
                 return false;
             };
-            let pid = stem.rsplit('.').next().and_then(|p| p.parse::<u32>().ok());
+            let pid = stem.rsplit('.').next().and_then(|p| p.split('-').next()?.parse::<u32>().ok());
             pid.is_some_and(|pid| pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists())
         })
         .filter(|e| std::fs::remove_file(e.path()).is_ok())
@@ -177,5 +181,29 @@ mod tests {
             decode_framed::<(Vec<f64>, String, u32)>(&other, &bytes, p),
             Err(CodecError::Version { found: 3, .. })
         ));
+    }
+
+    /// Two threads writing one file at once (two tests preparing one object) both
+    /// succeed, and the file is whole: one writer's bytes, never a mix or nothing.
+    #[test]
+    fn concurrent_writers_of_one_file_each_write_it_whole() {
+        let dir = std::env::temp_dir().join(format!("repose-atomic-{}", std::process::id()));
+        let path = dir.join("same.bin");
+        let (a, b) = (vec![1u8; 1 << 20], vec![2u8; 1 << 20]);
+        std::thread::scope(|s| {
+            for bytes in [&a, &b] {
+                let path = &path;
+                s.spawn(move || {
+                    for _ in 0..20 {
+                        write_atomic(path, bytes).expect("every write succeeds");
+                    }
+                });
+            }
+        });
+        let found = std::fs::read(&path).unwrap();
+        assert!(found == a || found == b, "a mixed file");
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(Result::ok).collect();
+        assert_eq!(left.len(), 1, "temporaries left: {left:?}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -184,7 +184,11 @@ fn the_service_over_zenoh() {
             let err = c.plan(&r).await.expect_err("the plan takes longer than its deadline");
             let late = t.elapsed().as_secs_f64() * 1e3 - deadline_ms as f64;
             assert!(matches!(err, ClientError::Plan(PlanError::DeadlineExceeded(d)) if d == deadline_ms), "{err:?}");
-            assert!(late <= 20.0, "answered {late:.1} ms past its {deadline_ms} ms deadline");
+            // Late by the round trip (≈ 3.5 ms in the dev build, whose network stack
+            // is unoptimised: `repose bench --task-only` p50 5.7 ms against 2.3 ms of
+            // search) and by the planner's check granularity (every 256 search nodes,
+            // 16 motion points, before each droop's force search).
+            assert!(late <= 30.0, "answered {late:.1} ms past its {deadline_ms} ms deadline");
             assert!(c.plan(&good).await.is_ok(), "served after a deadline");
         }
 

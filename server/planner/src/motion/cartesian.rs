@@ -300,6 +300,10 @@ pub(super) fn droop(
     let drooping =
         drooping.ok_or(SegmentFailure::Inconsistent("the grasp is above the table contact".into()))?;
     let up = samples.last().expect("sampled").1.translation.z > samples[0].1.translation.z;
+    // The soft force is chosen over the whole box (milliseconds): not past a deadline.
+    if b.settings.deadline.is_some_and(|d| std::time::Instant::now() > d) {
+        return Err(SegmentFailure::DeadlinePassed { at: 0.0 });
+    }
     let robust = b.world.mechanics;
     let (force, over_box) = if b.settings.robust {
         robust.droop_best(&drooping, up)

@@ -144,11 +144,11 @@ pub fn built_files(object: &str) -> [PathBuf; 2] {
 }
 
 fn built_paths(cell: &Cell, object: &str, digest: &str) -> (PathBuf, PathBuf) {
-    let dir = built_dir();
-    (
-        dir.join("grasps").join(format!("{}.{object}.own.grasps", cell.spec.name)),
-        dir.join("graphs").join(format!("{digest}.graph")),
-    )
+    (BuiltStore::of(cell).grasps_path(object), graph_file(digest))
+}
+
+fn graph_file(digest: &str) -> PathBuf {
+    built_dir().join("graphs").join(format!("{digest}.graph"))
 }
 
 fn built_on_disk(
@@ -208,12 +208,13 @@ impl BuiltStore {
         BuiltStore { cell: cell.spec.name.clone() }
     }
 
+    /// The same files as [`built_files`] names (one layout, [`built_paths`]).
     fn grasps_path(&self, object: &str) -> PathBuf {
         built_dir().join("grasps").join(format!("{}.{object}.own.grasps", self.cell))
     }
 
     fn graph_path(digest: &str) -> PathBuf {
-        built_dir().join("graphs").join(format!("{digest}.graph"))
+        graph_file(digest)
     }
 }
 

@@ -94,6 +94,29 @@ fn deferred_checks_answer_as_eager_ones(object: &str, seed: u64, n: usize, nomin
                             world.mechanics.hold_margin((com - g.grasp_point()).norm(), &world.torsion(g));
                         assert!(held.is_ok(), "{what}: a robust plan lifts in grasp {}: {held:?}", g.id);
                     }
+                    // Its slides and pivots too, at both ends of each: the firm grip
+                    // drags the object over the table at the weakest corner, into and
+                    // out of the graph as well (a terminal's slide is a virtual edge).
+                    for pair in a.steps.windows(2) {
+                        if pair[1].primitive != Some(repose_planner::graph::Primitive::Slide) {
+                            continue;
+                        }
+                        let g = &b.db.grasps[pair[1].grasp.expect("a slide holds a grasp") as usize];
+                        let (from, to) = (&pair[0].object, &pair[1].object);
+                        if from == to {
+                            continue;
+                        }
+                        for pose in [from, to] {
+                            let iso = repose_planner::math::iso_from_wire(pose);
+                            let flat = repose_planner::droop::pitch_of(&iso).abs() < 1e-6;
+                            let slid = world.slide_mechanics(&world.mechanics, &iso, g, flat);
+                            assert!(
+                                slid.is_ok(),
+                                "{what}: a robust plan slides in grasp {} at {pose:?}: {slid:?}",
+                                g.id
+                            );
+                        }
+                    }
                 }
                 // The first take: the open hand at its grasp and backed out along
                 // the approach axis, against the resting object's exact shape.

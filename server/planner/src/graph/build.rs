@@ -214,10 +214,7 @@ impl Gates {
             .map(|node| match node {
                 Node::Held { pose, grasp, .. } => {
                     let (p, g) = (&poses[*pose as usize], &db.grasps[*grasp as usize]);
-                    world.slide_mechanics(&nominal, &p.iso(), g, p.is_flat()).ok()?;
-                    world
-                        .slide_mechanics(robust, &p.iso(), g, p.is_flat())
-                        .map_or(Some(-1.0), |m| Some(m.value))
+                    world.slide_margin(&p.iso(), g, p.is_flat())
                 }
                 _ => None,
             })

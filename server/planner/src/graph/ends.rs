@@ -16,6 +16,7 @@ use super::query::{Query, slides_to};
 use super::terminal::{GOAL, START, Terminal};
 use super::{Graph, Node, Primitive};
 use crate::collision::Scratch;
+use crate::math::Iso;
 use crate::robot::Joints;
 
 /// An edge out of (or into) a query state: the other end, its cost, what it does.
@@ -41,6 +42,72 @@ fn nearest_node(graph: &Graph, pose: u32, grasp: u32, joints: &Joints, flip: f64
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .filter(|&(_, c)| c <= flip)
         .map(|(n, _)| n)
+}
+
+/// Whether a firm grip `grasp` slides (or pivots) the object at `pose` for this
+/// query (`flat`: it lies on a face), judged as the graph judges its nodes
+/// ([`crate::graph::build::World::slide_margin`]) and kept to the query's margin
+/// floor. At the query's own poses this is the terminal's half of a slide into or
+/// out of the graph. (Without it a robust plan slid out of the start past every
+/// margin, and the motion level refused the slide: the UR5's duck-board slipped
+/// 1.2–1.8× its grip at the weakest corner.)
+fn slides_at(query: &Query, pose: &Iso, grasp: u32, flat: bool) -> bool {
+    let world = query.world;
+    world
+        .slide_margin(pose, &world.grasps[grasp as usize], flat)
+        .is_some_and(|m| query.margin_floor.is_none_or(|f| super::margin_milli(m) >= f))
+}
+
+/// [`slides_at`] a query's own pose, flat when it has no pitch.
+fn terminal_slides(query: &Query, pose: &Iso, grasp: u32) -> bool {
+    slides_at(query, pose, grasp, crate::droop::pitch_of(pose).abs() < 1e-6)
+}
+
+/// Whether the connection from the query's own pose `at` to graph node `node`
+/// moves the object: not when `at` is the node's pose (a task posed on the grid
+/// is grasped where it lies, with no slide to hold).
+fn moves(query: &Query, at: &Iso, node: u32) -> bool {
+    let Node::Held { pose, .. } = query.graph.nodes[node as usize] else { return true };
+    let iso = query.graph.poses[pose as usize].iso();
+    (iso.translation.vector - at.translation.vector).norm() > 1e-6
+        || iso.rotation.angle_to(&at.rotation) > 1e-6
+}
+
+/// The graph node's half of a slide from (or to) the query's pose `at`: the
+/// node slides at the query's floor, unless nothing moves. Most nodes say so by
+/// a slide edge that robust ([`super::index::SearchIndex::slides`]); the others
+/// (no such edge: their neighbours are weaker, or there are none) are judged.
+fn node_slides(query: &Query, at: &Iso, node: u32) -> bool {
+    let graph = query.graph;
+    if graph.search_index().slides(node, query.margin_floor) || !moves(query, at, node) {
+        return true;
+    }
+    let Node::Held { pose, grasp, .. } = graph.nodes[node as usize] else { return false };
+    let p = &graph.poses[pose as usize];
+    slides_at(query, &p.iso(), grasp, p.is_flat())
+}
+
+/// Both halves of a slide between a terminal (one grasp at one of the query's
+/// poses) and the graph, the terminal's judged when first needed.
+struct TerminalGate<'q, 'g> {
+    query: &'q Query<'g>,
+    at: &'q Iso,
+    grasp: u32,
+    holds: std::cell::OnceCell<bool>,
+}
+
+impl<'q, 'g> TerminalGate<'q, 'g> {
+    fn new(query: &'q Query<'g>, at: &'q Iso, grasp: u32) -> Self {
+        TerminalGate { query, at, grasp, holds: std::cell::OnceCell::new() }
+    }
+
+    /// Whether the firm grip slides the object between the terminal and `node`.
+    fn to(&self, node: u32) -> bool {
+        let (query, at) = (self.query, self.at);
+        !moves(query, at, node)
+            || (node_slides(query, at, node)
+                && *self.holds.get_or_init(|| terminal_slides(query, at, self.grasp)))
+    }
 }
 
 /// The cost of a take out of the source, before any wrist turn.
@@ -105,9 +172,11 @@ impl Ends {
         // A terminal slides to the branch of each near pose nearest its own arm
         // configuration, unless even that one is a branch flip away.
         let flip = flip(graph);
-        let grasp_nodes = |t: &Terminal, near: &[(u32, f64)]| -> Vec<(u32, f64)> {
+        let grasp_nodes = |t: &Terminal, at: &Iso, near: &[(u32, f64)]| -> Vec<(u32, f64)> {
+            let gate = TerminalGate::new(query, at, t.grasp);
             near.iter()
                 .filter_map(|&(p, d)| nearest_node(graph, p, t.grasp, &t.joints, flip).map(|n| (n, d)))
+                .filter(|&(n, _)| gate.to(n))
                 .collect()
         };
         let mut virtual_out: HashMap<u32, Vec<Edge>> = HashMap::default();
@@ -120,7 +189,7 @@ impl Ends {
             let take = take_cost(query) + query.wrist_turn_cost(&t.joints);
             virtual_out.entry(source).or_default().push((v, take, Primitive::Regrasp));
             let out = virtual_out.entry(v).or_default();
-            for (node, cost) in grasp_nodes(t, &query.near_start) {
+            for (node, cost) in grasp_nodes(t, start, &query.near_start) {
                 out.push((node, cost, Primitive::Slide));
             }
             if mode != Mode::DroopOnly {
@@ -139,6 +208,8 @@ impl Ends {
                 if gt.grasp == t.grasp
                     && crate::robot::ur::max_joint_change(&gt.joints, &t.joints) <= flip
                     && slides_to(graph, start, goal)
+                    && terminal_slides(query, start, t.grasp)
+                    && terminal_slides(query, goal, gt.grasp)
                 {
                     out.push((g0 + j as u32, slide(d), Primitive::Slide));
                 }
@@ -147,7 +218,8 @@ impl Ends {
         let mut into_goal = IntoGoal::builder();
         for (j, t) in goals.iter().enumerate() {
             let v = g0 + j as u32;
-            for (node, cost) in grasp_nodes(t, &query.near_goal[t.variant as usize]) {
+            let at = &query.goal_variants[t.variant as usize];
+            for (node, cost) in grasp_nodes(t, at, &query.near_goal[t.variant as usize]) {
                 into_goal.push(node, (v, cost, Primitive::Slide));
             }
             if lift && let Some(hub) = lifted_hub(query, t.grasp) {
@@ -162,6 +234,7 @@ impl Ends {
             // (Grasps already checked and failed make no states.)
             let of_variant = |k: &usize| deferred[*k].variant as usize == variant && !deferred[*k].failed();
             let ks: Vec<usize> = (0..deferred.len()).filter(of_variant).collect();
+            // (Whether the slide holds is judged with the grasp's check.)
             walk_held(query, &ks, GOAL, near, |k, node, cost| {
                 into_goal.push(node, (d0 + goal_edges.len() as u32, cost, Primitive::Slide));
                 goal_edges.push((k as u32, node, Primitive::Slide));
@@ -278,13 +351,12 @@ impl Ends {
     /// node its branch is nearest at each near pose, a lift.
     pub(super) fn start_edges(&self, query: &Query, t: &Terminal, mode: Mode, lift: bool) -> Vec<Edge> {
         let graph = query.graph;
-        let flip = flip(graph);
-        let mut out: Vec<Edge> = query
-            .near_start
-            .iter()
+        let (flip, gate) = (flip(graph), TerminalGate::new(query, &query.start, t.grasp));
+        let mut out: Vec<Edge> = (query.near_start.iter())
             .filter_map(|&(p, d)| {
                 nearest_node(graph, p, t.grasp, &t.joints, flip).map(|n| (n, d, Primitive::Slide))
             })
+            .filter(|&(n, ..)| gate.to(n))
             .collect();
         if lift
             && mode != Mode::DroopOnly
@@ -306,6 +378,11 @@ impl Ends {
         let d = &query.deferred[GOAL][k as usize];
         let graph = query.graph;
         let flip = flip(graph);
+        if primitive == Primitive::Slide
+            && !TerminalGate::new(query, &query.goal_variants[d.variant as usize], d.grasp).to(from)
+        {
+            return None;
+        }
         let joints = query.deferred_branches(GOAL, k as usize, scratch).iter().find(|q| {
             match (primitive, graph.nodes[from as usize]) {
                 (Primitive::Slide, Node::Held { pose, .. }) => {

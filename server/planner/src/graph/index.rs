@@ -59,6 +59,11 @@ pub struct SearchIndex {
     /// droop-only, combined): the search reads these instead of the nodes
     /// themselves, 64 to a word rather than one per cache line.
     allowed: [Vec<u64>; 3],
+    /// Per node, the best margin ([`super::Edge::margin_milli`]) of its slide
+    /// (and pivot) edges, `i16::MIN` with none: a query's own slides into and
+    /// out of the graph take the node's slide gate from it
+    /// ([`SearchIndex::slides`]).
+    slide_margins: Vec<i16>,
     /// The class of each grasp id that some node holds ([`SearchIndex::class`]).
     pub grasp_class: Vec<u32>,
     /// The least a path pays to change grasp class: the cheapest edge into a
@@ -156,6 +161,12 @@ impl SearchIndex {
             }
             bits
         });
+        let slide_margins = (0..graph.nodes.len() as u32)
+            .map(|n| {
+                let slides = graph.out_edges(n).iter().filter(|e| e.primitive == Primitive::Slide);
+                slides.map(|e| e.margin_milli).max().unwrap_or(i16::MIN)
+            })
+            .collect();
         let (grasp_class, class, class_change, take) = grasp_classes(graph);
         let regrasps = Regrasps::new(graph, &class, grasp_class.len());
         let yaw = graph.nodes.iter().map(|n| match n {
@@ -185,6 +196,7 @@ impl SearchIndex {
             rate,
             lifted_hub,
             allowed,
+            slide_margins,
             grasp_class,
             class_change,
             take,
@@ -248,6 +260,17 @@ impl SearchIndex {
             Mode::Combined => 2,
         }];
         bits[node as usize / 64] >> (node % 64) & 1 == 1
+    }
+
+    /// Whether a firm grip slides the object from (and to) graph node `node`
+    /// for a search that keeps `floor` of margin: some slide edge of the node
+    /// is that robust. (An edge's margin is the lesser of its two nodes' gates,
+    /// so this may refuse a node whose own gate passes beside weaker
+    /// neighbours, never the reverse.)
+    #[inline]
+    pub fn slides(&self, node: u32, floor: Option<i16>) -> bool {
+        let best = self.slide_margins[node as usize];
+        best != i16::MIN && floor.is_none_or(|f| best >= f)
     }
 
     /// Brings in what [`super::bounds::Bounds::h`] reads of graph node `v`

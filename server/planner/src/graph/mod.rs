@@ -211,12 +211,7 @@ pub struct Edge {
 impl Edge {
     /// An edge with its margin over the box (1 for an edge without mechanics).
     pub fn new(to: u32, cost: f32, primitive: Primitive, margin: f64) -> Edge {
-        Edge {
-            to,
-            cost,
-            primitive,
-            margin_milli: (margin * 1000.0).floor().clamp(-30_000.0, 30_000.0) as i16,
-        }
+        Edge { to, cost, primitive, margin_milli: margin_milli(margin) }
     }
 
     /// The mechanics' least margin over the uncertainty box, rounded down to a
@@ -229,6 +224,11 @@ impl Edge {
     pub fn robust_at(&self, floor: Option<i16>) -> bool {
         floor.is_none_or(|f| self.margin_milli >= f)
     }
+}
+
+/// A margin as [`Edge::margin_milli`] keeps it: thousandths, rounded down.
+pub fn margin_milli(margin: f64) -> i16 {
+    (margin * 1000.0).floor().clamp(-30_000.0, 30_000.0) as i16
 }
 
 /// The floor [`Edge::robust_at`] takes for a margin `min_margin`.

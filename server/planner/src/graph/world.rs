@@ -453,6 +453,15 @@ impl<'a> World<'a> {
         mechanics.judge(self.slide_assess(mechanics, object_pose, g, flat))
     }
 
+    /// A firm grip `g`'s slide (or pivot) gate at `object_pose`: `None` when the
+    /// nominal figures do not let it slide, else its margin over the world's box
+    /// (-1 where the box fails it). The graph's slide edges and a query's slides
+    /// from and to its own poses are judged by this one rule.
+    pub fn slide_margin(&self, object_pose: &Iso, g: &Grasp, flat: bool) -> Option<f64> {
+        self.slide_mechanics(&self.mechanics.nominal(), object_pose, g, flat).ok()?;
+        Some(self.slide_mechanics(&self.mechanics, object_pose, g, flat).map_or(-1.0, |m| m.value))
+    }
+
     /// [`World::slide_mechanics`]'s margin, judged or not.
     pub fn slide_assess(
         &self,

@@ -207,15 +207,21 @@ impl Planner {
         })
     }
 
-    /// The world a query of `prepared` runs in.
+    /// The world a query of `prepared` runs in, with the mechanics its graph
+    /// was built with (a query's own slides and holds are judged as the graph's).
     fn world<'a>(&'a self, prepared: &'a Prepared) -> World<'a> {
-        World::with_geometry(
+        let mut world = World::with_geometry(
             &self.cell,
             &self.robot,
             &self.collision,
             prepared.geometry.clone(),
             (&prepared.db.grasps, std::borrow::Cow::Borrowed(&prepared.frames)),
             prepared.graph.settings.home,
-        )
+        );
+        if let Some(section) = self.cell.object(&prepared.db.object) {
+            world.mechanics =
+                crate::mechanics::Mechanics::new(&self.cell, section, prepared.graph.settings.mechanics);
+        }
+        world
     }
 }

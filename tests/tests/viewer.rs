@@ -10,7 +10,8 @@
 //!
 //! Chromium is `REPOSE_CHROMIUM`, else `/usr/bin/chromium` (`.ci/run` installs
 //! Debian's package). Without it the test says so and passes, unless
-//! `REPOSE_REQUIRE_CHROMIUM=1` (set by `.ci/run`).
+//! `REPOSE_REQUIRE_CHROMIUM=1` (set by `.ci/run`). `REPOSE_VIEWER_SHOT=FILE`
+//! keeps the mid-motion shot (the guide's `docs/images/viewer.png`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -175,6 +176,13 @@ fn the_viewer_shows_the_plan_in_chromium() {
         assert!(arm >= 2, "t {t}: {arm} of 3 arm points show the arm");
         // Bare table, off to the right: neither colour (the checks can fail).
         assert_eq!(seen(&shot, project(&Point3::new(0.7, 0.2, 0.0))), Seen::Other, "t {t}: the table");
+        // The guide's picture of the viewer is this shot, mid-motion, checked as
+        // above: `REPOSE_VIEWER_SHOT=docs/images/viewer.png` keeps it.
+        if let Some(keep) = std::env::var_os("REPOSE_VIEWER_SHOT")
+            && centres.len() == 1
+        {
+            std::fs::copy(dir.join(format!("shot-{k}.png")), repose_tests::workspace().join(keep)).unwrap();
+        }
         centres.push(centre);
     }
     // The object moved between the first and last shots, and the checks saw it.

@@ -85,7 +85,7 @@ enum Command {
     /// Plan a named scenario (`assets/scenarios/NAME.toml`) or a scenario file.
     Plan(plan::PlanArgs),
     /// Solve a seeded set of random tasks per object in each mode and print the
-    /// solvable fractions (the README's capability table).
+    /// solvable fractions (docs/performance.md, "Capability").
     Capability {
         /// The cell: a built-in one by name (`ur3-2f85`, `ur5-2f85`) or a cell file
         /// (default: the UR3's).

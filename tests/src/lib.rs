@@ -156,34 +156,26 @@ pub fn built_dir() -> PathBuf {
     profile.join("repose-test-graphs").join(env!("REPOSE_GRAPH_INPUTS"))
 }
 
-/// The built-in cell's files of `object` in [`built_dir`]: its own grasp database
-/// (as a server names it) and its graph.
-pub fn built_files(object: &str) -> [PathBuf; 2] {
+/// A cell's files of `object` in [`built_dir`], as a server's cache names them:
+/// its own grasp database and its graph (the UR5's too). Found by the database's
+/// digest alone (a graph is not decoded to be linked), else annotated and built
+/// through the façade ([`BuiltStore`]), once for every test binary that asks.
+pub fn built_files_of(cell: &Cell, object: &str) -> [PathBuf; 2] {
     use repose_planner::graph::{GraphSettings, build::graph_digest};
-    let cell = Cell::builtin();
-    let (db_path, _) = built_paths(&cell, object, "");
-    let settings = GraphSettings::for_object(cell.object(object).unwrap());
-    // Found by the database's digest alone: a graph is not decoded to be linked.
-    let found = std::fs::read(&db_path)
+    let store = BuiltStore::of(cell);
+    let db_path = store.grasps_path(object);
+    let settings = GraphSettings::for_object(cell.object(object).expect("the object is in the cell"));
+    let digest = std::fs::read(&db_path)
         .ok()
         .and_then(|bytes| repose_planner::grasp::db::GraspDb::from_bytes(&bytes, &db_path, None).ok())
-        .and_then(|db| graph_digest(&cell, &db.digest, object, &settings).ok())
-        .map(|digest| built_paths(&cell, object, &digest))
-        .filter(|(_, graph)| graph.exists());
-    if let Some((db_path, graph_path)) = found {
-        return [db_path, graph_path];
-    }
-    let (cell, robot, collision) = {
-        let cell = Cell::builtin();
-        let robot = RobotModel::from_cell(&cell).unwrap();
-        let collision =
-            repose_planner::CollisionModel::new(&cell, &robot, repose_planner::CollisionSettings::default())
-                .unwrap();
-        (cell, robot, collision)
-    };
-    let (_, graph) = built_on_disk(&cell, &robot, &collision, object);
-    let (db_path, graph_path) = built_paths(&cell, object, &graph.digest);
-    [db_path, graph_path]
+        .and_then(|db| graph_digest(cell, &db.digest, object, &settings).ok())
+        .filter(|digest| graph_file(digest).exists());
+    let digest = digest.unwrap_or_else(|| {
+        let planner = repose_planner::Planner::new(cell.clone()).expect("the cell's planner");
+        planner.prepare_with(object, &store).expect("the object prepared");
+        planner.prepared(object).expect("prepared").graph.digest.clone()
+    });
+    [db_path, graph_file(&digest)]
 }
 
 fn built_paths(cell: &Cell, object: &str, digest: &str) -> (PathBuf, PathBuf) {
@@ -251,7 +243,7 @@ impl BuiltStore {
         BuiltStore { gripper: cell.spec.gripper.name.clone() }
     }
 
-    /// The same files as [`built_files`] names (one layout, [`built_paths`]): a
+    /// The same files as [`built_files_of`] names (one layout, [`built_paths`]): a
     /// grasp database by gripper and object, as a server names it.
     fn grasps_path(&self, object: &str) -> PathBuf {
         built_dir().join("grasps").join(format!("{}.{object}.own.grasps", self.gripper))

@@ -14,8 +14,14 @@ use std::time::Duration;
 /// empty. Copies, not links: a test that corrupts its cache must not corrupt the
 /// store.
 pub fn warm_cache(cache: &Path, objects: &[&str]) {
+    warm_cache_of(cache, &repose_planner::Cell::builtin(), objects);
+}
+
+/// [`warm_cache`] for any cell's objects ([`crate::built_files_of`]): several
+/// cells may share one cache, as a server serving them does.
+pub fn warm_cache_of(cache: &Path, cell: &repose_planner::Cell, objects: &[&str]) {
     for object in objects {
-        for file in crate::built_files(object) {
+        for file in crate::built_files_of(cell, object) {
             let kind = file.parent().and_then(|p| p.file_name()).expect("graphs/ or grasps/");
             let to = cache.join(kind).join(file.file_name().expect("a file"));
             std::fs::create_dir_all(to.parent().unwrap()).unwrap();
@@ -61,7 +67,19 @@ impl Server {
         objects: &[&str],
         endpoint: &str,
     ) -> (Server, Vec<String>) {
-        let args = ["--zenoh-config".to_string(), config.display().to_string()];
+        Self::start_configured_with(config, cache, objects, endpoint, &[])
+    }
+
+    /// [`Server::start_configured`] with more `serve` flags (`--cell …`).
+    pub fn start_configured_with(
+        config: &Path,
+        cache: &Path,
+        objects: &[&str],
+        endpoint: &str,
+        flags: &[&str],
+    ) -> (Server, Vec<String>) {
+        let mut args = vec!["--zenoh-config".to_string(), config.display().to_string()];
+        args.extend(flags.iter().map(|f| f.to_string()));
         Self::spawn(cache, objects, &args, endpoint.to_string())
     }
 

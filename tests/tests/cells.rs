@@ -26,6 +26,8 @@ fn one_server_serves_the_ur3_and_the_ur5() {
     let cache = std::env::temp_dir().join(format!("repose-cells-{}", std::process::id()));
     std::fs::remove_dir_all(&cache).ok();
     repose_tests::server::warm_cache(&cache, &["stick"]);
+    let ur5 = repose_planner::Cell::builtin_named("ur5-2f85").unwrap();
+    repose_tests::server::warm_cache_of(&cache, &ur5, &["stick"]);
     let (server, startup) =
         Server::start_with(&cache, &["stick"], &[], &["--cell", "ur3-2f85", "--cell", "ur5-2f85"]);
     assert!(startup.iter().any(|l| l.contains("serving cells ur3-2f85, ur5-2f85")), "{startup:?}");

@@ -4,11 +4,13 @@
 //! client mode behind it with `deploy/server.json5`; thin clients through it with
 //! `deploy/client.json5`. The certificates come from `deploy/tls/make-certs.sh`.
 //!
-//! Checked: the second server fetches its graph from the first through the
-//! router; plan queries are shared between the two and each computed once; a
-//! client with the client certificate plans but cannot write a grasp database
-//! (the router refuses it and nothing changes); the admin certificate's write is
-//! validated and rebuilds the graph on both servers; a client with another
+//! Checked: both servers serve both built-in cells (the UR3 and the UR5); the
+//! second fetches each cell's graph from the first through the router; plan
+//! queries are shared between the two and each computed once; a client plans on
+//! either cell; a client with the client certificate cannot write a grasp
+//! database (the router refuses it and nothing changes); the admin certificate's
+//! write is validated and rebuilds the graphs of every cell with that gripper on
+//! both servers; a client with another
 //! certificate of the same CA connects but gets no answer (the ACL); one without
 //! a certificate cannot connect (mTLS).
 //!
@@ -60,15 +62,33 @@ fn two_servers_behind_zenohd_with_tls_and_access_control() {
     std::fs::write(&router_config, config_text("router.json5", &certs, port, "client")).unwrap();
     let mut router = Router::start(&router_config, port, &rt);
 
-    // Two servers behind it, from deploy/server.json5; the second fetches the
-    // first's graph through the router instead of building it.
+    // Two servers behind it, from deploy/server.json5, each serving both cells
+    // (the UR3 and the UR5); the second fetches the first's graphs, one per
+    // cell, through the router instead of building them.
     let server_config = dir.join("server.json5");
     std::fs::write(&server_config, config_text("server.json5", &certs, port, "client")).unwrap();
     let endpoint = format!("tls/127.0.0.1:{port}");
+    let cells = ["--cell", "ur3-2f85", "--cell", "ur5-2f85"];
     repose_tests::server::warm_cache(&dir.join("cache-a"), &["stick"]);
-    let (a, _) = Server::start_configured(&server_config, &dir.join("cache-a"), &["stick"], &endpoint);
-    let (b, seen) = Server::start_configured(&server_config, &dir.join("cache-b"), &["stick"], &endpoint);
-    assert!(seen.iter().any(|l| l.contains("stick: graph fetched from a peer")), "{seen:?}");
+    let ur5 = repose_planner::Cell::builtin_named("ur5-2f85").unwrap();
+    repose_tests::server::warm_cache_of(&dir.join("cache-a"), &ur5, &["stick"]);
+    let start = |cache: &str| {
+        Server::start_configured_with(&server_config, &dir.join(cache), &["stick"], &endpoint, &cells)
+    };
+    let (a, seen) = start("cache-a");
+    for cell in ["ur3-2f85", "ur5-2f85"] {
+        assert!(
+            seen.iter().any(|l| l.contains(&format!("{cell}/stick: graph loaded from the cache"))),
+            "{seen:?}"
+        );
+    }
+    let (b, seen) = start("cache-b");
+    for cell in ["ur3-2f85", "ur5-2f85"] {
+        assert!(
+            seen.iter().any(|l| l.contains(&format!("{cell}/stick: graph fetched from a peer"))),
+            "{seen:?}"
+        );
+    }
 
     let client =
         |cert: &str| zenoh::Config::from_json5(&config_text("client.json5", &certs, port, cert)).unwrap();
@@ -111,13 +131,26 @@ fn two_servers_behind_zenohd_with_tls_and_access_control() {
                 .map(|l| l.objects.into_iter().find(|o| o.name == "stick").and_then(|o| o.graph).unwrap());
             d.collect()
         };
+        let c5 = Client::with_config(client("client"), "ur5-2f85").await.unwrap();
         let before = digests(c.listings().await.unwrap());
-        assert_eq!(before.len(), 2, "both servers list");
+        let before5 = digests(c5.listings().await.unwrap());
+        assert_eq!((before.len(), before5.len()), (2, 2), "both servers list both cells");
         assert_eq!(before[0], before[1], "the fetched graph is the built one");
+        assert_eq!(before5[0], before5[1], "the UR5's too");
+        assert_ne!(before[0], before5[0], "graphs stay per cell");
+        let h = std::f64::consts::FRAC_PI_4;
+        let (start, goal) = (
+            repose_proto::Pose { p: [0.45, -0.10, 0.016], q: [h.cos(), 0.0, 0.0, h.sin()] },
+            repose_proto::Pose { p: [0.40, 0.20, 0.016], q: [1.0, 0.0, 0.0, 0.0] },
+        );
+        let mut r5 = PlanRequest::new("stick", start, goal, repose_proto::Mode::Combined);
+        r5.options.motion = false;
+        assert!(c5.plan(&r5).await.unwrap().primitives.len() >= 2, "the UR5 plans through the router");
         let own = c.grasps("robotiq-2f85", "stick").await.unwrap();
         let mut db =
             repose_planner::grasp::db::GraspDb::from_bytes(&own.bytes, Path::new("got"), None).unwrap();
-        db.grasps.truncate(db.grasps.len() / 2);
+        // A quarter: the put rebuilds four graphs (two cells on two servers).
+        db.grasps.truncate(db.grasps.len() / 4);
         let half = db.to_bytes().unwrap();
         let mut robot = Client::with_config(client("client"), "ur3-2f85").await.unwrap();
         robot.timeout = Duration::from_secs(3);
@@ -133,6 +166,20 @@ fn two_servers_behind_zenohd_with_tls_and_access_control() {
         let rebuilt = digests(c.listings().await.unwrap());
         assert_eq!(rebuilt.len(), 2);
         assert!(rebuilt.iter().all(|d| !before.contains(d)), "the admin's put rebuilt both: {rebuilt:?}");
+        // The one database serves every cell with its gripper: the UR5's graphs
+        // are rebuilt from it on both servers too (the put's answer waits for the
+        // first cell's replies only, so they are looked at until they change).
+        let t = Instant::now();
+        loop {
+            let now = digests(c5.listings().await.unwrap());
+            if now.len() == 2 && now.iter().all(|d| !before5.contains(d)) {
+                assert_eq!(now[0], now[1], "both servers rebuilt the UR5's graph alike");
+                break;
+            }
+            assert!(t.elapsed() < Duration::from_secs(240), "the UR5's graphs were not rebuilt: {now:?}");
+            tokio::time::sleep(Duration::from_millis(500)).await;
+        }
+        c5.close().await.unwrap();
         admin.close().await.unwrap();
         c.close().await.unwrap();
 

@@ -19,6 +19,11 @@ fn config() -> impl bincode::config::Config {
 #[error("undecodable message: {0}")]
 pub struct DecodeError(pub String);
 
+/// Encodes `value` in bincode.
+///
+/// # Panics
+/// Where serde cannot encode `value`, which no repose type does ([`try_encode`]
+/// reports it instead).
 pub fn encode<T: Serialize>(value: &T) -> Vec<u8> {
     try_encode(value).expect("serde values encode")
 }
@@ -43,6 +48,7 @@ pub fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, DecodeError> {
 /// selector parameter `format=json`; its answer comes in the format it asked in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Format {
+    /// bincode 2 ([`encode`], [`decode`]): the default, compact, for Rust programs.
     #[default]
     Bincode,
     /// serde's JSON form of the same types: structs as objects, enums externally
@@ -56,6 +62,7 @@ impl Format {
     /// The selector parameter that asks for JSON: `…/plan?format=json`.
     pub const JSON_PARAMETER: (&'static str, &'static str) = ("format", "json");
 
+    /// Encodes `value` in this format (JSON writes a non-finite float as `null`).
     pub fn encode<T: Serialize>(self, value: &T) -> Vec<u8> {
         match self {
             Format::Bincode => encode(value),

@@ -19,6 +19,8 @@
 /// The root of every repose key.
 pub const ROOT: &str = "repose";
 
+/// The cell's shared plan queryable: declared complete by every server, so Zenoh
+/// gives a query to one (the nearest).
 pub fn plan(cell: &str) -> String {
     format!("{ROOT}/{cell}/plan")
 }
@@ -38,6 +40,7 @@ pub fn all_loads(cell: &str) -> String {
     format!("{ROOT}/{cell}/servers/*/load")
 }
 
+/// One server's status queryable.
 pub fn server_status(cell: &str, id: &str) -> String {
     format!("{ROOT}/{cell}/servers/{id}/status")
 }
@@ -47,18 +50,22 @@ pub fn all_statuses(cell: &str) -> String {
     format!("{ROOT}/{cell}/servers/*/status")
 }
 
+/// The cell's object listing, answered by every server.
 pub fn objects(cell: &str) -> String {
     format!("{ROOT}/{cell}/objects")
 }
 
+/// The cell's precompute queryable: every server answers for itself.
 pub fn precompute(cell: &str) -> String {
     format!("{ROOT}/{cell}/precompute")
 }
 
+/// Where the cell's servers publish their progress.
 pub fn progress(cell: &str) -> String {
     format!("{ROOT}/{cell}/progress")
 }
 
+/// Where grasp databases are read (writes go to [`admin_grasps`]).
 pub fn grasps(gripper: &str, object: &str) -> String {
     format!("{ROOT}/grasps/{gripper}/{object}")
 }
@@ -71,10 +78,12 @@ pub fn admin_grasps(gripper: &str, object: &str) -> String {
 /// Every grasp database of every server (for listing).
 pub const ALL_GRASPS: &str = "repose/grasps/*/*";
 
+/// A graph file by its digest, for servers fetching from a peer.
 pub fn graph(digest: &str) -> String {
     format!("{ROOT}/graphs/{digest}")
 }
 
+/// A server's liveliness token, held while it runs.
 pub fn server(id: &str) -> String {
     format!("{ROOT}/servers/{id}")
 }

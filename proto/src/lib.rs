@@ -1,3 +1,5 @@
+#![warn(missing_docs)]
+
 //! Wire types of repose, shared by the server, the thin client and exported files.
 //!
 //! This crate owns the *shape* of data that crosses a process boundary (Zenoh

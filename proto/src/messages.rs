@@ -13,13 +13,18 @@ pub const PROTOCOL_VERSION: u16 = 6;
 /// Which adjustments the planner may use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, JsonSchema)]
 pub enum Mode {
+    /// Stable placements only: slides, lifted transfers, release and regrasp; no
+    /// droop.
     RegraspOnly,
+    /// One grasp throughout: slides and droops through bouquet poses, no release.
     DroopOnly,
+    /// Every primitive (the default).
     #[default]
     Combined,
 }
 
-/// Every field has a default (a JSON request may leave any out).
+/// What a plan may use and what its reply carries. Every field has a default (a
+/// JSON request may leave any out).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default)]
 pub struct PlanOptions {
@@ -32,7 +37,8 @@ pub struct PlanOptions {
     pub strict_roll: bool,
     /// Plan the motion too (else the task level only).
     pub motion: bool,
-    /// Re-searches allowed when a motion segment fails.
+    /// Re-searches allowed when a motion segment fails (the server caps it:
+    /// `--max-researches`).
     pub max_researches: u32,
     /// Also draw the storyboard and the graph figure (SVG).
     pub pictures: bool,
@@ -71,24 +77,31 @@ impl Default for PlanOptions {
 /// `Combined`, default options, a 10 s deadline).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanRequest {
-    /// [`PROTOCOL_VERSION`].
+    /// The client's [`PROTOCOL_VERSION`]; another than the server's gets
+    /// [`PlanError::VersionMismatch`].
     pub version: u16,
     /// A scenario the server knows by name: its object, poses, mode and options
     /// replace the request's own.
     #[serde(default)]
     pub scenario: Option<String>,
+    /// The object's name in the cell (`stick`).
     #[serde(default)]
     pub object: String,
+    /// Where the object rests now.
     #[serde(default)]
     pub start: Pose,
+    /// Where it is to rest.
     #[serde(default)]
     pub goal: Pose,
+    /// Which adjustments the plan may use.
     #[serde(default)]
     pub mode: Mode,
+    /// What the plan may use and what the reply carries.
     #[serde(default)]
     pub options: PlanOptions,
     /// The reply must come within this many milliseconds of the server receiving
-    /// the request, or it is [`PlanError::DeadlineExceeded`].
+    /// the request, or it is [`PlanError::DeadlineExceeded`]. The server caps it
+    /// (`repose-server serve --max-deadline-ms`, default 600 000).
     #[serde(default = "default_deadline_ms")]
     pub deadline_ms: u32,
 }
@@ -98,6 +111,8 @@ fn default_deadline_ms() -> u32 {
 }
 
 impl PlanRequest {
+    /// Moves `object` from `start` to `goal` in `mode`: this protocol version,
+    /// default options, a 10 s deadline.
     pub fn new(object: &str, start: Pose, goal: Pose, mode: Mode) -> PlanRequest {
         PlanRequest {
             version: PROTOCOL_VERSION,
@@ -127,7 +142,11 @@ impl PlanRequest {
 pub struct CriticalPose {
     /// `start`, `regrasp`, `slide`, `droop`, `release`, `lift`, `place`.
     pub primitive: String,
+    /// The grasp's index in the object's grasp database; `None` while the object
+    /// rests unheld (the start, or after a release).
     pub grasp: Option<u32>,
+    /// The object's world pose (the identity while lifted: a lifted state has no
+    /// resting pose).
     pub object: Pose,
 }
 
@@ -142,35 +161,48 @@ pub struct PlanStats {
     pub search_ms: f64,
     /// The motion level over every try, the physics checks included.
     pub motion_ms: f64,
+    /// From the request's arrival to its answer, the queue included.
     pub total_ms: f64,
+    /// Re-searches after a motion segment or a physics check failed.
     pub researches: u32,
-    /// Whether the plan passed the physics check before it was sent (and the time
-    /// the checks took, failed tries included).
+    /// Whether the plan passed the physics check before it was sent.
     pub verified: bool,
+    /// The time the physics checks took, failed tries included.
     pub verify_ms: f64,
 }
 
+/// A plan: the task-level sequence, and with motion its trajectory and exports.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanResult {
     /// The scenario's name, or `request`.
     pub name: String,
+    /// The object planned for.
     pub object: String,
+    /// The mode the plan was searched in.
     pub mode: Mode,
+    /// The sum of the plan's edge costs (the cell's cost per primitive, and per
+    /// metre of slide): unitless, what the search minimises.
     pub cost: f64,
     /// The primitives in order (slide runs merged).
     pub primitives: Vec<String>,
+    /// The critical poses: the start, every state where the primitive or the
+    /// grasp changes, and the goal.
     pub critical: Vec<CriticalPose>,
+    /// Release–regrasp pairs.
     pub regrasps: u32,
+    /// Runs of consecutive droops: one in-hand grasp change each.
     pub droop_runs: u32,
-    /// Trajectory points and duration (0 without motion).
+    /// Trajectory points (0 without motion).
     pub points: u32,
+    /// The trajectory's duration, seconds (0 without motion).
     pub duration_s: f64,
     /// The `repose-replay/1` document (empty without motion).
     pub replay_json: String,
     /// The URScript program (empty without motion).
     pub urscript: String,
-    /// The storyboard and the graph figure, SVG (empty unless asked for).
+    /// The storyboard, SVG (empty unless [`PlanOptions::pictures`]).
     pub storyboard_svg: String,
+    /// The graph figure, SVG (empty unless [`PlanOptions::pictures`]).
     pub graph_svg: String,
     /// The 3D viewer page, self-contained HTML (empty unless asked for).
     pub viewer_html: String,
@@ -184,6 +216,7 @@ pub struct PlanResult {
     pub steps: Vec<ReposeStep>,
     /// How surely the plan's mechanics hold over the uncertainty box.
     pub robustness: Robustness,
+    /// What planning cost, milliseconds.
     pub stats: PlanStats,
 }
 
@@ -219,23 +252,29 @@ pub struct ReposeStep {
     /// The force limit, newtons: each pad's normal force when holding (closed, or
     /// soft for a droop), 0 when open.
     pub gripper_max_effort: f64,
+    /// The arm's motion over the step, with the jaws at this command.
     pub trajectory: JointTrajectory,
 }
 
 /// `trajectory_msgs/msg/JointTrajectory`, field for field.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct JointTrajectory {
+    /// A zero stamp and no frame.
     pub header: Header,
     /// The URDF joint names (`shoulder_pan_joint`, …).
     pub joint_names: Vec<String>,
+    /// The way points, their times strictly increasing (points at the same
+    /// instant are merged, as ROS requires).
     pub points: Vec<JointTrajectoryPoint>,
 }
 
-/// `std_msgs/msg/Header`: a zero stamp (start when received) and the robot's base
-/// frame.
+/// `std_msgs/msg/Header`: a zero stamp (start when received) and an empty frame
+/// (joint positions need none).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Header {
+    /// Zero: start when received.
     pub stamp: RosTime,
+    /// Empty.
     pub frame_id: String,
 }
 
@@ -245,21 +284,28 @@ pub struct Header {
 pub struct JointTrajectoryPoint {
     /// Radians, in `joint_names` order.
     pub positions: Vec<f64>,
-    /// Radians per second.
+    /// Radians per second: the mean of the linear stretches on either side, zero
+    /// at both ends.
     pub velocities: Vec<f64>,
+    /// Empty.
     pub accelerations: Vec<f64>,
+    /// Empty.
     pub effort: Vec<f64>,
+    /// Since the trajectory's (or the step's) start.
     pub time_from_start: RosTime,
 }
 
 /// `builtin_interfaces/msg/Duration` (and `Time`): whole seconds and nanoseconds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct RosTime {
+    /// Whole seconds (floored: negative before 0).
     pub sec: i32,
+    /// Nanoseconds past `sec`, below 10⁹.
     pub nanosec: u32,
 }
 
 impl RosTime {
+    /// `t` seconds, to the nearest nanosecond.
     pub fn from_secs(t: f64) -> RosTime {
         let whole = t.floor();
         let nanosec = ((t - whole) * 1e9).round() as u32;
@@ -271,6 +317,7 @@ impl RosTime {
         }
     }
 
+    /// In seconds.
     pub fn as_secs(self) -> f64 {
         self.sec as f64 + self.nanosec as f64 * 1e-9
     }
@@ -279,38 +326,82 @@ impl RosTime {
 /// Why there is no plan. The server keeps serving after every one of these.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema, thiserror::Error)]
 pub enum PlanError {
+    /// Undecodable, an unknown scenario, or a pose that is not finite or whose
+    /// quaternion's norm is not 1 within 10⁻⁶.
     #[error("invalid request: {0}")]
     InvalidRequest(String),
+    /// The request is of another protocol version than the server's.
     #[error("protocol version mismatch: server {server}, request {request}")]
-    VersionMismatch { server: u16, request: u16 },
+    VersionMismatch {
+        /// The server's [`PROTOCOL_VERSION`].
+        server: u16,
+        /// The request's `version`.
+        request: u16,
+    },
+    /// A cell not served here. (No server sends it today: a query for a cell no
+    /// server serves finds no queryable, and gets no reply at all.)
     #[error("unknown cell `{0}`")]
     UnknownCell(String),
+    /// The cell has no such object: the object, then the cell's objects, comma
+    /// separated (empty for a scenario's object).
     #[error("unknown object `{0}` (known: {1})")]
     UnknownObject(String, String),
+    /// The start pose does not rest on the table (its lowest point within 3 mm of
+    /// the top, over the table): the text says how far off (mm) or where it
+    /// touches down.
     #[error("start pose not on the table: {0}")]
     StartNotOnTable(String),
+    /// The goal pose does not rest on the table top, as for
+    /// [`PlanError::StartNotOnTable`].
     #[error("goal pose not on the table: {0}")]
     GoalNotOnTable(String),
+    /// The goal is tilted steeper than drooping reaches in this cell (its graph's
+    /// highest bouquet pitch, 75° by default).
     #[error("goal pose out of range: {0}")]
     GoalOutOfRange(String),
+    /// No grasp of the database reaches the object at the start: the text counts
+    /// the grasps by the first check that rejects each.
     #[error("no reachable collision-free grasp at the start: {0}")]
     StartUnreachable(String),
+    /// No grasp of the database reaches the object at the goal, explained as
+    /// [`PlanError::StartUnreachable`].
     #[error("no reachable collision-free grasp at the goal: {0}")]
     GoalUnreachable(String),
+    /// The graph has no path between the ends in this mode: the text says how
+    /// many grasps reach each end and what the mode cannot do, and for a robust
+    /// query with a nominal plan, that plan's weakest step.
     #[error("no path from start to goal in mode {0:?}: {1}")]
     NoPath(Mode, String),
+    /// The task level found plans, but the motion level (or the physics check of
+    /// [`PlanOptions::verify`]) rejected every one within the re-search budget:
+    /// the step, its primitive and why.
     #[error("no feasible motion: {0}")]
     MotionFailed(String),
+    /// Past the request's deadline: that deadline, milliseconds
+    /// ([`PlanRequest::deadline_ms`]).
     #[error("deadline of {0} ms exceeded")]
     DeadlineExceeded(u32),
+    /// Every worker is busy and every one of the server's queue places (the
+    /// number) is taken: another server may have room.
     #[error("server busy: {0} requests queued")]
     ServerBusy(u32),
+    /// The object is the cell's, but its graph is not ready yet (being loaded or
+    /// built).
     #[error("the graph is not ready yet: {0}")]
     NotReady(String),
+    /// The server failed: the planner panicked (the worker lives on), an export
+    /// failed (a missing mesh or viewer asset), a precompute could not prepare an
+    /// object, or the server is shutting down.
     #[error("internal error: {0}")]
     Internal(String),
+    /// A request beyond the server's size limit, refused before decoding.
     #[error("request of {bytes} bytes exceeds the server's limit of {limit}")]
-    TooLarge { bytes: u64, limit: u64 },
+    TooLarge {
+        /// The request's size, bytes.
+        bytes: u64,
+        /// The server's limit, bytes.
+        limit: u64,
+    },
 }
 
 impl PlanError {
@@ -337,13 +428,17 @@ impl PlanError {
     }
 }
 
+/// The answer to a plan query (`repose/<cell>/plan`, `…/servers/<id>/plan`).
 pub type PlanReply = Result<PlanResult, PlanError>;
 
-/// The objects a cell's server plans for.
+/// One object a cell's server plans for.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ObjectInfo {
+    /// The object's name in the cell.
     pub name: String,
+    /// The cell's gripper: the `<gripper>` of the object's grasp keys.
     pub gripper: String,
+    /// Grasps in its database (0 until prepared).
     pub grasps: u32,
     /// The graph's digest, once built or loaded.
     pub graph: Option<String>,
@@ -351,9 +446,12 @@ pub struct ObjectInfo {
     pub uploaded_grasps: bool,
 }
 
+/// One server's answer on `repose/<cell>/objects`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ObjectList {
+    /// The cell's name.
     pub cell: String,
+    /// Every object of the cell, prepared or not, in the cell's order.
     pub objects: Vec<ObjectInfo>,
 }
 
@@ -362,11 +460,14 @@ pub struct ObjectList {
 /// fetched from a peer or built. Progress goes out on `repose/<cell>/progress`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PrecomputeRequest {
+    /// [`PROTOCOL_VERSION`], as in [`PlanRequest::version`].
     pub version: u16,
+    /// The objects' names; empty: all of the cell's.
     pub objects: Vec<String>,
 }
 
 impl PrecomputeRequest {
+    /// A request of this protocol version for `objects`.
     pub fn new(objects: &[String]) -> PrecomputeRequest {
         PrecomputeRequest { version: PROTOCOL_VERSION, objects: objects.to_vec() }
     }
@@ -375,13 +476,17 @@ impl PrecomputeRequest {
 /// One object made ready by a [`PrecomputeRequest`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Prepared {
+    /// The object's name.
     pub object: String,
     /// `already current`, `loaded from the cache`, `fetched from a peer`, `built`.
     pub source: String,
+    /// How long making it ready took, seconds.
     pub seconds: f64,
     /// The graph's digest.
     pub graph: String,
+    /// The graph's held nodes (the object at a pose in a grasp).
     pub held_nodes: u64,
+    /// The graph's edges.
     pub edges: u64,
 }
 
@@ -391,25 +496,34 @@ pub struct Prepared {
 pub struct Precomputed {
     /// The server's id (as in its liveliness token `repose/servers/<id>`).
     pub server: String,
+    /// The objects, in the request's order.
     pub prepared: Vec<Prepared>,
 }
 
+/// One server's answer on `repose/<cell>/precompute`.
 pub type PrecomputeReply = Result<Precomputed, PlanError>;
 
-/// Progress of a long job (loading or building a grasp database or graph).
+/// Progress of a long job (loading or building a grasp database or graph),
+/// published on `repose/<cell>/progress`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Progress {
     /// The reporting server's id.
     pub server: String,
+    /// The cell's name.
     pub cell: String,
+    /// The object being made ready.
     pub object: String,
-    /// `grasps`, `graph`, `ready`.
+    /// `graph` (started) or `ready` (done).
     pub stage: String,
-    /// Of a precompute: objects finished so far and in all (0 and 0 at start-up).
+    /// Objects finished so far of this job (a precompute, or the server's
+    /// start-up).
     pub done: u32,
+    /// Objects in the job.
     pub total: u32,
-    /// `built`, `loaded from cache`, `fetched from a peer`, …
+    /// `preparing` at the start; when ready, where it came from: `already
+    /// current`, `loaded from the cache`, `fetched from a peer`, `built`.
     pub detail: String,
+    /// How long the object took, seconds (0 at the start).
     pub seconds: f64,
 }
 
@@ -417,23 +531,41 @@ pub struct Progress {
 /// disk), or why not.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema, thiserror::Error)]
 pub enum GraspError {
+    /// The cell has no such object, or (a read) it is not prepared yet.
     #[error("no grasp database for `{0}`")]
     Unknown(String),
+    /// A put without a file, or with one the server rejects: undecodable, for
+    /// another object, failing the cell's checks, or no graph buildable over it.
     #[error("invalid grasp database: {0}")]
     Invalid(String),
+    /// An upload beyond the server's limit, refused before decoding.
     #[error("upload of {bytes} bytes exceeds the server's limit of {limit}")]
-    TooLarge { bytes: u64, limit: u64 },
+    TooLarge {
+        /// The upload's size, bytes.
+        bytes: u64,
+        /// The server's limit, bytes.
+        limit: u64,
+    },
+    /// Anything else: a write sent to the read key or a read to the admin key,
+    /// an unknown `op`, a failure to read, delete or rebuild.
     #[error("{0}")]
     Other(String),
 }
 
+/// The answer on `repose/grasps/…` and `repose/admin/grasps/…`.
 pub type GraspReply = Result<GraspResource, GraspError>;
 
+/// A grasp database as one server holds it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct GraspResource {
+    /// The gripper's name.
     pub gripper: String,
+    /// The object's name.
     pub object: String,
+    /// Grasps in the database.
     pub grasps: u32,
+    /// The database's digest: hex SHA-256 of what produced it, or for an upload
+    /// `upload-` and that of its grasps. Its graph's digest covers it.
     pub digest: String,
     /// The database file (empty for put/delete acknowledgements).
     // One byte string rather than 845,000 one-byte elements (the same bytes in
@@ -448,8 +580,11 @@ pub struct GraspResource {
 /// Clients pick a server per plan query from these (power of two choices).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub struct ServerStatus {
+    /// The server's id: its cell and Zenoh session id (`ur3-2f85-<zid>`).
     pub id: String,
+    /// The cell it serves.
     pub cell: String,
+    /// Worker threads: plans computed at once.
     pub workers: u32,
     /// Plans being computed now.
     pub in_flight: u32,

@@ -11,8 +11,11 @@ use crate::{
 
 /// One schema: its file name under `proto/schema/`, what it describes, the schema.
 pub struct Document {
+    /// The file's name under `proto/schema/` (`plan-request.json`).
     pub file: &'static str,
+    /// Which key's payload or answer it is.
     pub describes: &'static str,
+    /// The JSON Schema.
     pub schema: serde_json::Value,
 }
 

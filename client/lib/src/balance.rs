@@ -59,6 +59,7 @@ impl Registry {
         }
     }
 
+    /// The live servers heard from, sorted.
     pub fn ids(&self) -> Vec<String> {
         let mut ids: Vec<String> = self.inner.lock().expect("registry").keys().cloned().collect();
         ids.sort();

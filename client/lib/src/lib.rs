@@ -1,3 +1,5 @@
+#![warn(missing_docs)]
+
 //! # repose-client
 //!
 //! The thin client of a repose planning server: it speaks the wire contract of
@@ -33,12 +35,17 @@ pub enum ClientError {
     /// The server answered with a typed planning error.
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// The server answered with a typed grasp database error.
     #[error(transparent)]
     Grasp(#[from] repose_proto::GraspError),
+    /// Zenoh failed: a configuration it refused, a session it could not open, a
+    /// query it could not send, or an error reply (not a typed one).
     #[error("zenoh: {0}")]
     Zenoh(String),
+    /// Nothing answered the key expression within the wait.
     #[error("no server answered `{0}` within {1:?}")]
     NoReply(String, Duration),
+    /// A reply this client cannot decode: not a message of its protocol version.
     #[error(transparent)]
     Decode(#[from] codec::DecodeError),
 }
@@ -110,10 +117,12 @@ pub fn large_messages(c: &mut zenoh::Config) -> Result<(), ClientError> {
 pub struct Client {
     session: zenoh::Session,
     cell: String,
-    /// How long to wait for a reply beyond the request's own deadline.
+    /// How long to wait for a reply beyond the request's own deadline (default
+    /// 120 s); the whole wait of the calls without one (objects, grasps, their
+    /// writes, listings, raw plans).
     pub timeout: Duration,
     /// How long past the request's deadline one live server may take to answer
-    /// before the query goes to another.
+    /// before the query goes to another (default 5 s).
     pub per_try: Duration,
     registry: balance::Registry,
     /// Plan queries asked again ([`Client::resent`]).
@@ -123,7 +132,7 @@ pub struct Client {
 }
 
 impl Client {
-    /// Opens a client-mode session to `endpoint`.
+    /// Opens a client-mode session to `endpoint` ([`client_config`]) for `cell`.
     pub async fn connect(endpoint: &str, cell: &str) -> Result<Client, ClientError> {
         Self::with_config(client_config(endpoint)?, cell).await
     }
@@ -137,6 +146,8 @@ impl Client {
     }
 
     /// Opens a session from any Zenoh configuration (e.g. a router with TLS).
+    /// Every constructor ends here: it asks the servers' status first (up to
+    /// 2 s), so that the first plan already goes by load.
     pub async fn with_config(config: zenoh::Config, cell: &str) -> Result<Client, ClientError> {
         let session = zenoh::open(config).await.map_err(zenoh_error)?;
         let registry = balance::Registry::default();
@@ -183,6 +194,7 @@ impl Client {
         &self.session
     }
 
+    /// The cell this client plans in.
     pub fn cell(&self) -> &str {
         &self.cell
     }
@@ -388,6 +400,8 @@ impl Client {
         Ok(out)
     }
 
+    /// The cell's objects as one server (the first to answer) lists them; asked
+    /// again while no queryable matches, within [`Client::timeout`].
     pub async fn objects(&self) -> Result<ObjectList, ClientError> {
         let bytes = self.get_patiently(&keys::objects(&self.cell), None, self.timeout).await?;
         Ok(codec::decode(&bytes)?)
@@ -520,6 +534,7 @@ impl Client {
         Ok(out)
     }
 
+    /// Closes the session.
     pub async fn close(self) -> Result<(), ClientError> {
         self.session.close().await.map_err(zenoh_error)
     }
@@ -529,12 +544,17 @@ impl Client {
 pub mod blocking {
     use super::*;
 
+    /// [`super::Client`] on a runtime of its own (one worker thread): each call
+    /// blocks the calling thread until it is answered, with the same waits.
+    /// Call it from outside any tokio runtime (where `block_on` panics).
     pub struct Client {
         runtime: tokio::runtime::Runtime,
         inner: super::Client,
     }
 
     impl Client {
+        /// [`super::Client::connect`]; [`ClientError::Zenoh`] also when the
+        /// runtime cannot be built.
         pub fn connect(endpoint: &str, cell: &str) -> Result<Client, ClientError> {
             let runtime = tokio::runtime::Builder::new_multi_thread()
                 .worker_threads(1)
@@ -545,6 +565,7 @@ pub mod blocking {
             Ok(Client { runtime, inner })
         }
 
+        /// [`super::Client::plan`].
         pub fn plan(&self, request: &PlanRequest) -> Result<PlanResult, ClientError> {
             self.runtime.block_on(self.inner.plan(request))
         }
@@ -554,10 +575,12 @@ pub mod blocking {
             self.inner.resent()
         }
 
+        /// [`super::Client::objects`].
         pub fn objects(&self) -> Result<ObjectList, ClientError> {
             self.runtime.block_on(self.inner.objects())
         }
 
+        /// [`super::Client::precompute`].
         pub fn precompute(
             &self,
             objects: &[String],
@@ -567,18 +590,24 @@ pub mod blocking {
             self.runtime.block_on(self.inner.precompute(objects, timeout, on_progress))
         }
 
+        /// [`super::Client::grasps`].
         pub fn grasps(&self, gripper: &str, object: &str) -> Result<GraspResource, ClientError> {
             self.runtime.block_on(self.inner.grasps(gripper, object))
         }
 
+        /// [`super::Client::servers`].
         pub fn servers(&self) -> Result<Vec<String>, ClientError> {
             self.runtime.block_on(self.inner.servers())
         }
 
+        /// [`super::Client::server_status`].
         pub fn server_status(&self) -> Result<Vec<ServerStatus>, ClientError> {
             self.runtime.block_on(self.inner.server_status())
         }
 
+        /// The async client, for what this wrapper has no call for (its
+        /// session, its writes); its async calls need a tokio runtime of the
+        /// caller's.
         pub fn inner(&self) -> &super::Client {
             &self.inner
         }

@@ -89,7 +89,7 @@ impl DroopPath {
     /// in-hand angle solved (nearest the linear guess) so that the object's lowest
     /// point touches the table top `table_top`. `None`: no such angle.
     ///
-    /// The angle range is cut into [`CELLS`] cells; the cells are visited outward
+    /// The angle range is cut into `CELLS` cells; the cells are visited outward
     /// from the guess's, each sampled at its ends once, and a cell whose ends
     /// straddle the table is refined (Illinois regula falsi). The walk stops once
     /// no unvisited cell can hold a root nearer the guess than the best found: the

@@ -1,7 +1,7 @@
 //! The robot cell described in data: robot, table, gripper, obstacles and objects.
 //!
 //! A cell file is TOML (`assets/cells/*.toml`). This module owns its schema
-//! ([`schema`]), its validation ([`validate`]) and the typed, validated [`Cell`] that
+//! ([`schema`]), its validation (`validate`) and the typed, validated [`Cell`] that
 //! every later stage reads. Every error names the file and the field at fault.
 
 pub mod schema;

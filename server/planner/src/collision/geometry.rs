@@ -5,7 +5,7 @@
 //! involving another shape goes to parry's `contact` (`f32`, GJK/EPA or a
 //! specialised routine). Both report a signed distance, so penetration depth is
 //! the same quantity everywhere. The yes/no test ([`overlaps`]) also answers
-//! capsule–box and box–box pairs in closed form ([`super::closed_form`]).
+//! capsule–box and box–box pairs in closed form (`closed_form`).
 
 use std::sync::Arc;
 

@@ -99,7 +99,7 @@ struct NodeKey {
     pose: u32,
 }
 
-/// More than the f32 rounding of a [`NodeKey::position`] within the reach of an
+/// More than the f32 rounding of a `NodeKey::position` within the reach of an
 /// arm (metres).
 pub const POSITION_SLACK: f64 = 1e-6;
 

@@ -331,7 +331,7 @@ impl Graph {
         crate::codec::read_framed(&FORMAT, path)
     }
 
-    /// The graph with its large arrays moved where [`huge_pages`] puts them
+    /// The graph with its large arrays moved where `huge_pages` puts them
     /// (`Prepared::new` does it for every graph it serves: built, cached or
     /// fetched from a peer).
     pub fn in_huge_pages(mut self) -> Graph {

@@ -4,7 +4,7 @@
 //! end can enter), their IK branches and collision checks, and the graph poses
 //! each end slides to. The search over the result is [`super::search`].
 //!
-//! The grasps of both ends are *deferred* ([`Deferred`]): only the cheap
+//! The grasps of both ends are *deferred* (`Deferred`): only the cheap
 //! rejections run when the query is connected, and a grasp's IK, collision and
 //! back-out checks run when the search first pops a state it makes. That is
 //! exact because no edge's cost depends on the checks. A start grasp's state
@@ -444,7 +444,7 @@ impl<'g> Query<'g> {
     }
 
     /// The arm starts the plan at `joints`: a first take into an arm with the
-    /// wrist on the other side costs more ([`Query::wrist_turn_cost`]) (a transit that
+    /// wrist on the other side costs more (`Query::wrist_turn_cost`) (a transit that
     /// turns the wrist beside the object mostly finds no way: the numbers are at
     /// [`crate::motion::transit::TransitSettings`]).
     pub fn with_arm_start(mut self, joints: &Joints) -> Self {

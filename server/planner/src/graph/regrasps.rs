@@ -3,7 +3,7 @@
 //! changes from every class to a goal grasp's class. Every class change is a
 //! release into a released node and a take out of it, so a node of a class `k`
 //! changes away from the goal's still pays at least `k` of them: the A* bound
-//! of [`super::bounds`] adds that, where a single "not the goal's class" term
+//! of `bounds` adds that, where a single "not the goal's class" term
 //! made a duck-board search that needs three regrasps pop some 20,000 states.
 
 use super::{Graph, Node};

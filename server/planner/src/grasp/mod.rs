@@ -1,4 +1,4 @@
-//! Grasps of the parallel gripper on an object: antipodal annotation ([`annotate`])
+//! Grasps of the parallel gripper on an object: antipodal annotation ([`annotate()`])
 //! and the versioned grasp database ([`db`]) that the server serves as Zenoh
 //! key-value resources.
 //!

@@ -139,7 +139,7 @@ impl Tree {
 /// RRT-Connect is seeded, so the same transit always ends the same way. (A take
 /// tries the IK branches in turn, and a failing branch's transit runs all its
 /// iterations: on 100 duck-board tasks one failed 103 times over.)
-/// It keeps the last plan's motion too ([`super::LastMotion`]).
+/// It keeps the last plan's motion too (`LastMotion`).
 #[derive(Default)]
 pub struct Memo {
     transits: HashMap<Key, Result<Vec<Joints>, SegmentFailure>>,

@@ -332,7 +332,7 @@ impl Server {
 
 /// Stops every server of one session from taking queries, closes the session
 /// once, and lets the workers finish.
-async fn shutdown_all(servers: Vec<Server>) -> Result<()> {
+pub(crate) async fn shutdown_all(servers: Vec<Server>) -> Result<()> {
     let parts: Vec<_> = servers.into_iter().map(Server::stop_taking).collect();
     if let Some((session, ..)) = parts.first() {
         session.close().await.map_err(anyhow_z)?;

@@ -32,6 +32,7 @@ pub mod mechanics;
 pub mod mesh;
 pub mod motion;
 pub mod placement;
+#[warn(missing_docs)]
 pub mod planner;
 pub mod robot;
 pub mod scenario;

@@ -10,8 +10,12 @@ use crate::graph::Mode;
 
 /// One mode's answer to a task, and how long it took.
 pub struct ModeAnswer {
+    /// The mode planned in (the query connected and searched for it alone).
     pub mode: Mode,
+    /// The plan found in that mode, or why there is none.
     pub outcome: Result<PlanOutcome, PlanError>,
+    /// Wall-clock milliseconds of the whole [`Planner::plan`] call: connection,
+    /// search, re-searches and motion.
     pub ms: f64,
 }
 

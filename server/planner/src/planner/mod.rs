@@ -38,25 +38,52 @@ use crate::robot::RobotModel;
 /// Why a [`Planner`] or a [`Prepared`] object could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum PrepareError {
+    /// The cell's robot section and its URDF make no robot model
+    /// ([`Planner::new`]).
     #[error("robot model: {0}")]
     Robot(#[from] crate::robot::RobotError),
+    /// The collision model of the robot, table and obstacles ([`Planner::new`]),
+    /// or the object's collision geometry ([`Prepared::new`]), could not be made.
     #[error("collision model: {0}")]
     Collision(#[from] crate::collision::CollisionError),
+    /// The grasp database's digest could not be computed (an input that does not
+    /// read), or annotating the grasps failed.
     #[error("grasps: {0}")]
     Grasps(#[from] crate::grasp::db::GraspDbError),
+    /// The object is not in the cell, or its graph or the graph's digest could
+    /// not be made.
     #[error(transparent)]
     Graph(#[from] GraphError),
+    /// [`Prepared::new`] was given a database and a graph of different objects.
     #[error("the grasp database is of `{db}`, the graph of `{graph}`")]
-    Mismatch { db: String, graph: String },
+    Mismatch {
+        /// The database's object.
+        db: String,
+        /// The graph's object.
+        graph: String,
+    },
+    /// The [`Store`] failed to keep what the planner had just annotated or built
+    /// (the object is not installed).
     #[error("keeping the {what} of `{object}`: {source}")]
-    Store { what: &'static str, object: String, source: StoreError },
+    Store {
+        /// What it was keeping: `"grasp database"` or `"graph"`.
+        what: &'static str,
+        /// The object's name.
+        object: String,
+        /// The store's own error.
+        source: StoreError,
+    },
 }
 
 /// One object ready to plan with: its grasp database, its graph and its
 /// collision geometry (made once: a mesh's hull is not recomputed per query).
 pub struct Prepared {
+    /// The grasps of the cell's gripper on the object (annotated, or from a store).
     pub db: GraspDb,
+    /// The object's regrasp + drooping graph over `db`'s grasps, its search index
+    /// built.
     pub graph: Graph,
+    /// The object's collision geometry (convex: a mesh is replaced by its hull).
     pub geometry: ObjectGeometry,
     /// The grasps' frames for the cheap rejections ([`GraspFrame::of`] `db.grasps`).
     frames: Vec<GraspFrame>,
@@ -134,8 +161,11 @@ impl Prepared {
 
 /// The planning core of one cell: see the module's documentation.
 pub struct Planner {
+    /// The cell it plans in: robot, gripper, table, mechanics, obstacles, objects.
     pub cell: Cell,
+    /// The cell's arm: kinematic chain, base pose, joint and velocity limits, IK.
     pub robot: RobotModel,
+    /// The cell's collision model: robot bodies, table and obstacles.
     pub collision: CollisionModel,
     objects: RwLock<BTreeMap<String, Arc<Prepared>>>,
 }

@@ -16,9 +16,16 @@ use crate::scenario::Scenario;
 /// `goal` (resting, or tilted with one end on the table).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanQuery {
+    /// The object's name in the cell; it must be prepared ([`Planner::prepare`]).
     pub object: String,
+    /// World pose of the object frame at the start (metres), resting on the
+    /// table top.
     pub start: Iso,
+    /// World pose of the object frame at the goal (metres), resting or tilted,
+    /// its pitch at most the graph's highest bouquet.
     pub goal: Iso,
+    /// Which primitives the search may use (regrasp-only, droop-only, combined);
+    /// the ends are connected for this mode only.
     pub mode: Mode,
     /// Lifted transfers allowed (never in droop-only).
     pub lift: bool,
@@ -68,11 +75,17 @@ pub struct Timings {
 
 /// A plan found: the task-level plan, its motion when asked, and its cost.
 pub struct PlanOutcome {
+    /// The object's name (the query's).
     pub object: String,
+    /// The task-level plan: its steps from start to goal (primitive, object pose,
+    /// grasp, joints), its mode and cost.
     pub plan: Plan,
+    /// The plan's motion (waypoints timed in seconds); `None` for a task-level
+    /// query ([`PlanQuery::motion`] `false`).
     pub trajectory: Option<Trajectory>,
     /// Re-searches the motion level needed.
     pub researches: usize,
+    /// Milliseconds spent per stage.
     pub timings: Timings,
     /// The least margin of its mechanics over the uncertainty box.
     pub robustness: Robustness,

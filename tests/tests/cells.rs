@@ -102,6 +102,32 @@ fn one_server_serves_the_ur3_and_the_ur5() {
         nodes
     });
     assert_eq!(nodes, [("0".to_string(), "ur3_2f85".to_string()), ("3".to_string(), "ur5_2f85".to_string())]);
+    // The CLI lists per cell: every served cell unless `--cell` picks one.
+    let cli = |args: &[&str]| {
+        let out = Command::new(repose_tests::server_binary().with_file_name("repose"))
+            .args(["--connect", &server.endpoint])
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "repose {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let objects = cli(&["objects"]);
+    let n = ur3.grasps("robotiq-2f85", "stick").unwrap().grasps;
+    for cell in ["ur3-2f85", "ur5-2f85"] {
+        assert!(objects.contains(&format!("{cell} / stick: {n} grasps (own), graph ")), "{objects}");
+    }
+    assert!(!cli(&["objects", "--cell", "ur5-2f85"]).contains("ur3-2f85"));
+    let servers = cli(&["servers"]);
+    let lines: Vec<&str> = servers.lines().collect();
+    assert_eq!(lines.len(), 4, "a heading and one server per cell: {servers}");
+    for (k, cell) in [(0, "ur3-2f85"), (2, "ur5-2f85")] {
+        assert_eq!(lines[k], format!("{cell}:"), "{servers}");
+        assert!(
+            lines[k + 1].starts_with(&format!("  {cell}-")) && lines[k + 1].contains("workers 2"),
+            "{servers}"
+        );
+    }
     drop((ur3, ur5));
     server.stop();
 

@@ -25,9 +25,10 @@ struct Cli {
     /// `deploy/client.json5`); `--connect` is then ignored.
     #[arg(long, global = true)]
     zenoh_config: Option<PathBuf>,
-    /// The cell to plan in.
-    #[arg(long, global = true, default_value = "ur3-2f85")]
-    cell: String,
+    /// The cell to plan in (default: `ur3-2f85`); `objects` and `servers` list
+    /// every served cell unless it is given.
+    #[arg(long, global = true)]
+    cell: Option<String>,
     /// Print results as JSON.
     #[arg(long, global = true)]
     json: bool,
@@ -192,9 +193,10 @@ fn png(svg: &str) -> Result<Vec<u8>> {
 }
 
 async fn run(cli: Cli) -> Result<()> {
+    let cell = cli.cell.clone().unwrap_or_else(|| DEFAULT_CELL.to_string());
     let client = match &cli.zenoh_config {
-        Some(path) => Client::from_config_file(path, &cli.cell).await?,
-        None => Client::connect(&cli.connect, &cli.cell).await?,
+        Some(path) => Client::from_config_file(path, &cell).await?,
+        None => Client::connect(&cli.connect, &cell).await?,
     };
     match cli.command {
         Command::Plan {
@@ -294,10 +296,22 @@ async fn run(cli: Cli) -> Result<()> {
             }
         }
         Command::Objects => {
-            let list = client.objects().await?;
-            if cli.json {
-                println!("{}", serde_json::to_string_pretty(&list)?);
-            } else {
+            let lists = match &cli.cell {
+                Some(_) => vec![client.objects().await?],
+                None => {
+                    let mut lists = Vec::new();
+                    for cell in served_cells(&client, &cell).await? {
+                        lists.push(client.objects_in(&cell).await?);
+                    }
+                    lists
+                }
+            };
+            if cli.json && cli.cell.is_some() {
+                println!("{}", serde_json::to_string_pretty(&lists[0])?);
+            } else if cli.json {
+                println!("{}", serde_json::to_string_pretty(&lists)?);
+            }
+            for list in lists.iter().filter(|_| !cli.json) {
                 for o in &list.objects {
                     println!(
                         "{} / {}: {} grasps ({}), graph {}",
@@ -384,14 +398,22 @@ async fn run(cli: Cli) -> Result<()> {
             }
         },
         Command::Servers => {
-            let status = client.server_status().await?;
-            for id in client.servers().await? {
-                match status.iter().find(|s| s.id == id) {
-                    Some(s) => println!(
-                        "{id}  workers {}  in flight {}  queued {}  served {}",
-                        s.workers, s.in_flight, s.queued, s.served
-                    ),
-                    None => println!("{id}  (another cell)"),
+            let ids = client.servers().await?;
+            let cells = match &cli.cell {
+                Some(c) => vec![c.clone()],
+                None => served_cells(&client, &cell).await?,
+            };
+            for cell in cells {
+                println!("{cell}:");
+                let status = client.server_status_in(&cell).await?;
+                for id in ids.iter().filter(|id| id.rsplit_once('-').is_some_and(|(c, _)| c == cell)) {
+                    match status.iter().find(|s| &s.id == id) {
+                        Some(s) => println!(
+                            "  {id}  workers {}  in flight {}  queued {}  served {}",
+                            s.workers, s.in_flight, s.queued, s.served
+                        ),
+                        None => println!("  {id}  (no status answer)"),
+                    }
                 }
             }
         }
@@ -407,15 +429,15 @@ async fn run(cli: Cli) -> Result<()> {
             for r in &mut requests {
                 r.options.motion = !task_only;
             }
-            bench::requests(&client, &cli.connect, &cli.cell, requests, queries, clients, task_only).await?;
+            bench::requests(&client, &cli.connect, &cell, requests, queries, clients, task_only).await?;
         }
         Command::Bench { ros: true, scenario, queries, ros_domain, .. } => {
             let env = std::env::var("ROS_DOMAIN_ID").ok();
             let domain = repose_ros::rmw::domain_id(ros_domain, env.as_deref())?;
-            bench::json_and_ros(&client, &cli.cell, &scenario, queries, domain).await?
+            bench::json_and_ros(&client, &cell, &scenario, queries, domain).await?
         }
         Command::Bench { scenario, queries, clients, task_only, fuzz: None, requests: None, .. } => {
-            bench::scenario(&client, &cli.connect, &cli.cell, &scenario, queries, clients, task_only).await?
+            bench::scenario(&client, &cli.connect, &cell, &scenario, queries, clients, task_only).await?
         }
     }
     client.close().await?;
@@ -446,4 +468,14 @@ fn main() -> std::process::ExitCode {
         }
         Err(_) => std::process::ExitCode::from(3),
     }
+}
+
+/// The cell a command plans in when `--cell` is not given.
+const DEFAULT_CELL: &str = "ur3-2f85";
+
+/// The cells the running servers serve ([`Client::cells`]), or `fallback` when
+/// none answers (its listing then says why).
+async fn served_cells(client: &Client, fallback: &str) -> Result<Vec<String>> {
+    let cells = client.cells().await?;
+    Ok(if cells.is_empty() { vec![fallback.to_string()] } else { cells })
 }

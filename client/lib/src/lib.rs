@@ -317,9 +317,19 @@ impl Client {
     /// what this client knows of that server: a server seen here is asked by
     /// its own key, not through the shared one).
     pub async fn server_status(&self) -> Result<Vec<ServerStatus>, ClientError> {
+        let out = self.server_status_in(&self.cell).await?;
+        for s in &out {
+            self.registry.heard(s.clone());
+        }
+        Ok(out)
+    }
+
+    /// Every running server's status in `cell`, any cell of the network (this
+    /// client's own load balancing hears only [`Client::server_status`]).
+    pub async fn server_status_in(&self, cell: &str) -> Result<Vec<ServerStatus>, ClientError> {
         let replies = self
             .session
-            .get(keys::all_statuses(&self.cell))
+            .get(keys::all_statuses(cell))
             .timeout(Duration::from_secs(2))
             .await
             .map_err(zenoh_error)?;
@@ -328,7 +338,6 @@ impl Client {
             if let Ok(sample) = r.result()
                 && let Ok(s) = codec::decode::<ServerStatus>(&sample.payload().to_bytes())
             {
-                self.registry.heard(s.clone());
                 out.push(s);
             }
         }
@@ -403,8 +412,24 @@ impl Client {
     /// The cell's objects as one server (the first to answer) lists them; asked
     /// again while no queryable matches, within [`Client::timeout`].
     pub async fn objects(&self) -> Result<ObjectList, ClientError> {
-        let bytes = self.get_patiently(&keys::objects(&self.cell), None, self.timeout).await?;
+        self.objects_in(&self.cell).await
+    }
+
+    /// The objects of `cell`, any cell of the network, as its nearest server lists them.
+    pub async fn objects_in(&self, cell: &str) -> Result<ObjectList, ClientError> {
+        let bytes = self.get_patiently(&keys::objects(cell), None, self.timeout).await?;
         Ok(codec::decode(&bytes)?)
+    }
+
+    /// The cells the running servers serve, by their liveliness tokens (a
+    /// server's id is `<cell>-<zenoh id>`), sorted, each once.
+    pub async fn cells(&self) -> Result<Vec<String>, ClientError> {
+        let mut cells: Vec<String> = (self.servers().await?.iter())
+            .filter_map(|id| id.rsplit_once('-').map(|(cell, _)| cell.to_string()))
+            .collect();
+        cells.sort();
+        cells.dedup();
+        Ok(cells)
     }
 
     /// The grasp database of (`gripper`, `object`).

@@ -11,7 +11,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use repose_proto::PlanRequest;
 
-use crate::serve::{ServeSettings, Server};
+use crate::serve::ServeSettings;
 
 /// The paper's four experiments, in its order.
 pub const PAPER_SCENARIOS: [&str; 4] =
@@ -62,10 +62,11 @@ pub async fn run(out: &Path) -> Result<()> {
         .await
         .map_err(|e| anyhow::anyhow!("zenoh: {e}"))?;
     let ur5 = repose_planner::Cell::builtin_named("ur5-2f85").context("the built-in UR5 cell")?;
-    let servers = vec![
-        Server::start_on(session.clone(), repose_planner::Cell::builtin(), &settings, 0).await?,
-        Server::start_on(session.clone(), ur5, &settings5, 1).await?,
-    ];
+    let servers = crate::serve::start_all(
+        &session,
+        vec![(repose_planner::Cell::builtin(), settings.clone()), (ur5, settings5)],
+    )
+    .await?;
     println!("  ready in {:.1} s", t0.elapsed().as_secs_f64());
     let client = repose_client::Client::connect(&settings.listen, servers[0].cell.name()).await?;
     let client5 = repose_client::Client::connect(&settings.listen, servers[1].cell.name()).await?;

@@ -11,7 +11,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::mpsc::{SyncSender, sync_channel};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::{Context, Result};
 use repose_proto::{
@@ -145,12 +145,6 @@ pub struct Server {
 }
 
 impl Server {
-    /// Opens a session and serves one cell on it (the main job's server).
-    pub async fn start(cell: repose_planner::Cell, s: &ServeSettings) -> Result<Server> {
-        let session = zenoh::open(zenoh_config(s)?).await.map_err(|e| anyhow::anyhow!("zenoh: {e}"))?;
-        Self::start_on(session, cell, s, 0).await
-    }
-
     /// Serves `cell` on `session`, the `index`-th cell of this process: prepares
     /// the objects (cache → peers → build, with progress published) and declares
     /// the queryables. Only the first serves the cache's graphs (all cells share
@@ -314,11 +308,6 @@ impl Server {
         Ok(Server { cell, session, jobs: tx, plans, ros, workers, _alive: token })
     }
 
-    /// Stops taking queries, lets the workers finish, closes the session.
-    pub async fn shutdown(self) -> Result<()> {
-        shutdown_all(vec![self]).await
-    }
-
     /// Stops taking queries (token, queryables, the ROS 2 service go); what is
     /// left to let finish: the session, the queue's sender and the workers.
     fn stop_taking(self) -> (zenoh::Session, SyncSender<Job>, Vec<std::thread::JoinHandle<()>>) {
@@ -328,6 +317,29 @@ impl Server {
         drop(plans);
         (session, jobs, workers)
     }
+}
+
+/// Serves every cell on `session`, each with its settings (the first serves the
+/// cache's graphs, [`Server::start_on`]). The cells start side by side: loading
+/// a graph and building its search index is one core's work, so two cells'
+/// objects are ready in about the time of the larger.
+pub async fn start_all(
+    session: &zenoh::Session,
+    cells: Vec<(repose_planner::Cell, ServeSettings)>,
+) -> Result<Vec<Server>> {
+    let starting: Vec<_> = (cells.into_iter().enumerate())
+        .map(|(index, (cell, s))| {
+            let (session, name) = (session.clone(), cell.spec.name.clone());
+            let start = tokio::spawn(async move { Server::start_on(session, cell, &s, index as u32).await });
+            (name, start)
+        })
+        .collect();
+    let mut servers = Vec::with_capacity(starting.len());
+    for (name, start) in starting {
+        let server = start.await.map_err(anyhow::Error::from).and_then(|r| r);
+        servers.push(server.with_context(|| format!("starting the server of cell {name}"))?);
+    }
+    Ok(servers)
 }
 
 /// Stops every server of one session from taking queries, closes the session
@@ -398,28 +410,37 @@ async fn prepare_objects(
         done,
         total,
     };
-    let mut out = Vec::with_capacity(objects.len());
+    // Every object's load (or build) starts at once, each a blocking task of its
+    // own (objects do not wait for one another: a cold start from the cache
+    // takes about its largest graph's time); they are reported in order.
+    let mut started = Vec::with_capacity(objects.len());
     for (k, object) in objects.iter().enumerate() {
-        let t = Instant::now();
-        let current = keep_current && cell.planner.prepared(object).is_some();
-        let detail = if current {
-            "already current"
-        } else {
-            let p = progress(object, "graph", "preparing", 0.0, k as u32);
-            session.put(keys::progress(&name), codec::encode(&p)).await.map_err(anyhow_z)?;
-            let (c, o, sess) = (cell.clone(), object.clone(), session.clone());
-            let (source, _) = tokio::task::spawn_blocking(move || {
-                let fetch = |digest: &str| fetch_graph(&sess, digest);
-                c.prepare(&o, &fetch)
-            })
-            .await??;
-            match source {
-                Source::Cache => "loaded from the cache",
-                Source::Peer => "fetched from a peer",
-                Source::Built => "built",
+        if keep_current && cell.planner.prepared(object).is_some() {
+            started.push(None);
+            continue;
+        }
+        let p = progress(object, "graph", "preparing", 0.0, k as u32);
+        session.put(keys::progress(&name), codec::encode(&p)).await.map_err(anyhow_z)?;
+        let (c, o, sess) = (cell.clone(), object.clone(), session.clone());
+        started.push(Some(tokio::task::spawn_blocking(move || {
+            let fetch = |digest: &str| fetch_graph(&sess, digest);
+            c.prepare(&o, &fetch)
+        })));
+    }
+    let mut out = Vec::with_capacity(objects.len());
+    for (k, (object, start)) in objects.iter().zip(started).enumerate() {
+        let (detail, seconds) = match start {
+            None => ("already current", 0.0),
+            Some(task) => {
+                let (source, seconds) = task.await??;
+                let detail = match source {
+                    Source::Cache => "loaded from the cache",
+                    Source::Peer => "fetched from a peer",
+                    Source::Built => "built",
+                };
+                (detail, seconds)
             }
         };
-        let seconds = t.elapsed().as_secs_f64();
         // On stdout too: operators and the fault tests read it.
         println!("{name}/{object}: graph {detail} in {seconds:.2} s");
         let p = progress(object, "ready", detail, seconds, k as u32 + 1);
@@ -536,14 +557,7 @@ pub async fn run(cells: Vec<repose_planner::Cell>, s: &ServeSettings) -> Result<
     }
     // One session for every cell: one Zenoh id, one set of links to peers.
     let session = zenoh::open(zenoh_config(s)?).await.map_err(|e| anyhow::anyhow!("zenoh: {e}"))?;
-    let mut servers = Vec::with_capacity(cells.len());
-    for (index, cell) in cells.into_iter().enumerate() {
-        let name = cell.spec.name.clone();
-        let server = Server::start_on(session.clone(), cell, s, index as u32)
-            .await
-            .with_context(|| format!("starting the server of cell {name}"))?;
-        servers.push(server);
-    }
+    let servers = start_all(&session, cells.into_iter().map(|c| (c, s.clone())).collect()).await?;
     let on = match &s.zenoh_config {
         Some(path) => format!("the sessions of {}", path.display()),
         None => s.listen.clone(),

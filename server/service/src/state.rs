@@ -4,9 +4,9 @@
 //! the service layer calls in from worker threads, and [`crate::answer`] maps a
 //! plan request onto the planner.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::sync::RwLock;
+use std::sync::{Arc, RwLock};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -28,9 +28,10 @@ pub struct CellState {
     /// `--max-deadline-ms`).
     pub max_researches: u32,
     pub max_deadline_ms: u32,
-    /// Held while an object's grasps or graph change (prepare, precompute, a grasp
-    /// put or delete): such changes are ordered and one build runs at a time.
-    builds: std::sync::Mutex<()>,
+    /// Per object, held while its grasps or graph change (prepare, precompute, a
+    /// grasp put or delete): an object's changes are ordered; two objects load or
+    /// build side by side.
+    builds: std::sync::Mutex<BTreeMap<String, Arc<std::sync::Mutex<()>>>>,
 }
 
 /// Where a graph came from.
@@ -57,7 +58,7 @@ impl CellState {
             verify_all: false,
             max_researches: 200,
             max_deadline_ms: 600_000,
-            builds: std::sync::Mutex::new(()),
+            builds: Default::default(),
         })
     }
 
@@ -90,9 +91,16 @@ impl CellState {
         self.cache.join("graphs").join(format!("{digest}.graph"))
     }
 
+    /// The lock that orders `object`'s changes ([`CellState::builds`]).
+    fn build_lock(&self, object: &str) -> Arc<std::sync::Mutex<()>> {
+        let mut locks = self.builds.lock().unwrap_or_else(|e| e.into_inner());
+        locks.entry(object.to_string()).or_default().clone()
+    }
+
     /// Loads (or builds) everything for `object` and makes it current.
     pub fn prepare(&self, object: &str, fetch: &dyn Fn(&str) -> Option<Vec<u8>>) -> Result<(Source, f64)> {
-        let _build = self.builds.lock().unwrap_or_else(|e| e.into_inner());
+        let lock = self.build_lock(object);
+        let _build = lock.lock().unwrap_or_else(|e| e.into_inner());
         self.prepare_holding(object, fetch)
     }
 
@@ -104,6 +112,12 @@ impl CellState {
         fetch: &dyn Fn(&str) -> Option<Vec<u8>>,
     ) -> Result<(Source, f64)> {
         let t = Instant::now();
+        // Cells with one gripper share the object's grasp file: where it is still
+        // to be annotated, one cell of this process annotates and the others wait
+        // for the file.
+        let own = self.grasp_path(object, false);
+        let annotation = (!own.exists()).then(|| annotation_lock(&own));
+        let _annotating = annotation.as_ref().map(|l| l.lock().unwrap_or_else(|e| e.into_inner()));
         let store = ServerStore { state: self, fetch, uploaded: std::cell::Cell::new(false) };
         let (prepared, origin) = Prepared::from_store(&self.planner, object, &store)?;
         // The flag first: a listing between the two lines says "uploaded" of the
@@ -132,18 +146,28 @@ impl CellState {
         // of its own, so a changed database invalidates the cached graph.
         let content = repose_planner::codec::to_bytes(&db.grasps)?;
         db.digest = format!("upload-{}", repose_planner::codec::sha256_hex(&content));
-        let _build = self.builds.lock().unwrap_or_else(|e| e.into_inner());
+        let lock = self.build_lock(object);
+        let _build = lock.lock().unwrap_or_else(|e| e.into_inner());
         db.save(&self.grasp_path(object, true))?;
         self.prepare_holding(object, fetch)?;
         Ok(db)
     }
 
     pub fn delete_grasps(&self, object: &str, fetch: &dyn Fn(&str) -> Option<Vec<u8>>) -> Result<GraspDb> {
-        let _build = self.builds.lock().unwrap_or_else(|e| e.into_inner());
+        let lock = self.build_lock(object);
+        let _build = lock.lock().unwrap_or_else(|e| e.into_inner());
         std::fs::remove_file(self.grasp_path(object, true)).ok();
         self.prepare_holding(object, fetch)?;
         Ok(self.planner.prepared(object).context("object")?.db.clone())
     }
+}
+
+/// The process's one lock per grasp file ([`CellState::prepare_holding`]).
+fn annotation_lock(path: &Path) -> Arc<std::sync::Mutex<()>> {
+    static LOCKS: std::sync::OnceLock<std::sync::Mutex<BTreeMap<PathBuf, Arc<std::sync::Mutex<()>>>>> =
+        std::sync::OnceLock::new();
+    let mut locks = LOCKS.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
+    locks.entry(path.to_owned()).or_default().clone()
 }
 
 /// The server's [`Store`]: the content-addressed disk cache under `--cache`, then a

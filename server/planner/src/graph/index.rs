@@ -138,8 +138,19 @@ impl SearchIndex {
         }
         // Float slack: the bound must never overestimate.
         rate *= 1.0 - 1e-6;
-        let components =
-            FILTERS.par_iter().map(|f| super::huge_pages::copied(components(graph, f))).collect();
+        let allowed = [Mode::RegraspOnly, Mode::DroopOnly, Mode::Combined].map(|mode| {
+            let mut bits = vec![0u64; graph.nodes.len().div_ceil(64)];
+            for n in 0..graph.nodes.len() as u32 {
+                if mode::node_allowed(graph, n, mode) {
+                    bits[n as usize / 64] |= 1 << (n % 64);
+                }
+            }
+            bits
+        });
+        let components = FILTERS
+            .par_iter()
+            .map(|f| super::huge_pages::copied(components(graph, f, &allowed[mode_slot(f.mode)])))
+            .collect();
         let lifted_hub = graph
             .nodes
             .iter()
@@ -151,15 +162,6 @@ impl SearchIndex {
         let pitch = graph.nodes.iter().map(|n| match n {
             Node::Held { pose, .. } | Node::Released { pose } => pitch_of(graph.poses[*pose as usize].kind),
             Node::Lifted { .. } => u16::MAX,
-        });
-        let allowed = [Mode::RegraspOnly, Mode::DroopOnly, Mode::Combined].map(|mode| {
-            let mut bits = vec![0u64; graph.nodes.len().div_ceil(64)];
-            for n in 0..graph.nodes.len() as u32 {
-                if mode::node_allowed(graph, n, mode) {
-                    bits[n as usize / 64] |= 1 << (n % 64);
-                }
-            }
-            bits
         });
         let slide_margins = (0..graph.nodes.len() as u32)
             .map(|n| {
@@ -254,12 +256,7 @@ impl SearchIndex {
     /// `mode::node_allowed`, from the bits).
     #[inline]
     pub fn allowed(&self, mode: Mode, node: u32) -> bool {
-        let bits = &self.allowed[match mode {
-            Mode::RegraspOnly => 0,
-            Mode::DroopOnly => 1,
-            Mode::Combined => 2,
-        }];
-        bits[node as usize / 64] >> (node % 64) & 1 == 1
+        bit(&self.allowed[mode_slot(mode)], node)
     }
 
     /// Whether a firm grip slides the object from (and to) graph node `node`
@@ -379,14 +376,38 @@ fn grasp_classes(graph: &Graph) -> (Vec<u32>, Vec<u32>, f64, f64) {
 }
 
 /// Weakly connected components under `filter` (union–find, path halving).
-fn components(graph: &Graph, filter: &EdgeFilter) -> Vec<u32> {
+/// [`EdgeFilter::allows`] with the mode's nodes read from `allowed`, one bit
+/// each ([`SearchIndex::allowed`]), rather than from the nodes and their poses:
+/// an edge's far end is a random read, and this runs over every edge five times
+/// when a graph is loaded.
+fn components(graph: &Graph, filter: &EdgeFilter, allowed: &[u64]) -> Vec<u32> {
     let mut parent: Vec<u32> = (0..graph.nodes.len() as u32).collect();
     for n in 0..graph.nodes.len() as u32 {
+        if !bit(allowed, n) {
+            continue;
+        }
         for e in graph.out_edges(n) {
-            if filter.allows(graph, n, e) {
+            if mode::edge_allowed(e.primitive, filter.mode)
+                && (filter.lift || !matches!(e.primitive, Primitive::Lift | Primitive::Place))
+                && bit(allowed, e.to)
+            {
                 union(&mut parent, n, e.to);
             }
         }
     }
     (0..graph.nodes.len() as u32).map(|n| find(&mut parent, n)).collect()
+}
+
+/// The slot of `mode`'s node bits in [`SearchIndex::allowed`].
+fn mode_slot(mode: Mode) -> usize {
+    match mode {
+        Mode::RegraspOnly => 0,
+        Mode::DroopOnly => 1,
+        Mode::Combined => 2,
+    }
+}
+
+#[inline]
+fn bit(bits: &[u64], n: u32) -> bool {
+    bits[n as usize / 64] >> (n % 64) & 1 == 1
 }

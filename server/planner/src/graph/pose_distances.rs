@@ -52,19 +52,23 @@ impl PoseDistances {
         }
         // The cheapest edge between each ordered pair of poses, reversed (by
         // the pose it enters), in compressed rows.
-        let mut pairs: Vec<(u32, u32, f32)> = Vec::new();
+        // (Kept per pair as the edges are read: millions of edges join some tens
+        // of thousands of pairs, and sorting the edges was a tenth of loading a
+        // graph.)
+        let mut cheapest: foldhash::HashMap<(u32, u32), f32> = Default::default();
         for n in 0..graph.nodes.len() as u32 {
             let Some(a) = pose_of(&graph.nodes[n as usize]) else { continue };
             for e in graph.out_edges(n) {
                 if let Some(b) = pose_of(&graph.nodes[e.to as usize])
                     && a != b
                 {
-                    pairs.push((b, a, e.cost));
+                    let c = cheapest.entry((b, a)).or_insert(e.cost);
+                    *c = c.min(e.cost);
                 }
             }
         }
-        pairs.sort_unstable_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)).then(x.2.total_cmp(&y.2)));
-        pairs.dedup_by_key(|p| (p.0, p.1));
+        let mut pairs: Vec<(u32, u32, f32)> = cheapest.into_iter().map(|((b, a), c)| (b, a, c)).collect();
+        pairs.sort_unstable_by_key(|p| (p.0, p.1));
         let mut start = vec![0u32; poses + 1];
         for &(b, ..) in &pairs {
             start[b as usize + 1] += 1;

@@ -25,9 +25,9 @@ fn moving_costs_against_paths(graph: &Graph) -> (usize, usize) {
     let mut reverse: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
     for v in 0..n as u32 {
         for e in graph.out_edges(v) {
-            let free = matches!(e.primitive, Primitive::Release | Primitive::Regrasp);
-            if !matches!(e.primitive, Primitive::Lift | Primitive::Place) {
-                reverse[e.to as usize].push((v, if free { 0.0 } else { e.cost as f64 }));
+            let free = matches!(e.primitive(), Primitive::Release | Primitive::Regrasp);
+            if !matches!(e.primitive(), Primitive::Lift | Primitive::Place) {
+                reverse[e.to as usize].push((v, if free { 0.0 } else { e.cost() as f64 }));
             }
         }
     }

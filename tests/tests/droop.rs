@@ -46,7 +46,7 @@ fn droop_angles_match_a_dense_search() {
     'edges: for n in 0..b.graph.nodes.len() as u32 {
         let Node::Held { pose: pa, grasp: ga, .. } = b.graph.nodes[n as usize] else { continue };
         for e in b.graph.out_edges(n) {
-            if e.primitive != Primitive::Droop || checked >= 40 {
+            if e.primitive() != Primitive::Droop || checked >= 40 {
                 continue;
             }
             let Node::Held { pose: pc, grasp: gc, .. } = b.graph.nodes[e.to as usize] else { continue };

@@ -85,7 +85,7 @@ fn droop_edges_satisfy_the_mechanics_and_eq2() {
     for (n, node) in f.graph.nodes.iter().enumerate() {
         let Node::Held { pose, grasp, .. } = *node else { continue };
         for e in f.graph.out_edges(n as u32) {
-            if e.primitive != Primitive::Droop {
+            if e.primitive() != Primitive::Droop {
                 continue;
             }
             let Node::Held { pose: p2, grasp: g2, .. } = f.graph.nodes[e.to as usize] else {
@@ -216,7 +216,7 @@ fn slides_keep_the_grasp_and_the_pose_family() {
     let mut slides = 0;
     for (n, node) in f.graph.nodes.iter().enumerate() {
         let Node::Held { pose, grasp, .. } = *node else { continue };
-        for e in f.graph.out_edges(n as u32).iter().filter(|e| e.primitive == Primitive::Slide) {
+        for e in f.graph.out_edges(n as u32).iter().filter(|e| e.primitive() == Primitive::Slide) {
             let Node::Held { pose: p2, grasp: g2, .. } = f.graph.nodes[e.to as usize] else { panic!() };
             assert_eq!(grasp, g2);
             let (a, b) = (&f.graph.poses[pose as usize], &f.graph.poses[p2 as usize]);
@@ -285,7 +285,7 @@ fn searches_return_connected_plans_and_reroute_around_blocked_edges() {
     // Consecutive graph nodes are joined by an edge of the stated primitive.
     for w in plan.steps.windows(2) {
         if let (Some(a), Some(b)) = (w[0].node, w[1].node) {
-            assert!(f.graph.out_edges(a).iter().any(|e| e.to == b && Some(e.primitive) == w[1].primitive));
+            assert!(f.graph.out_edges(a).iter().any(|e| e.to == b && Some(e.primitive()) == w[1].primitive));
         }
     }
     // Block every graph edge of the plan: the re-search avoids them (or fails).
@@ -376,8 +376,8 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
             // (Positions are stored as f32; the bound subtracts their slack.)
             let slack = 2.0 * repose_planner::graph::index::POSITION_SLACK;
             if d > 1e-6 {
-                assert!(e.cost as f64 >= index.rate * (d - slack), "{e:?} moves {d} m");
-                tight = tight.min(e.cost as f64 / d);
+                assert!(e.cost() as f64 >= index.rate * (d - slack), "{e:?} moves {d} m");
+                tight = tight.min(e.cost() as f64 / d);
             }
             // The pitch bound: an edge changes the bouquet pitch by one step at most
             // (lifts aside), and such a step costs at least a droop or a pivot.
@@ -386,7 +386,7 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
                 let k = pa.abs_diff(pb) as f64;
                 assert!(k <= 1.0, "{e:?} changes the pitch by {k} steps");
                 let c = &f.graph.settings.costs;
-                assert!(e.cost as f64 >= k * c.droop.min(c.pivot) * (1.0 - 1e-6), "{e:?}");
+                assert!(e.cost() as f64 >= k * c.droop.min(c.pivot) * (1.0 - 1e-6), "{e:?}");
             }
             // The class bound: an edge between two nodes that hold the object
             // keeps the grasp class; only releasing (into a resting node) and
@@ -394,12 +394,12 @@ fn informed_search_finds_dijkstras_costs_and_honours_no_lift() {
             match (index.class(n), index.class(e.to)) {
                 (RELEASED, RELEASED) => panic!("{e:?} joins two resting nodes"),
                 (RELEASED, _) => {
-                    assert_eq!(e.primitive, Primitive::Regrasp);
-                    assert!(e.cost as f64 >= index.take);
+                    assert_eq!(e.primitive(), Primitive::Regrasp);
+                    assert!(e.cost() as f64 >= index.take);
                 }
                 (_, RELEASED) => {
-                    assert_eq!(e.primitive, Primitive::Release);
-                    assert!(e.cost as f64 + index.take >= index.class_change);
+                    assert_eq!(e.primitive(), Primitive::Release);
+                    assert!(e.cost() as f64 + index.take >= index.class_change);
                 }
                 (a, b) => assert_eq!(a, b, "{e:?} changes the grasp class"),
             }
@@ -587,7 +587,7 @@ fn regrasp_counts_against_paths(graph: &Graph) -> (usize, usize, usize) {
     let mut reverse: Vec<Vec<(u32, bool)>> = vec![Vec::new(); n];
     for v in 0..n as u32 {
         for e in graph.out_edges(v) {
-            reverse[e.to as usize].push((v, e.primitive == Primitive::Release));
+            reverse[e.to as usize].push((v, e.primitive() == Primitive::Release));
         }
     }
     let (mut exact, mut compared, mut several) = (0, 0, 0);

@@ -442,12 +442,16 @@ async fn prepare_objects(
             }
         };
         // On stdout too: operators and the fault tests read it.
-        println!("{name}/{object}: graph {detail} in {seconds:.2} s");
-        let p = progress(object, "ready", detail, seconds, k as u32 + 1);
-        session.put(keys::progress(&name), codec::encode(&p)).await.map_err(anyhow_z)?;
         let state = cell.planner.prepared(object).context("prepared just now")?;
         let g = &state.graph;
         let held = g.nodes.iter().filter(|n| matches!(n, repose_planner::graph::Node::Held { .. })).count();
+        println!(
+            "{name}/{object}: graph {detail} in {seconds:.2} s ({} poses, {held} held nodes, {} edges)",
+            g.poses.len(),
+            g.edges.len()
+        );
+        let p = progress(object, "ready", detail, seconds, k as u32 + 1);
+        session.put(keys::progress(&name), codec::encode(&p)).await.map_err(anyhow_z)?;
         out.push(Prepared {
             object: object.clone(),
             source: detail.into(),

@@ -19,8 +19,8 @@ pub struct EdgeFilter {
 
 impl EdgeFilter {
     pub fn allows(&self, graph: &Graph, from: u32, e: &super::Edge) -> bool {
-        mode::edge_allowed(e.primitive, self.mode)
-            && (self.lift || !matches!(e.primitive, Primitive::Lift | Primitive::Place))
+        mode::edge_allowed(e.primitive(), self.mode)
+            && (self.lift || !matches!(e.primitive(), Primitive::Lift | Primitive::Place))
             && mode::node_allowed(graph, from, self.mode)
             && mode::node_allowed(graph, e.to, self.mode)
     }
@@ -132,7 +132,7 @@ impl SearchIndex {
                 let b = positions[e.to as usize];
                 let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
                 if d > 1e-9 {
-                    rate = rate.min(e.cost as f64 / d);
+                    rate = rate.min(e.cost() as f64 / d);
                 }
             }
         }
@@ -165,8 +165,8 @@ impl SearchIndex {
         });
         let slide_margins = (0..graph.nodes.len() as u32)
             .map(|n| {
-                let slides = graph.out_edges(n).iter().filter(|e| e.primitive == Primitive::Slide);
-                slides.map(|e| e.margin_milli).max().unwrap_or(i16::MIN)
+                let slides = graph.out_edges(n).iter().filter(|e| e.primitive() == Primitive::Slide);
+                slides.map(|e| e.margin_milli()).max().unwrap_or(i16::MIN)
             })
             .collect();
         let (grasp_class, class, class_change, take) = grasp_classes(graph);
@@ -307,7 +307,7 @@ fn yaw_rate(graph: &Graph, keys: &[NodeKey], yaws: u16, pitch_step: f64) -> f64 
             let d = a.yaw.abs_diff(b.yaw) % yaws;
             let turn = d.min(yaws - d) as f64;
             let pitch = pitch_step * a.pitch.abs_diff(b.pitch) as f64;
-            rate = rate.min(((e.cost as f64 - pitch) / turn).max(0.0));
+            rate = rate.min(((e.cost() as f64 - pitch) / turn).max(0.0));
         }
     }
     // Float slack: the bound must never overestimate.
@@ -358,8 +358,8 @@ fn grasp_classes(graph: &Graph) -> (Vec<u32>, Vec<u32>, f64, f64) {
         for e in graph.out_edges(n) {
             match (from, held_grasp(&graph.nodes[e.to as usize])) {
                 (Some(a), Some(b)) => union(&mut parent, a, b),
-                (Some(_), None) => into_released = into_released.min(e.cost as f64),
-                (None, Some(_)) => out_of_released = out_of_released.min(e.cost as f64),
+                (Some(_), None) => into_released = into_released.min(e.cost() as f64),
+                (None, Some(_)) => out_of_released = out_of_released.min(e.cost() as f64),
                 (None, None) => {}
             }
         }
@@ -387,8 +387,8 @@ fn components(graph: &Graph, filter: &EdgeFilter, allowed: &[u64]) -> Vec<u32> {
             continue;
         }
         for e in graph.out_edges(n) {
-            if mode::edge_allowed(e.primitive, filter.mode)
-                && (filter.lift || !matches!(e.primitive, Primitive::Lift | Primitive::Place))
+            if mode::edge_allowed(e.primitive(), filter.mode)
+                && (filter.lift || !matches!(e.primitive(), Primitive::Lift | Primitive::Place))
                 && bit(allowed, e.to)
             {
                 union(&mut parent, n, e.to);

@@ -196,33 +196,69 @@ pub enum Node {
     Lifted { grasp: u32 },
 }
 
-/// An edge in compressed adjacency.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// An edge in compressed adjacency, 8 bytes: a served graph holds some 12 million
+/// of them (two cells, two objects each), so they are most of its memory. The
+/// cost is kept in steps of 1 / [`COST_STEPS`] (the search, its bounds and the
+/// tests all read these same rounded costs), the primitive and the margin share
+/// 16 bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Edge {
     pub to: u32,
-    pub cost: f32,
-    pub primitive: Primitive,
-    /// The mechanics' margin over the uncertainty box, in thousandths
-    /// ([`Edge::margin`]): it fits the padding beside `primitive`, so an edge stays
-    /// 12 bytes.
-    pub margin_milli: i16,
+    cost_steps: u16,
+    /// The primitive in the low 3 bits, the margin in thousandths above them.
+    kind: u16,
 }
+
+const _: () = assert!(std::mem::size_of::<Edge>() == 8);
+
+/// An edge's cost is kept in steps of `1 / COST_STEPS` (up to 64).
+pub const COST_STEPS: f32 = 1024.0;
+
+/// The margins an edge keeps, in thousandths: beyond them it keeps the bound
+/// (a margin above 4 is as good as 4 to a search whose floor is a few hundredths).
+pub const MARGIN_MILLI_RANGE: (i16, i16) = (-4096, 4095);
+
+const PRIMITIVES: [Primitive; 6] =
+    [Primitive::Slide, Primitive::Droop, Primitive::Release, Primitive::Regrasp, Primitive::Lift, Primitive::Place];
 
 impl Edge {
     /// An edge with its margin over the box (1 for an edge without mechanics).
     pub fn new(to: u32, cost: f32, primitive: Primitive, margin: f64) -> Edge {
-        Edge { to, cost, primitive, margin_milli: margin_milli(margin) }
+        let steps = (cost * COST_STEPS).round().clamp(0.0, u16::MAX as f32) as u16;
+        let milli = margin_milli(margin).clamp(MARGIN_MILLI_RANGE.0, MARGIN_MILLI_RANGE.1);
+        let p = PRIMITIVES.iter().position(|&q| q == primitive).expect("a primitive") as u16;
+        Edge { to, cost_steps: steps, kind: ((milli as u16) << 3) | p }
+    }
+
+    /// The edge's cost, as the search reads it (rounded to 1 / [`COST_STEPS`]).
+    #[inline]
+    pub fn cost(&self) -> f32 {
+        self.cost_steps as f32 / COST_STEPS
+    }
+
+    /// What the edge does.
+    #[inline]
+    pub fn primitive(&self) -> Primitive {
+        PRIMITIVES[(self.kind & 7) as usize]
+    }
+
+    /// The mechanics' margin over the uncertainty box, in thousandths
+    /// ([`Edge::margin`]).
+    #[inline]
+    pub fn margin_milli(&self) -> i16 {
+        (self.kind as i16) >> 3
     }
 
     /// The mechanics' least margin over the uncertainty box, rounded down to a
     /// thousandth ([`crate::mechanics::Margin`]).
     pub fn margin(&self) -> f64 {
-        self.margin_milli as f64 / 1000.0
+        self.margin_milli() as f64 / 1000.0
     }
 
     /// Whether a search that keeps at least `floor` of margin may take it.
+    #[inline]
     pub fn robust_at(&self, floor: Option<i16>) -> bool {
-        floor.is_none_or(|f| self.margin_milli >= f)
+        floor.is_none_or(|f| self.margin_milli() >= f)
     }
 }
 
@@ -285,7 +321,7 @@ pub struct GraphStats {
 
 /// The graph file format.
 pub const FORMAT: crate::codec::Format =
-    crate::codec::Format { magic: *b"REPOSEGR", name: "repose graph", version: 2 };
+    crate::codec::Format { magic: *b"REPOSEGR", name: "repose graph", version: 3 };
 
 impl Graph {
     /// The derived search data (components, heuristic bound), built on first call.
@@ -317,7 +353,7 @@ impl Graph {
             }
         }
         for e in &self.edges {
-            *s.edges_by_primitive.entry(format!("{:?}", e.primitive)).or_default() += 1;
+            *s.edges_by_primitive.entry(format!("{:?}", e.primitive())).or_default() += 1;
         }
         s.encoded_bytes = crate::codec::to_bytes(self).map(|b| b.len()).unwrap_or(0);
         s

@@ -62,8 +62,8 @@ impl PoseDistances {
                 if let Some(b) = pose_of(&graph.nodes[e.to as usize])
                     && a != b
                 {
-                    let c = cheapest.entry((b, a)).or_insert(e.cost);
-                    *c = c.min(e.cost);
+                    let c = cheapest.entry((b, a)).or_insert(e.cost());
+                    *c = c.min(e.cost());
                 }
             }
         }

@@ -483,13 +483,13 @@ fn astar(
         let blocked = blocked.from(node);
         if node < n {
             for e in graph.out_edges(node) {
-                if edge_allowed(e.primitive, mode)
+                if edge_allowed(e.primitive(), mode)
                     && e.robust_at(query.margin_floor)
-                    && (lift || !matches!(e.primitive, Primitive::Lift | Primitive::Place))
+                    && (lift || !matches!(e.primitive(), Primitive::Lift | Primitive::Place))
                     && index.allowed(mode, e.to)
                     && !blocked.contains(e.to)
                 {
-                    relax(e.to, e.cost as f64, e.primitive, &mut heap);
+                    relax(e.to, e.cost() as f64, e.primitive(), &mut heap);
                 }
             }
             if let Some(list) = ends.into_goal.get(&node) {

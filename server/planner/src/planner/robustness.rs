@@ -24,8 +24,8 @@ fn weakest_step(graph: &Graph, plan: &Plan) -> Option<(usize, Margin)> {
         .enumerate()
         .filter_map(|(k, w)| {
             let (from, to) = (w[0].node?, w[1].node?);
-            let e = graph.out_edges(from).iter().filter(|e| e.to == to).max_by_key(|e| e.margin_milli)?;
-            Some((k + 1, Margin { value: e.margin(), criterion: criterion_of(e.primitive) }))
+            let e = graph.out_edges(from).iter().filter(|e| e.to == to).max_by_key(|e| e.margin_milli())?;
+            Some((k + 1, Margin { value: e.margin(), criterion: criterion_of(e.primitive()) }))
         })
         .min_by(|a, b| a.1.value.total_cmp(&b.1.value))
 }

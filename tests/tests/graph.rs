@@ -55,12 +55,15 @@ fn nodes_are_reachable_collision_free_configurations() {
     let mut held = 0;
     for node in f.graph.nodes.iter().step_by(7) {
         let Node::Held { pose, grasp, joints } = *node else { continue };
+        let joints = joints.get();
         let object = f.graph.poses[pose as usize].iso();
         let g = &f.db.grasps[grasp as usize];
         let tcp = object * g.object_from_tcp();
         let fk = f.robot.tcp(&joints);
-        assert!((fk.translation.vector - tcp.translation.vector).norm() < 1e-9);
-        assert!(fk.rotation.angle_to(&tcp.rotation) < 1e-9);
+        // The graph keeps joints in f32 (steps of at most 0.5 µrad): within 2 µm
+        // and 3 µrad of the grasp's TCP.
+        assert!((fk.translation.vector - tcp.translation.vector).norm() < 2e-6);
+        assert!(fk.rotation.angle_to(&tcp.rotation) < 3e-6);
         assert!(f.robot.limits.contains(&joints));
         let h = repose_planner::Held { object: &stick, tcp_from_object: tcp.inverse() * object };
         let report = f.collision.check(&f.robot, &joints, g.width, Some(&h), &mut scratch);

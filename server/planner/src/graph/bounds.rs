@@ -67,6 +67,7 @@ impl<'q> Bounds<'q> {
     ) -> Bounds<'q> {
         let graph = query.graph;
         let index = graph.search_index();
+        index.ready(graph, filter);
         let goal_components = NodeSet::of(
             graph.nodes.len(),
             entries.filter(|&k| index.allowed(mode, k)).map(|k| index.component(filter, k)),

@@ -175,7 +175,7 @@ fn held_nodes(world: &World, db: &GraspDb, poses: &[ObjectPose], com: &Pt3, s: &
         for &(g, joints) in list {
             let n = nodes.len() as u32;
             index.entry((p as u32, g)).or_insert(n..n).end = n + 1;
-            nodes.push(Node::Held { pose: p as u32, grasp: g, joints });
+            nodes.push(Node::Held { pose: p as u32, grasp: g, joints: joints.into() });
         }
     }
     pose_offsets.push(nodes.len() as u32);
@@ -224,7 +224,8 @@ impl Gates {
             .map_init(Scratch::default, |scratch, node| match node {
                 Node::Held { pose, grasp, joints } => {
                     let p = &poses[*pose as usize];
-                    p.is_flat() && world.backs_out(&p.iso(), &db.grasps[*grasp as usize], joints, s, scratch)
+                    p.is_flat()
+                        && world.backs_out(&p.iso(), &db.grasps[*grasp as usize], &joints.get(), s, scratch)
                 }
                 _ => false,
             })
@@ -244,7 +245,7 @@ impl Gates {
                 Node::Held { pose, grasp, joints } => {
                     let (p, g) = (&poses[*pose as usize], &db.grasps[*grasp as usize]);
                     holds_lifted[*grasp as usize].is_some()
-                        && world.lifts_clear(&p.iso(), g, joints, s, scratch)
+                        && world.lifts_clear(&p.iso(), g, &joints.get(), s, scratch)
                 }
                 _ => false,
             })
@@ -365,6 +366,7 @@ impl Layout<'_> {
         let regrasp = (c.regrasp / 2.0) as f32;
         match self.held.nodes[n as usize] {
             Node::Held { pose, grasp, joints } => {
+                let joints = joints.get();
                 let mut out = Vec::new();
                 self.slides(n, pose, grasp, &joints, scratch, &mut out);
                 if let PoseKind::Bouquet { base, pitch } = self.poses[pose as usize].kind {
@@ -420,6 +422,7 @@ impl Layout<'_> {
         let Node::Held { pose: pb, joints: qb, .. } = self.held.nodes[to as usize] else {
             return false;
         };
+        let qb = qb.get();
         let world = self.world;
         let (ia, ib) = (self.poses[from as usize].iso(), self.poses[pb as usize].iso());
         let mid = match g2 {

@@ -33,7 +33,7 @@ fn flip(graph: &Graph) -> f64 {
 /// the node a terminal in `joints` slides to.
 fn nearest_node(graph: &Graph, pose: u32, grasp: u32, joints: &Joints, flip: f64) -> Option<u32> {
     let change = |n: u32| match graph.nodes[n as usize] {
-        Node::Held { joints: q, .. } => crate::robot::ur::max_joint_change(&q, joints),
+        Node::Held { joints: q, .. } => crate::robot::ur::max_joint_change(&q.get(), joints),
         _ => f64::INFINITY,
     };
     graph
@@ -531,7 +531,7 @@ impl Query<'_> {
             .out_edges(hub)
             .iter()
             .filter(|e| match self.graph.nodes[e.to as usize] {
-                Node::Held { joints, .. } => turns(&joints),
+                Node::Held { joints, .. } => turns(&joints.get()),
                 _ => false,
             })
             .map(|e| (hub, e.to))

@@ -36,21 +36,16 @@ impl EdgeFilter {
     }
 }
 
-const FILTERS: [EdgeFilter; 5] = [
-    EdgeFilter { mode: Mode::RegraspOnly, lift: true },
-    EdgeFilter { mode: Mode::RegraspOnly, lift: false },
-    EdgeFilter { mode: Mode::DroopOnly, lift: false },
-    EdgeFilter { mode: Mode::Combined, lift: true },
-    EdgeFilter { mode: Mode::Combined, lift: false },
-];
-
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SearchIndex {
     /// Component label of every node, per [`EdgeFilter`] slot.
-    components: Vec<Vec<u32>>,
+    components: [std::sync::OnceLock<Vec<u32>>; 5],
     /// What the A* bounds read of each node, packed in one record (one memory
     /// access per node rather than one per array).
     keys: Vec<NodeKey>,
+    /// Each graph pose's object frame position, f32 (within 0.2 µm: the
+    /// distance bound subtracts [`POSITION_SLACK`]).
+    pose_positions: Vec<[f32; 3]>,
     /// No edge that moves the object frame by `d` costs less than `rate · d`.
     pub rate: f64,
     /// The lifted hub of each grasp that has one.
@@ -85,12 +80,11 @@ pub struct SearchIndex {
     pub yaw_rate: f64,
 }
 
-/// One node's search record ([`SearchIndex::keys`]).
+/// One node's search record ([`SearchIndex::keys`]), 12 bytes. (Its position is
+/// its pose's, from [`SearchIndex::pose_positions`]: a few thousand poses stay
+/// in cache, where a position per node was 26 MB of the served graphs.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct NodeKey {
-    /// The object frame's world position, f32 (within 0.2 µm of the pose: the
-    /// distance bound subtracts [`POSITION_SLACK`]); NaN for lifted hubs.
-    position: [f32; 3],
     class: u32,
     pitch: u16,
     /// The pose's yaw step (`u16::MAX` for lifted hubs).
@@ -99,7 +93,7 @@ struct NodeKey {
     pose: u32,
 }
 
-/// More than the f32 rounding of a `NodeKey::position` within the reach of an
+/// More than the f32 rounding of a pose's position within the reach of an
 /// arm (metres).
 pub const POSITION_SLACK: f64 = 1e-6;
 
@@ -108,7 +102,6 @@ pub const RELEASED: u32 = u32::MAX;
 
 impl SearchIndex {
     pub fn new(graph: &Graph) -> SearchIndex {
-        use rayon::prelude::*;
         let positions: Vec<[f64; 3]> = graph
             .nodes
             .iter()
@@ -147,10 +140,13 @@ impl SearchIndex {
             }
             bits
         });
-        let components = FILTERS
-            .par_iter()
-            .map(|f| super::huge_pages::copied(components(graph, f, &allowed[mode_slot(f.mode)])))
-            .collect();
+        // The default search's components (combined, lifts allowed) now; each
+        // other filter's when a search first asks ([`SearchIndex::ready`]): a
+        // server whose robots never ask for a mode keeps no memory for it.
+        let made: [std::sync::OnceLock<Vec<u32>>; 5] = Default::default();
+        let default = EdgeFilter { mode: Mode::Combined, lift: true };
+        let labels = components(graph, &default, &allowed[mode_slot(default.mode)]);
+        let _ = made[default.slot()].set(super::huge_pages::copied(labels));
         let lifted_hub = graph
             .nodes
             .iter()
@@ -182,19 +178,16 @@ impl SearchIndex {
             .zip(class)
             .zip(yaw)
             .zip(pose)
-            .map(|((((p, pitch), class), yaw), pose)| NodeKey {
-                position: p.map(|x| x as f32),
-                class,
-                pitch,
-                yaw,
-                pose,
-            })
+            .map(|((((_, pitch), class), yaw), pose)| NodeKey { class, pitch, yaw, pose })
             .collect();
+        let pose_positions =
+            graph.poses.iter().map(|p| [p.world[0] as f32, p.world[1] as f32, p.world[2] as f32]).collect();
         let yaws = s.yaw_steps.max(1) as u16;
         let yaw_rate = yaw_rate(graph, &keys, yaws, pitch_step(&s.costs));
         SearchIndex {
-            components,
+            components: made,
             keys: super::huge_pages::copied(keys),
+            pose_positions,
             rate,
             lifted_hub,
             allowed,
@@ -213,8 +206,8 @@ impl SearchIndex {
     /// for a lifted hub.
     #[inline]
     pub fn position(&self, v: u32) -> Option<[f64; 3]> {
-        let p = self.keys[v as usize].position;
-        (!p[0].is_nan()).then(|| p.map(|x| x as f64))
+        let pose = self.keys[v as usize].pose;
+        (pose != u32::MAX).then(|| self.pose_positions[pose as usize].map(|x| x as f64))
     }
 
     /// Bouquet pitch step of node `v`'s pose (flat poses 0; lifted hubs
@@ -274,12 +267,26 @@ impl SearchIndex {
     /// under `filter` (its component and its record) ahead of the read.
     #[inline]
     pub(super) fn prefetch(&self, filter: EdgeFilter, v: u32) {
-        super::prefetch::prefetch_at(&self.components[filter.slot()], v as usize);
+        super::prefetch::prefetch_at(self.made(filter), v as usize);
         super::prefetch::prefetch_at(&self.keys, v as usize);
     }
 
     pub fn component(&self, filter: EdgeFilter, node: u32) -> u32 {
-        self.components[filter.slot()][node as usize]
+        self.made(filter)[node as usize]
+    }
+
+    /// Makes `filter`'s components if no search has asked for them yet: what
+    /// a search calls before [`SearchIndex::component`] (building its bounds,
+    /// narrowing its grasps). The first search in a mode other than the default
+    /// pays for them (a few tens of milliseconds on the largest graphs).
+    pub fn ready(&self, graph: &Graph, filter: EdgeFilter) {
+        self.components[filter.slot()].get_or_init(|| {
+            super::huge_pages::copied(components(graph, &filter, &self.allowed[mode_slot(filter.mode)]))
+        });
+    }
+
+    fn made(&self, filter: EdgeFilter) -> &[u32] {
+        self.components[filter.slot()].get().expect("a search makes its filter's components ready first")
     }
 }
 

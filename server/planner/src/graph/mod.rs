@@ -189,11 +189,35 @@ pub enum Primitive {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Node {
     /// Object at pose `pose` held by grasp `grasp`, arm at `joints`.
-    Held { pose: u32, grasp: u32, joints: Joints },
+    Held { pose: u32, grasp: u32, joints: StoredJoints },
     /// Object resting at flat pose `pose`, not held.
     Released { pose: u32 },
     /// Object lifted in grasp `grasp`.
     Lifted { grasp: u32 },
+}
+
+const _: () = assert!(std::mem::size_of::<Node>() == 36);
+
+/// An arm configuration as a graph keeps it, in f32 radians: steps of at most
+/// 0.5 µrad, under a micrometre at the TCP, for half the memory of f64 (a served
+/// graph holds some two million nodes). A node's own reach and collision checks
+/// see its IK solution before rounding (a micrometre away); every check of its
+/// edges, and every query, reads the stored joints.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StoredJoints([f32; 6]);
+
+impl StoredJoints {
+    /// The configuration, radians.
+    #[inline]
+    pub fn get(&self) -> Joints {
+        self.0.map(f64::from)
+    }
+}
+
+impl From<Joints> for StoredJoints {
+    fn from(q: Joints) -> StoredJoints {
+        StoredJoints(q.map(|x| x as f32))
+    }
 }
 
 /// An edge in compressed adjacency, 8 bytes: a served graph holds some 12 million
@@ -218,8 +242,14 @@ pub const COST_STEPS: f32 = 1024.0;
 /// (a margin above 4 is as good as 4 to a search whose floor is a few hundredths).
 pub const MARGIN_MILLI_RANGE: (i16, i16) = (-4096, 4095);
 
-const PRIMITIVES: [Primitive; 6] =
-    [Primitive::Slide, Primitive::Droop, Primitive::Release, Primitive::Regrasp, Primitive::Lift, Primitive::Place];
+const PRIMITIVES: [Primitive; 6] = [
+    Primitive::Slide,
+    Primitive::Droop,
+    Primitive::Release,
+    Primitive::Regrasp,
+    Primitive::Lift,
+    Primitive::Place,
+];
 
 impl Edge {
     /// An edge with its margin over the box (1 for an edge without mechanics).
@@ -321,7 +351,7 @@ pub struct GraphStats {
 
 /// The graph file format.
 pub const FORMAT: crate::codec::Format =
-    crate::codec::Format { magic: *b"REPOSEGR", name: "repose graph", version: 3 };
+    crate::codec::Format { magic: *b"REPOSEGR", name: "repose graph", version: 4 };
 
 impl Graph {
     /// The derived search data (components, heuristic bound), built on first call.

@@ -194,6 +194,7 @@ fn meeting_grasps(
     useful_goals: &mut [Vec<bool>],
 ) {
     let index = graph.search_index();
+    index.ready(graph, filter);
     let mode = Some(filter.mode);
     // (component, grasp) of every way in at one end.
     let ways_in = |near: &[(u32, f64)], useful: &[bool]| -> Vec<(u32, u32)> {

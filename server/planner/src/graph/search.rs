@@ -630,7 +630,7 @@ fn unwind(query: &Query, ends: &Ends, end: u32, goal: &Terminal, best: &[Best]) 
             let (object, grasp, joints, node) = if v < n {
                 match graph.nodes[v as usize] {
                     Node::Held { pose, grasp, joints } => {
-                        (graph.poses[pose as usize].iso(), Some(grasp), Some(joints), Some(v))
+                        (graph.poses[pose as usize].iso(), Some(grasp), Some(joints.get()), Some(v))
                     }
                     Node::Released { pose } => (graph.poses[pose as usize].iso(), None, None, Some(v)),
                     Node::Lifted { grasp } => (Iso::identity(), Some(grasp), None, Some(v)),

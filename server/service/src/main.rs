@@ -122,6 +122,10 @@ enum Command {
         /// plan through `repose-server verify --sweep`: the verified and robust fractions.
         #[arg(long, default_value_t = 0)]
         verify: usize,
+        /// With `--verify`: the re-searches each plan may take around an edge its
+        /// motion fails on (a server allows 200).
+        #[arg(long, default_value_t = 5)]
+        max_researches: usize,
         /// Instead of solving them, write the tasks as a JSON array of plan requests
         /// (`PlanRequest`, combined mode) for `repose bench --requests FILE`.
         #[arg(long)]
@@ -228,6 +232,7 @@ fn main() -> std::process::ExitCode {
             no_lift,
             motion,
             verify,
+            max_researches,
             export_requests: None,
         } => capability_cell(cell.as_deref()).and_then(|cell| {
             capability::run(
@@ -238,7 +243,7 @@ fn main() -> std::process::ExitCode {
                 near,
                 examples,
                 find.map(|mode| capability::Find { mode, no_lift, droop_runs, releases, motion }),
-                verify,
+                (verify, max_researches),
             )
         }),
         Command::Plan(args) => plan::run(&args),

@@ -178,7 +178,7 @@ pub fn run(
     near: Option<f64>,
     examples: bool,
     find: Option<Find>,
-    verify: usize,
+    (verify, researches): (usize, usize),
 ) -> Result<()> {
     println!("cell {}", cell.spec.name);
     println!(
@@ -269,7 +269,7 @@ pub fn run(
         if verify > 0 {
             for lifts in [true, false] {
                 let [planned, nominal, robust] =
-                    verify_tasks(&planner, object, &list[..verify.min(n)], lifts);
+                    verify_tasks(&planner, object, &list[..verify.min(n)], lifts, researches);
                 let pct = |k: usize| 100.0 * k as f64 / planned.max(1) as f64;
                 eprintln!(
                     "{object}{}: of the first {} tasks, {planned} planned to motion; physics passes {nominal} \
@@ -330,13 +330,19 @@ fn find_tasks(planner: &Planner, object: &str, list: &[Task], find: &Find) {
     }
 }
 
-/// Plans `tasks` to motion in combined mode (5 re-searches) and replays each plan
-/// through `repose-verify`: how many planned, passed at the nominal figures,
-/// passed at every corner of the sweep.
-fn verify_tasks(planner: &Planner, object: &str, tasks: &[Task], lifts: bool) -> [usize; 3] {
+/// Plans `tasks` to motion in combined mode (`researches` re-searches each) and
+/// replays each plan through `repose-verify`: how many planned, passed at the
+/// nominal figures, passed at every corner of the sweep.
+fn verify_tasks(
+    planner: &Planner,
+    object: &str,
+    tasks: &[Task],
+    lifts: bool,
+    researches: usize,
+) -> [usize; 3] {
     let mut counts = [0; 3];
     for (k, t) in tasks.iter().enumerate() {
-        let query = PlanQuery { max_researches: 5, motion: true, ..task_query(object, t, lifts) };
+        let query = PlanQuery { max_researches: researches, motion: true, ..task_query(object, t, lifts) };
         let outcome = match planner.plan(&query) {
             Ok(outcome) => outcome,
             // Why each one fails: what a user of the table asks next.

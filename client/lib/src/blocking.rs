@@ -1,4 +1,4 @@
-//! The blocking client: [`super::Client`] on a runtime of its own, the same
+//! The blocking client: [`crate::Client`] on a runtime of its own, the same
 //! calls, for programs without an async runtime.
 
 use super::*;

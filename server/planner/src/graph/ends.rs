@@ -73,13 +73,13 @@ fn moves(query: &Query, at: &Iso, node: u32) -> bool {
         || iso.rotation.angle_to(&at.rotation) > 1e-6
 }
 
-/// The graph node's half of a slide from (or to) the query's pose `at`: the
-/// node slides at the query's floor, unless nothing moves. Most nodes say so by
-/// a slide edge that robust ([`super::index::SearchIndex::slides`]); the others
-/// (no such edge: their neighbours are weaker, or there are none) are judged.
-fn node_slides(query: &Query, at: &Iso, node: u32) -> bool {
+/// The graph node's half of a slide from (or to) one of the query's poses: the
+/// node slides at the query's floor. Most nodes say so by a slide edge that
+/// robust ([`super::index::SearchIndex::slides`]); the others (no such edge:
+/// their neighbours are weaker, or there are none) are judged.
+fn node_slides(query: &Query, node: u32) -> bool {
     let graph = query.graph;
-    if graph.search_index().slides(node, query.margin_floor) || !moves(query, at, node) {
+    if graph.search_index().slides(node, query.margin_floor) {
         return true;
     }
     let Node::Held { pose, grasp, .. } = graph.nodes[node as usize] else { return false };
@@ -105,7 +105,7 @@ impl<'q, 'g> TerminalGate<'q, 'g> {
     fn to(&self, node: u32) -> bool {
         let (query, at) = (self.query, self.at);
         !moves(query, at, node)
-            || (node_slides(query, at, node)
+            || (node_slides(query, node)
                 && *self.holds.get_or_init(|| terminal_slides(query, at, self.grasp)))
     }
 }

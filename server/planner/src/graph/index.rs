@@ -18,11 +18,11 @@ pub struct EdgeFilter {
 }
 
 impl EdgeFilter {
-    pub fn allows(&self, graph: &Graph, from: u32, e: &super::Edge) -> bool {
-        mode::edge_allowed(e.primitive(), self.mode)
-            && (self.lift || !matches!(e.primitive(), Primitive::Lift | Primitive::Place))
-            && mode::node_allowed(graph, from, self.mode)
-            && mode::node_allowed(graph, e.to, self.mode)
+    /// Whether a search under this filter takes edges of primitive `p` (their
+    /// two nodes must be the mode's too: [`SearchIndex::allowed`]).
+    #[inline]
+    pub fn takes(&self, p: Primitive) -> bool {
+        mode::edge_allowed(p, self.mode) && (self.lift || !matches!(p, Primitive::Lift | Primitive::Place))
     }
 
     fn slot(&self) -> usize {
@@ -116,12 +116,18 @@ impl SearchIndex {
         let s = &graph.settings;
         // Slides that connect a query pose to the graph reach 1.5 spacings.
         let mut rate = s.costs.slide / (1.5 * s.grid_spacing) + s.costs.slide_per_metre;
+        // (One pass over the edges: each node's best slide margin too.)
+        let mut slide_margins = vec![i16::MIN; graph.nodes.len()];
         for n in 0..graph.nodes.len() as u32 {
             let a = positions[n as usize];
             if a[0].is_nan() {
                 continue;
             }
             for e in graph.out_edges(n) {
+                if e.primitive() == Primitive::Slide {
+                    let best = &mut slide_margins[n as usize];
+                    *best = (*best).max(e.margin_milli());
+                }
                 let b = positions[e.to as usize];
                 let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
                 if d > 1e-9 {
@@ -159,12 +165,6 @@ impl SearchIndex {
             Node::Held { pose, .. } | Node::Released { pose } => pitch_of(graph.poses[*pose as usize].kind),
             Node::Lifted { .. } => u16::MAX,
         });
-        let slide_margins = (0..graph.nodes.len() as u32)
-            .map(|n| {
-                let slides = graph.out_edges(n).iter().filter(|e| e.primitive() == Primitive::Slide);
-                slides.map(|e| e.margin_milli()).max().unwrap_or(i16::MIN)
-            })
-            .collect();
         let (grasp_class, class, class_change, take) = grasp_classes(graph);
         let regrasps = Regrasps::new(graph, &class, grasp_class.len());
         let yaw = graph.nodes.iter().map(|n| match n {
@@ -383,10 +383,9 @@ fn grasp_classes(graph: &Graph) -> (Vec<u32>, Vec<u32>, f64, f64) {
 }
 
 /// Weakly connected components under `filter` (union–find, path halving).
-/// [`EdgeFilter::allows`] with the mode's nodes read from `allowed`, one bit
-/// each ([`SearchIndex::allowed`]), rather than from the nodes and their poses:
-/// an edge's far end is a random read, and this runs over every edge five times
-/// when a graph is loaded.
+/// The mode's nodes are read from `allowed`, one bit each
+/// ([`SearchIndex::allowed`]), rather than from the nodes and their poses: an
+/// edge's far end is a random read, and this runs over every edge of the graph.
 fn components(graph: &Graph, filter: &EdgeFilter, allowed: &[u64]) -> Vec<u32> {
     let mut parent: Vec<u32> = (0..graph.nodes.len() as u32).collect();
     for n in 0..graph.nodes.len() as u32 {
@@ -394,10 +393,7 @@ fn components(graph: &Graph, filter: &EdgeFilter, allowed: &[u64]) -> Vec<u32> {
             continue;
         }
         for e in graph.out_edges(n) {
-            if mode::edge_allowed(e.primitive(), filter.mode)
-                && (filter.lift || !matches!(e.primitive(), Primitive::Lift | Primitive::Place))
-                && bit(allowed, e.to)
-            {
+            if filter.takes(e.primitive()) && bit(allowed, e.to) {
                 union(&mut parent, n, e.to);
             }
         }

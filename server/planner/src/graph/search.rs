@@ -13,7 +13,7 @@ use super::bounds::Bounds;
 use super::build::World;
 use super::ends::Ends;
 use super::index::EdgeFilter;
-use super::mode::{Mode, edge_allowed};
+use super::mode::Mode;
 use super::prefetch::prefetch_at;
 use super::query::Query;
 use super::terminal::{GOAL, START, Terminal};
@@ -483,9 +483,8 @@ fn astar(
         let blocked = blocked.from(node);
         if node < n {
             for e in graph.out_edges(node) {
-                if edge_allowed(e.primitive(), mode)
+                if filter.takes(e.primitive())
                     && e.robust_at(query.margin_floor)
-                    && (lift || !matches!(e.primitive(), Primitive::Lift | Primitive::Place))
                     && index.allowed(mode, e.to)
                     && !blocked.contains(e.to)
                 {

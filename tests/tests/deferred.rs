@@ -153,3 +153,42 @@ fn deferred_duckboard_checks_answer_as_eager_ones() {
     // held at the motion level); the nominal searches plan some.
     assert!(planned >= 6, "only {planned} of the duck-board's searches planned");
 }
+
+/// A query judges its own slides into and out of the graph (from its start, into
+/// its goal) with its own world's mechanics: over a harsher box than the graph
+/// was built with (the table's friction up to `HARSH` × nominal), every robust
+/// plan's slide at a terminal holds at that box's weakest corner. (The graph's
+/// own edges keep the box they were built with, so only the terminals' are held
+/// to it here.) Without the query's own gate, task 13's plan slides out of its
+/// start at 1.75× the grip's capacity.
+#[test]
+fn a_querys_own_slides_hold_over_its_box() {
+    const HARSH: f64 = 5.0;
+    let b = repose_tests::built("stick");
+    let mut world = b.world();
+    world.mechanics.uncertainty.table_friction[1] = HARSH;
+    let options = QueryOptions { mode: Some(Mode::Combined), lift: true, strict_roll: false };
+    let (mut planned, mut checked) = (0, 0);
+    for (k, (start, goal)) in tasks(b, "stick", 21, 24).into_iter().enumerate() {
+        let query = Query::with_options(&b.graph, &world, &start, &goal, options);
+        let Ok(plan) = query.search(Mode::Combined, &HashSet::new()) else { continue };
+        planned += 1;
+        for pair in plan.steps.windows(2) {
+            if pair[1].primitive != Some(repose_planner::graph::Primitive::Slide)
+                || pair[0].object == pair[1].object
+            {
+                continue;
+            }
+            let g = &b.db.grasps[pair[1].grasp.expect("a slide holds a grasp") as usize];
+            for end in pair.iter().filter(|s| s.node.is_none()) {
+                let iso = repose_planner::math::iso_from_wire(&end.object);
+                let flat = repose_planner::droop::pitch_of(&iso).abs() < 1e-6;
+                let slid = world.slide_mechanics(&world.mechanics, &iso, g, flat);
+                assert!(slid.is_ok(), "task {k}: the slide at a terminal in grasp {}: {slid:?}", g.id);
+                checked += 1;
+            }
+        }
+    }
+    eprintln!("{planned} planned, {checked} terminal slides checked");
+    assert!(planned >= 12 && checked >= 3, "{planned} planned, {checked} terminal slides checked");
+}

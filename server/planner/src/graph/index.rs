@@ -146,13 +146,6 @@ impl SearchIndex {
             }
             bits
         });
-        // The default search's components (combined, lifts allowed) now; each
-        // other filter's when a search first asks ([`SearchIndex::ready`]): a
-        // server whose robots never ask for a mode keeps no memory for it.
-        let made: [std::sync::OnceLock<Vec<u32>>; 5] = Default::default();
-        let default = EdgeFilter { mode: Mode::Combined, lift: true };
-        let labels = components(graph, &default, &allowed[mode_slot(default.mode)]);
-        let _ = made[default.slot()].set(super::huge_pages::copied(labels));
         let lifted_hub = graph
             .nodes
             .iter()
@@ -184,8 +177,8 @@ impl SearchIndex {
             graph.poses.iter().map(|p| [p.world[0] as f32, p.world[1] as f32, p.world[2] as f32]).collect();
         let yaws = s.yaw_steps.max(1) as u16;
         let yaw_rate = yaw_rate(graph, &keys, yaws, pitch_step(&s.costs));
-        SearchIndex {
-            components: made,
+        let index = SearchIndex {
+            components: Default::default(),
             keys: super::huge_pages::copied(keys),
             pose_positions,
             rate,
@@ -199,7 +192,12 @@ impl SearchIndex {
             pose_distances: PoseDistances::new(graph),
             yaws,
             yaw_rate,
-        }
+        };
+        // The default search's components (combined, lifts allowed) now; each
+        // other filter's when a search first asks ([`SearchIndex::ready`]): a
+        // server whose robots never ask for a mode keeps no memory for it.
+        index.ready(graph, EdgeFilter { mode: Mode::Combined, lift: true });
+        index
     }
 
     /// The world position of node `v`'s object frame (to f32 precision); `None`

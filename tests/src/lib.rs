@@ -3,6 +3,7 @@
 
 pub mod clearance;
 pub mod json_schema;
+pub mod occupancy;
 pub mod python;
 pub mod router;
 pub mod server;

@@ -281,10 +281,9 @@ fn searches_return_connected_plans_and_reroute_around_blocked_edges() {
     let plan = query.search(Mode::Combined, &HashSet::new()).expect("solvable");
     let last = plan.steps.last().unwrap();
     let got = repose_planner::math::iso_from_wire(&last.object);
-    assert!(
-        (got.translation.vector - goal.translation.vector).norm() < 1e-9
-            && got.rotation.angle_to(&goal.rotation) < 1e-9
-    );
+    // At the goal, or in a pose filling its space (the stick's roll and end flip).
+    let section = f.cell.object(&f.graph.object).unwrap();
+    assert!(repose_tests::occupancy::apart(section, &got, &goal) < 1e-9);
     // Consecutive graph nodes are joined by an edge of the stated primitive.
     for w in plan.steps.windows(2) {
         if let (Some(a), Some(b)) = (w[0].node, w[1].node) {
@@ -548,11 +547,9 @@ fn goals_off_the_pitch_grid_are_reached_exactly_and_optimally() {
             if let (Ok(a), Ok(b)) = (&informed, &dijkstra) {
                 assert!((a.cost - b.cost).abs() < 1e-6, "{mode:?}: A* {} vs Dijkstra {}", a.cost, b.cost);
                 let end = repose_planner::math::iso_from_wire(&a.steps.last().unwrap().object);
-                assert!((end.translation.vector - goal.translation.vector).norm() < 1e-9);
-                assert!(
-                    (end.rotation * Vec3::x() - goal.rotation * Vec3::x()).norm() < 1e-9,
-                    "at the goal's pitch"
-                );
+                // At the goal's pitch, filling its space (the stick's roll is free).
+                let section = f.cell.object("stick").unwrap();
+                assert!(repose_tests::occupancy::apart(section, &end, &goal) < 1e-9, "at the goal");
                 solved += 1;
             }
         }

@@ -29,14 +29,13 @@ fn plan(name: &str) -> (Scenario, Trajectory, Iso) {
 
 fn check(name: &str) {
     let (scenario, t, goal) = plan(name);
-    let roll_free = !scenario.strict_roll
-        && repose_tests::built(&scenario.object).cell.object(&scenario.object).unwrap().axisymmetric();
-    check_plan(name, &scenario.object, &t, &goal, roll_free);
+    check_plan(name, &scenario.object, &t, &goal, !scenario.strict_roll);
 }
 
 /// Every property of the module documentation on one planned trajectory of
-/// `object` that should end at `goal` (up to the roll about the axis if `roll_free`).
-fn check_plan(name: &str, object: &str, t: &Trajectory, goal: &Iso, roll_free: bool) {
+/// `object` that should end at `goal` (if `up_to_symmetry`, in any pose filling the
+/// same space: an axisymmetric object's roll, a symmetric board's half turns).
+fn check_plan(name: &str, object: &str, t: &Trajectory, goal: &Iso, up_to_symmetry: bool) {
     let b = repose_tests::built(object);
     let world = b.world();
     let robot = &b.robot;
@@ -124,13 +123,17 @@ fn check_plan(name: &str, object: &str, t: &Trajectory, goal: &Iso, roll_free: b
             assert!((a.object.translation.vector - c.object.translation.vector).norm() < 1e-12);
         }
     }
-    // Ends at the goal: within 2 mm / 0.5° (up to the roll where it is invisible).
+    // Ends at the goal: within 2 mm / 0.5° (up to the object's symmetries: the
+    // same space filled, judged from its corners or axis ends).
     let end = pts.last().unwrap().object;
     let d = (end.translation.vector - goal.translation.vector).norm();
     assert!(d < 2e-3, "{name}: ends {:.1} mm off the goal", 1e3 * d);
     let exact = 0.5f64.to_radians();
-    if roll_free {
-        assert!(motion_axis_angle(&end, goal) < exact);
+    if up_to_symmetry {
+        let section = b.cell.object(object).unwrap();
+        let reach = repose_planner::graph::poses::half_extents(section).norm();
+        let apart = repose_tests::occupancy::apart(section, &end, goal);
+        assert!(apart < 2e-3 + reach * exact, "{name}: ends {:.1} mm from the goal's space", 1e3 * apart);
     } else {
         assert!(end.rotation.angle_to(&goal.rotation) < exact, "{name}: ends turned from the goal");
     }
@@ -147,10 +150,6 @@ fn check_plan(name: &str, object: &str, t: &Trajectory, goal: &Iso, roll_free: b
     check_urscript(&script);
     check_urscript_forces(&script, t, &b.cell);
     std::fs::remove_dir_all(&dir).ok();
-}
-
-fn motion_axis_angle(a: &Iso, b: &Iso) -> f64 {
-    (a.rotation * Vec3::x()).angle(&(b.rotation * Vec3::x()))
 }
 
 fn pose(v: &Value) -> Iso {
@@ -346,7 +345,7 @@ fn random_tasks(object: &str, seed: u64, tasks: usize, robust: bool) -> usize {
         let mode = repose_planner::graph::Mode::Combined;
         let settings = MotionSettings { robust, ..MotionSettings::default() };
         if let Ok((p, t, researches)) = motion::solve(&query, &world, mode, &settings, 30) {
-            check_plan(&format!("{object} task {k}"), object, &t, &goal, axisymmetric);
+            check_plan(&format!("{object} task {k}"), object, &t, &goal, true);
             // Transits remembered across the re-searches are the ones planned
             // afresh: the plan's motion again, with none remembered, is the same.
             let fresh = motion::plan_motion(&world, &p, &settings).unwrap();

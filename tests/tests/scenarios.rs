@@ -93,12 +93,13 @@ fn solve(name: &str) {
     // The plan ends at the goal.
     let end = repose_planner::math::iso_from_wire(&plan.steps.last().unwrap().object);
     assert!((end.translation.vector - goal.translation.vector).norm() < 1e-9);
-    let axis = repose_planner::math::Vec3::x();
-    if !scenario.strict_roll && object.axisymmetric() {
-        // Rolled about the long axis at most: the axis itself is the goal's.
-        assert!((end.rotation * axis - goal.rotation * axis).norm() < 1e-9);
-    } else {
+    if scenario.strict_roll {
         assert!(end.rotation.angle_to(&goal.rotation) < 1e-9);
+    } else {
+        // In a pose that fills the goal's space (an axisymmetric object's roll, a
+        // symmetric board's half turns), judged from its corners or axis ends.
+        let apart = repose_tests::occupancy::apart(object, &end, &goal);
+        assert!(apart < 1e-7, "{name}: ends {:.3} mm from the goal's space", 1e3 * apart);
     }
 }
 

@@ -101,7 +101,13 @@ enum Command {
         /// placement and near its yaw (tasks without a release).
         #[arg(long)]
         near: Option<f64>,
-        /// Also print one task per distinct primitive sequence.
+        /// Draw the tasks' positions at these distances from the base, metres
+        /// (`LO,HI`; the object's centre of mass, a tilted goal's table contact).
+        /// Default: the graph's own band.
+        #[arg(long, value_parser = band, value_name = "LO,HI")]
+        band: Option<[f64; 2]>,
+        /// Also print one task per distinct primitive sequence, and why each task
+        /// that does not plan in combined mode fails.
         #[arg(long)]
         examples: bool,
         /// Print tasks whose plan in this mode has at least `--droop-runs` droop runs
@@ -174,6 +180,17 @@ fn runtime() -> Result<tokio::runtime::Runtime> {
     Ok(tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?)
 }
 
+/// `--band LO,HI`: two distances, metres, the first below the second.
+fn band(text: &str) -> Result<[f64; 2], String> {
+    let bad = || format!("`{text}`: expected LO,HI in metres with 0 <= LO < HI, e.g. 0.30,0.62");
+    let (lo, hi) = text.split_once(',').ok_or_else(bad)?;
+    let (lo, hi): (f64, f64) = (lo.trim().parse().map_err(|_| bad())?, hi.trim().parse().map_err(|_| bad())?);
+    if !(0.0 <= lo && lo < hi && hi.is_finite()) {
+        return Err(bad());
+    }
+    Ok([lo, hi])
+}
+
 /// `capability`'s cell: the one named, else the default.
 fn capability_cell(name_or_path: Option<&str>) -> Result<repose_planner::Cell> {
     name_or_path.map_or_else(|| Ok(repose_planner::Cell::builtin()), cell_of)
@@ -215,9 +232,12 @@ fn main() -> std::process::ExitCode {
         })(),
         Command::Report { target: Target { cell, object, out } } => demo::run(cell.as_deref(), &object, &out),
         Command::Bench => bench::run(),
-        Command::Capability { cell, objects, tasks, seed, near, export_requests: Some(file), .. } => {
+        Command::Capability {
+            cell, objects, tasks, seed, near, band, export_requests: Some(file), ..
+        } => {
+            let sampling = capability::Sampling { n: tasks, seed, near, band };
             capability_cell(cell.as_deref())
-                .and_then(|cell| capability::export_requests(&cell, &objects, tasks, seed, near, &file))
+                .and_then(|cell| capability::export_requests(&cell, &objects, &sampling, &file))
         }
         Command::Capability {
             cell,
@@ -225,6 +245,7 @@ fn main() -> std::process::ExitCode {
             tasks,
             seed,
             near,
+            band,
             examples,
             find,
             droop_runs,
@@ -238,9 +259,7 @@ fn main() -> std::process::ExitCode {
             capability::run(
                 &cell,
                 &objects,
-                tasks,
-                seed,
-                near,
+                &capability::Sampling { n: tasks, seed, near, band },
                 examples,
                 find.map(|mode| capability::Find { mode, no_lift, droop_runs, releases, motion }),
                 (verify, max_researches),

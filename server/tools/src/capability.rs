@@ -25,15 +25,31 @@ pub struct Task {
     pub describe: String,
 }
 
-/// The seeded tasks for `graph`'s object. With `near = Some(r)`, each start lies
-/// within `r` of its goal, on the goal's placement (a tilted goal's base) and
-/// within 20° of its yaw: tasks a slide and a droop solve without a release.
-pub fn tasks(cell: &Cell, graph: &Graph, n: usize, seed: u64, near: Option<f64>) -> Vec<Task> {
+/// How the tasks are drawn.
+#[derive(Debug, Clone, Copy)]
+pub struct Sampling {
+    /// Tasks per object.
+    pub n: usize,
+    pub seed: u64,
+    /// Each start within this many metres of its goal, on the goal's placement (a
+    /// tilted goal's base) and within 20° of its yaw: tasks a slide and a droop
+    /// solve without a release.
+    pub near: Option<f64>,
+    /// The band of distances from the base, metres, where the object's centre of
+    /// mass (a tilted goal's table contact) is drawn; `None`: the graph's own band,
+    /// 2 cm in from its inner edge and 3 cm from its outer.
+    pub band: Option<[f64; 2]>,
+}
+
+/// The seeded tasks for `graph`'s object, drawn as `sampling` says.
+pub fn tasks(cell: &Cell, graph: &Graph, sampling: &Sampling) -> Vec<Task> {
+    let &Sampling { n, seed, near, band } = sampling;
     let object = cell.object(&graph.object).expect("graph object in cell");
     let s = &graph.settings;
+    let band = band.unwrap_or([s.reach[0] + 0.02, s.reach[1] - 0.03]);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let place = |rng: &mut rand_chacha::ChaCha8Rng| {
-        let r = rng.random_range(s.reach[0] + 0.02..s.reach[1] - 0.03);
+        let r = rng.random_range(band[0]..band[1]);
         let a = rng.random_range(-1.4..1.4f64);
         (r * a.cos(), r * a.sin(), rng.random_range(0.0..std::f64::consts::TAU))
     };
@@ -119,17 +135,16 @@ fn prepared(cell: &Cell, object: &str) -> Result<(Planner, Arc<Prepared>)> {
 pub fn export_requests(
     cell: &Cell,
     objects: &[String],
-    n: usize,
-    seed: u64,
-    near: Option<f64>,
+    sampling: &Sampling,
     file: &std::path::Path,
 ) -> Result<()> {
+    let &Sampling { n, seed, .. } = sampling;
     let mut per_object = Vec::new();
     for object in objects {
         let (planner, prepared) = prepared(cell, object)?;
         let wire = repose_planner::math::iso_to_wire;
         per_object.push(
-            tasks(&planner.cell, &prepared.graph, n, seed, near)
+            tasks(&planner.cell, &prepared.graph, sampling)
                 .iter()
                 .map(|t| {
                     repose_proto::PlanRequest::new(
@@ -173,13 +188,12 @@ fn task_query(object: &str, t: &Task, lift: bool) -> PlanQuery {
 pub fn run(
     cell: &Cell,
     objects: &[String],
-    n: usize,
-    seed: u64,
-    near: Option<f64>,
+    sampling: &Sampling,
     examples: bool,
     find: Option<Find>,
     (verify, researches): (usize, usize),
 ) -> Result<()> {
+    let &Sampling { n, seed, .. } = sampling;
     println!("cell {}", cell.spec.name);
     println!(
         "| object | tasks | regrasp-only | droop-only | combined | median combined plan: connect + search (ms) |"
@@ -187,7 +201,7 @@ pub fn run(
     println!("| --- | --- | --- | --- | --- | --- |");
     for object in objects {
         let (planner, prepared) = prepared(cell, object)?;
-        let list = tasks(&planner.cell, &prepared.graph, n, seed, near);
+        let list = tasks(&planner.cell, &prepared.graph, sampling);
         let mut solved: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
         let mut solved_grounded: BTreeMap<&str, [usize; 2]> = BTreeMap::new();
         // Tasks whose start and goal each have a reachable grasp; of them, solved
@@ -196,8 +210,10 @@ pub fn run(
         let (mut connect, mut searches) = (Vec::new(), Vec::new());
         let mut patterns: BTreeMap<String, String> = BTreeMap::new();
         let mut failures: BTreeMap<String, usize> = BTreeMap::new();
+        // Why each task fails in combined mode (with lifts), for `--examples`.
+        let mut why = Vec::new();
         let modes = MODES.map(|(_, m)| m);
-        for t in &list {
+        for (k, t) in list.iter().enumerate() {
             let with = planner.capability(&task_query(object, t, true), &modes);
             // The paper's premise too: the object never lifted.
             let without = planner.capability(&task_query(object, t, false), &modes);
@@ -219,6 +235,7 @@ pub fn run(
                                 .or_insert_with(|| t.describe.clone());
                         }
                     }
+                    Err(e) if *mode == Mode::Combined => why.push(format!("task {k}, {}: {e}", t.describe)),
                     Err(e) => *failures.entry(format!("{name}: {e}")).or_default() += 1,
                 }
                 solved.entry(name).or_default()[t.tilted_goal as usize] += a.outcome.is_ok() as usize;
@@ -287,6 +304,9 @@ pub fn run(
         if examples {
             for (f, k) in &failures {
                 println!("    failed {k}×: {f}");
+            }
+            for w in &why {
+                println!("    combined failed on {w}");
             }
             for (p, d) in &patterns {
                 println!("    {p}: {d}");

@@ -223,6 +223,23 @@ impl ObjectSection {
     pub fn axisymmetric(&self) -> bool {
         matches!(self.shape, ShapeSpec::Cylinder { .. }) && self.com[1].hypot(self.com[2]) < 1e-6
     }
+
+    /// The local axes (0 = x, 1 = y, 2 = z) a half turn about which maps the object
+    /// onto itself, centre of mass included (within 1 µm): the same shape, mass and
+    /// friction everywhere, so the same physical state. A box has all three when its
+    /// centre of mass is at its centre; a cylinder the two across its axis (its roll
+    /// about x is [`ObjectSection::axisymmetric`]'s); a mesh none (not examined).
+    pub fn half_turn_axes(&self) -> Vec<usize> {
+        let c = self.com;
+        // A half turn about axis `a` negates the other two coordinates.
+        let keeps_com = |a: usize| (0..3).filter(|&k| k != a).all(|k| c[k].abs() < 1e-6);
+        let axes: &[usize] = match self.shape {
+            ShapeSpec::Box { .. } => &[0, 1, 2],
+            ShapeSpec::Cylinder { .. } => &[1, 2],
+            ShapeSpec::Sphere { .. } | ShapeSpec::Mesh { .. } => &[],
+        };
+        axes.iter().copied().filter(|&a| keeps_com(a)).collect()
+    }
 }
 
 fn unit_scale() -> f64 {

@@ -132,7 +132,7 @@ fn placements_and_bases(
     if object.axisymmetric() && !bases.is_empty() {
         // Every roll of an axisymmetric object is the same state: one placement,
         // the bouquets' base, serves them all (queries turn their poses to its
-        // roll, `query::canonical_roll`), and its grasps cover every approach.
+        // roll, `symmetry::canonical_roll`), and its grasps cover every approach.
         placements = vec![placements[bases[0]].clone()];
         bases = vec![0];
     } else if matches!(object.shape, crate::cell::ShapeSpec::Cylinder { .. }) {

@@ -49,6 +49,7 @@ mod prefetch;
 pub mod query;
 pub mod regrasps;
 pub mod search;
+pub mod symmetry;
 mod terminal;
 pub mod world;
 

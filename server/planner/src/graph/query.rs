@@ -245,33 +245,20 @@ pub struct QueryOptions {
     pub mode: Option<Mode>,
     /// Lifted transfers allowed (never in droop-only).
     pub lift: bool,
-    /// Keep the start's and goal's roll about the long axis as given, even for an
-    /// axisymmetric object. By default such an object's start and goal are
-    /// turned about their own axis to the roll the graph was built at
-    /// ([`canonical_roll`]): the same physical state, and any roll is served.
+    /// Keep the start and goal exactly as given, up to none of the object's
+    /// symmetries. By default an axisymmetric object's ends are turned about their
+    /// own axis to the roll the graph was built at
+    /// ([`super::symmetry::canonical_roll`]), and the goal may be met in any of its
+    /// images under the object's half turns ([`super::symmetry::images`]): the
+    /// same physical state. (The wire's name predates the half turns.)
     pub strict_roll: bool,
 }
 
 impl Default for QueryOptions {
-    /// Every mode, lifts allowed, the goal exactly (up to an axisymmetric
-    /// object's invisible roll).
+    /// Every mode, lifts allowed, the goal up to the object's symmetries.
     fn default() -> Self {
         QueryOptions { mode: None, lift: true, strict_roll: false }
     }
-}
-
-/// `pose` turned about its own long axis (local x) to the roll of `reference`,
-/// a pose of the graph's (its flat placement): the roll measured as the turn that
-/// brings local y horizontal with local z upwards, which yaw, position and a
-/// pitch about the horizontal across the axis leave unchanged. For an
-/// axisymmetric object (a cylinder with its COM on the axis) the two are the
-/// same physical state.
-pub fn canonical_roll(reference: &Iso, pose: &Iso) -> Iso {
-    let roll = |r: &crate::math::Rot| {
-        let (y, z) = (r * Vec3::y(), r * Vec3::z());
-        (-y.z).atan2(z.z)
-    };
-    pose * Iso::rotation(Vec3::x() * (roll(&pose.rotation) - roll(&reference.rotation)))
 }
 
 impl<'g> Query<'g> {
@@ -317,17 +304,18 @@ impl<'g> Query<'g> {
         goal: &Iso,
         options: QueryOptions,
     ) -> Query<'g> {
-        let symmetric = world.cell.object(&world.object.name).is_some_and(|o| o.axisymmetric());
-        let (start, goal) = match graph.placements.first() {
-            Some(p) if symmetric && !options.strict_roll => {
-                let reference = crate::math::iso_from_wire(&p.pose);
-                (&canonical_roll(&reference, start), &canonical_roll(&reference, goal))
-            }
-            _ => (start, goal),
+        // The start as given (its roll brought to the graph's), the goal in each of
+        // its images: the search ends in whichever it reaches first.
+        let object = world.cell.object(&world.object.name);
+        let reference = graph.placements.first().map(|p| crate::math::iso_from_wire(&p.pose));
+        let images = |pose: &Iso| match object {
+            Some(o) => super::symmetry::images(o, reference.as_ref(), pose, options.strict_roll),
+            None => vec![*pose],
         };
-        let goals = vec![*goal];
+        let start = images(start)[0];
+        let goals = images(goal);
         let lift = options.lift && options.mode != Some(Mode::DroopOnly);
-        Self::connect(graph, world, start, goals, lift, options.mode, true)
+        Self::connect(graph, world, &start, goals, lift, options.mode, true)
     }
 
     /// Connects `start` and every pose of `goals` (the goal and its variants).

@@ -11,14 +11,22 @@
 //! separate figures. Every grasp is allowed in the pose graph, so the bound never
 //! exceeds what a held node pays, and it adds to the grasp-class bound as those do
 //! (class changes keep the pose).
+//!
+//! A row (one goal pose's) is computed on first use, and [`PoseDistances::fill`]
+//! computes the rest in the background once a graph is served: the whole table
+//! took a third of loading the four built-in graphs, and a server answers while
+//! it fills (a query computes the rows it needs itself, 0.1 ms each).
 
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+use std::sync::OnceLock;
+
+use radix_heap::RadixHeapMap;
 
 use super::{Graph, Node};
 
 /// Stored costs are in steps of `1 / SCALE`, rounded down.
 const SCALE: f64 = 64.0;
+use super::COST_STEPS as EDGE_STEPS;
 /// No way between the two poses.
 const NONE: u16 = u16::MAX;
 /// A graph with more poses has no table (it would take over 72 MB, growing
@@ -26,13 +34,24 @@ const NONE: u16 = u16::MAX;
 /// The default stick graph has 1,169 poses, the duck-board's 2,805.
 const MAX_POSES: usize = 6_000;
 
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default)]
 pub struct PoseDistances {
     poses: usize,
-    /// `into[g * poses + p]`: the least cost from pose `p` to pose `g`, in
-    /// `1 / SCALE` steps rounded down ([`NONE`]: none; a cost beyond the
-    /// range is stored as the range's top, still a lower bound).
-    into: Vec<u16>,
+    /// The pose graph reversed: the poses `into_pose[start[b]..start[b + 1]]` enter
+    /// pose `b`, each with its cheapest edge's cost in 1/1024 steps. Empty: no table.
+    start: Vec<u32>,
+    into_pose: Vec<(u32, u32)>,
+    /// `into[g][p]`: the least cost from pose `p` to pose `g`, in `1 / SCALE`
+    /// steps rounded down ([`NONE`]: none; a cost beyond the range is stored as
+    /// the range's top, still a lower bound), made on first use.
+    into: Vec<OnceLock<Box<[u16]>>>,
+}
+
+/// The table follows from the graph: equal graphs, equal tables.
+impl PartialEq for PoseDistances {
+    fn eq(&self, other: &Self) -> bool {
+        self.poses == other.poses && self.start == other.start && self.into_pose == other.into_pose
+    }
 }
 
 /// The graph pose of node `n` (none for a lifted hub).
@@ -45,10 +64,9 @@ pub(super) fn pose_of(n: &Node) -> Option<u32> {
 
 impl PoseDistances {
     pub fn new(graph: &Graph) -> PoseDistances {
-        use rayon::prelude::*;
         let poses = graph.poses.len();
         if poses > MAX_POSES {
-            return PoseDistances { poses, into: Vec::new() };
+            return PoseDistances { poses, ..Default::default() };
         }
         // The cheapest edge between each ordered pair of poses, reversed (by
         // the pose it enters), in compressed rows.
@@ -76,15 +94,33 @@ impl PoseDistances {
         for i in 0..poses {
             start[i + 1] += start[i];
         }
-        let into_pose: Vec<(u32, f64)> = pairs.iter().map(|&(_, a, c)| (a, c as f64)).collect();
-        let rows: Vec<Vec<u16>> = (0..poses as u32)
-            .into_par_iter()
-            .map(|g| {
-                let dist = dijkstra_into(g, poses, &start, &into_pose);
-                dist.iter().map(|&d| quantised(d)).collect()
-            })
-            .collect();
-        PoseDistances { poses, into: rows.concat() }
+        // Edge costs are whole 1/1024 steps (`Edge::cost`): summed as integers,
+        // exactly as the search's floats sum them, and a radix heap's keys.
+        let into_pose = pairs.iter().map(|&(_, a, c)| (a, (c * EDGE_STEPS).round() as u32)).collect();
+        PoseDistances { poses, start, into_pose, into: (0..poses).map(|_| OnceLock::new()).collect() }
+    }
+
+    /// Every row not made yet, in parallel (a server calls it in the background).
+    pub fn fill(&self) {
+        use rayon::prelude::*;
+        (0..self.into.len() as u32).into_par_iter().for_each(|g| {
+            self.row(g);
+        });
+    }
+
+    /// Whether every row is made.
+    pub fn filled(&self) -> bool {
+        self.into.iter().all(|r| r.get().is_some())
+    }
+
+    /// Goal pose `g`'s row, made now if not yet.
+    fn row(&self, g: u32) -> &[u16] {
+        self.into[g as usize].get_or_init(|| {
+            dijkstra_into(g, self.poses, &self.start, &self.into_pose)
+                .iter()
+                .map(|&d| if d == u32::MAX { NONE } else { quantised(d as f64 / EDGE_STEPS as f64) })
+                .collect()
+        })
     }
 
     /// The least cost of the moving edges from each pose into a goal entered at
@@ -96,8 +132,7 @@ impl PoseDistances {
         }
         let mut out = vec![f64::INFINITY; self.poses];
         for (g, c) in near {
-            let row = &self.into[g as usize * self.poses..(g as usize + 1) * self.poses];
-            for (o, &d) in out.iter_mut().zip(row) {
+            for (o, &d) in out.iter_mut().zip(self.row(g)) {
                 if d != NONE {
                     *o = o.min(d as f64 / SCALE + c);
                 }
@@ -118,22 +153,24 @@ fn quantised(d: f64) -> u16 {
     }
 }
 
-/// The least cost from every pose to `g`, over the reversed rows.
-fn dijkstra_into(g: u32, poses: usize, start: &[u32], into_pose: &[(u32, f64)]) -> Vec<f64> {
-    let mut dist = vec![f64::INFINITY; poses];
-    dist[g as usize] = 0.0;
-    // Costs are non-negative: their bits order as they do.
-    let mut heap = BinaryHeap::from([Reverse((0u64, g))]);
-    while let Some(Reverse((bits, b))) = heap.pop() {
-        let d = f64::from_bits(bits);
+/// The least cost from every pose to `g` in 1/1024 steps (`u32::MAX`: none),
+/// over the reversed rows.
+fn dijkstra_into(g: u32, poses: usize, start: &[u32], into_pose: &[(u32, u32)]) -> Vec<u32> {
+    let mut dist = vec![u32::MAX; poses];
+    dist[g as usize] = 0;
+    // A radix heap: Dijkstra pops its keys in order, the monotone queue's
+    // condition (a third of loading the four built-in graphs with a binary heap).
+    let mut heap = RadixHeapMap::new();
+    heap.push(Reverse(0u32), g);
+    while let Some((Reverse(d), b)) = heap.pop() {
         if d > dist[b as usize] {
             continue;
         }
         for &(a, c) in &into_pose[start[b as usize] as usize..start[b as usize + 1] as usize] {
-            let nd = d + c;
+            let nd = d.saturating_add(c);
             if nd < dist[a as usize] {
                 dist[a as usize] = nd;
-                heap.push(Reverse((nd.to_bits(), a)));
+                heap.push(Reverse(nd), a);
             }
         }
     }
@@ -156,18 +193,25 @@ mod tests {
 
     #[test]
     fn without_a_table_the_bound_is_zero() {
-        let none = PoseDistances { poses: 3, into: Vec::new() };
+        let none = PoseDistances { poses: 3, ..Default::default() };
         assert_eq!(none.into_goal([(1, 2.5)].into_iter()), vec![0.0; 3]);
-        // Three poses in a row, 0 → 1 → 2 at 1.0 each, stored as rows by target.
-        let d = [[0.0, INF, INF], [1.0, 0.0, INF], [2.0, 1.0, 0.0]];
-        let into = d.iter().flat_map(|row| row.map(quantised)).collect();
-        let table = PoseDistances { poses: 3, into };
+        // Three poses in a row, 0 → 1 → 2 at 1.0 each, reversed: 0 enters 1, 1 enters 2.
+        let table = PoseDistances {
+            poses: 3,
+            start: vec![0, 0, 1, 2],
+            into_pose: vec![(0, 1024), (1, 1024)],
+            into: (0..3).map(|_| OnceLock::new()).collect(),
+        };
         // Each figure at most one step below the exact one, never above.
         let near = |got: Vec<f64>, want: [f64; 3]| {
             got.iter().zip(want).all(|(&g, w)| g <= w && g >= w - 1.0 / SCALE)
         };
+        assert!(!table.filled());
         assert!(near(table.into_goal([(2, 0.5)].into_iter()), [2.5, 1.5, 0.5]));
         assert!(near(table.into_goal([(1, 0.0), (2, 0.25)].into_iter()), [1.0, 0.0, 0.25]));
+        assert_eq!(table.into_goal([(0, 0.0)].into_iter()), vec![0.0, INF, INF]);
+        table.fill();
+        assert!(table.filled());
     }
 
     const INF: f64 = f64::INFINITY;

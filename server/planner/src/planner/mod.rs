@@ -182,6 +182,10 @@ impl Planner {
     /// already running keep the one they started with.
     pub fn install(&self, prepared: Prepared) -> Arc<Prepared> {
         let prepared = Arc::new(prepared);
+        // The A* pose-distance table's rows not made yet, in the background: queries
+        // meanwhile make the rows they need ([`crate::graph::pose_distances`]).
+        let filling = prepared.clone();
+        rayon::spawn(move || filling.graph.search_index().pose_distances.fill());
         let name = prepared.db.object.clone();
         self.objects.write().expect("objects lock").insert(name, prepared.clone());
         prepared

@@ -33,7 +33,7 @@ fn moving_costs_against_paths(graph: &Graph) -> (usize, usize) {
     }
     let (mut exact, mut compared) = (0, 0);
     for goal in (0..graph.poses.len() as u32).step_by(graph.poses.len() / 6 + 1) {
-        let bound = index.pose_distances.into_goal(std::iter::once((goal, 0.0)));
+        let bound = index.pose_distances.into_goal(graph, std::iter::once((goal, 0.0)));
         let mut cost = vec![f64::INFINITY; n];
         let mut heap = BinaryHeap::new();
         for v in graph.pose_offsets[goal as usize]..graph.pose_offsets[goal as usize + 1] {

@@ -22,7 +22,7 @@ fn main() {
         let index = graph.search_index();
         let indexed = seconds(t);
         let t = Instant::now();
-        index.pose_distances.fill();
+        index.pose_distances.fill(&graph);
         let table = seconds(t);
         println!(
             "{path}: {} nodes, {} edges: read {read:.3} s, decode {decode:.3} s, index {indexed:.3} s; \

@@ -66,6 +66,9 @@ pub fn encode_framed<T: Serialize>(format: &Format, value: &T) -> Result<Vec<u8>
     Ok(out)
 }
 
+/// Payloads from this size are hashed on a thread of their own.
+const BESIDE_FROM: usize = 4 << 20;
+
 /// Decodes a framed value; `path` names the source in errors.
 pub fn decode_framed<T: DeserializeOwned>(
     format: &Format,
@@ -89,10 +92,23 @@ pub fn decode_framed<T: DeserializeOwned>(
         return Err(CodecError::Truncated { path: path_buf(), found: bytes.len(), expected });
     }
     let payload = &bytes[HEADER..];
-    if Sha256::digest(payload).as_slice() != &bytes[20..52] {
+    // A large payload's checksum on a thread beside the decoding, not before it:
+    // a graph's 100 MB take 70 ms to hash, and a damaged payload only decodes to
+    // something thrown away (or to a decoding error, which the checksum's outranks).
+    let intact = || Sha256::digest(payload).as_slice() == &bytes[20..52];
+    let (intact, value) = if payload.len() < BESIDE_FROM {
+        (intact(), repose_proto::codec::decode(payload))
+    } else {
+        std::thread::scope(|s| {
+            let hashing = s.spawn(intact);
+            let value = repose_proto::codec::decode(payload);
+            (hashing.join().unwrap_or(false), value)
+        })
+    };
+    if !intact {
         return Err(CodecError::Checksum { path: path_buf() });
     }
-    repose_proto::codec::decode(payload).map_err(|e| CodecError::Decode { path: path_buf(), message: e.0 })
+    value.map_err(|e| CodecError::Decode { path: path_buf(), message: e.0 })
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, synced, then
@@ -181,6 +197,20 @@ mod tests {
             decode_framed::<(Vec<f64>, String, u32)>(&other, &bytes, p),
             Err(CodecError::Version { found: 3, .. })
         ));
+        // A payload hashed beside its decoding: damage anywhere is still caught,
+        // the checksum's error ahead of the decoder's.
+        let big: Vec<u32> = (0..(BESIDE_FROM as u32 / 2)).collect();
+        let bytes = encode_framed(&F, &big).unwrap();
+        assert!(bytes.len() > BESIDE_FROM);
+        assert_eq!(decode_framed::<Vec<u32>>(&F, &bytes, p).unwrap(), big);
+        for at in [HEADER + 1, bytes.len() / 2, bytes.len() - 1] {
+            let mut damaged = bytes.clone();
+            damaged[at] ^= 0x80;
+            assert!(
+                matches!(decode_framed::<Vec<u32>>(&F, &damaged, p), Err(CodecError::Checksum { .. })),
+                "byte {at}"
+            );
+        }
     }
 
     /// Two threads writing one file at once (two tests preparing one object) both

@@ -569,6 +569,9 @@ pub async fn run(cells: Vec<repose_planner::Cell>, s: &ServeSettings) -> Result<
     let served: Vec<&str> = servers.iter().map(|s| s.cell.name()).collect();
     let plural = if served.len() == 1 { "cell" } else { "cells" };
     println!("repose-server: serving {plural} {} on {on}", served.join(", "));
+    for server in &servers {
+        server.cell.planner.fill_pose_tables();
+    }
     tokio::select! {
         _ = int.recv() => {}
         _ = term.recv() => {}

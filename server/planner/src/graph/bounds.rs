@@ -121,7 +121,7 @@ impl<'q> Bounds<'q> {
         goal_classes.dedup();
         let changes = index.regrasps.distances(&goal_classes);
         let into_goal = if query.informed {
-            index.pose_distances.into_goal(near_goal.iter().flatten().copied())
+            index.pose_distances.into_goal(graph, near_goal.iter().flatten().copied())
         } else {
             Vec::new()
         };

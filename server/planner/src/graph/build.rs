@@ -81,7 +81,8 @@ pub fn build(
         pose_offsets: held.pose_offsets,
         edges,
         index: Default::default(),
-    })
+    }
+    .in_huge_pages())
 }
 
 /// Grasp rotation steps per bouquet pitch step: a droop by one pitch step turns

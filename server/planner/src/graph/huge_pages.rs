@@ -25,6 +25,18 @@ pub(super) fn copied<T: Clone>(v: Vec<T>) -> Vec<T> {
     out
 }
 
+/// The `n` items of `items`, as [`copied`] places them; `None` if one is `None`.
+pub(super) fn collected<T>(n: usize, items: impl Iterator<Item = Option<T>>) -> Option<Vec<T>> {
+    let mut out = Vec::with_capacity(n);
+    if n * std::mem::size_of::<T>() >= WORTH_IT {
+        advise(&out);
+    }
+    for item in items {
+        out.push(item?);
+    }
+    Some(out)
+}
+
 /// `n` copies of `x`, as [`copied`] places them.
 pub(super) fn filled<T: Clone>(n: usize, x: T) -> Vec<T> {
     let mut out = Vec::with_capacity(n);

@@ -43,6 +43,7 @@ mod huge_pages;
 pub mod index;
 pub mod mode;
 mod node_set;
+mod packed;
 pub mod pose_distances;
 pub mod poses;
 mod prefetch;
@@ -316,12 +317,16 @@ pub struct Graph {
     /// Indices (in `placements`) of the bouquets' base placements.
     pub bouquet_bases: Vec<usize>,
     pub poses: Vec<ObjectPose>,
+    #[serde(with = "packed::nodes")]
     pub nodes: Vec<Node>,
     /// `edges[offsets[n]..offsets[n + 1]]` leave node `n`.
+    #[serde(with = "packed::offsets")]
     pub offsets: Vec<u32>,
     /// Held nodes of pose `p` are `pose_offsets[p]..pose_offsets[p + 1]`, by grasp
     /// (a grasp's branches consecutive, nearest the home configuration first).
+    #[serde(with = "packed::offsets")]
     pub pose_offsets: Vec<u32>,
+    #[serde(with = "packed::edges")]
     pub edges: Vec<Edge>,
     /// Derived search data, built on first use.
     #[serde(skip)]
@@ -352,7 +357,7 @@ pub struct GraphStats {
 
 /// The graph file format.
 pub const FORMAT: crate::codec::Format =
-    crate::codec::Format { magic: *b"REPOSEGR", name: "repose graph", version: 4 };
+    crate::codec::Format { magic: *b"REPOSEGR", name: "repose graph", version: 5 };
 
 impl Graph {
     /// The derived search data (components, heuristic bound), built on first call.
@@ -398,9 +403,8 @@ impl Graph {
         crate::codec::read_framed(&FORMAT, path)
     }
 
-    /// The graph with its large arrays moved where `huge_pages` puts them
-    /// (`Prepared::new` does it for every graph it serves: built, cached or
-    /// fetched from a peer).
+    /// The graph with its large arrays moved where `huge_pages` puts them (a
+    /// built graph; a decoded one is read into them, [`packed`]).
     pub fn in_huge_pages(mut self) -> Graph {
         self.nodes = huge_pages::copied(std::mem::take(&mut self.nodes));
         self.offsets = huge_pages::copied(std::mem::take(&mut self.offsets));

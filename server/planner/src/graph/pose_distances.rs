@@ -12,10 +12,11 @@
 //! exceeds what a held node pays, and it adds to the grasp-class bound as those do
 //! (class changes keep the pose).
 //!
-//! A row (one goal pose's) is computed on first use, and [`PoseDistances::fill`]
-//! computes the rest in the background once a graph is served: the whole table
-//! took a third of loading the four built-in graphs, and a server answers while
-//! it fills (a query computes the rows it needs itself, 0.1 ms each).
+//! Nothing of it is made at load: the reversed pose graph on first use, a row
+//! (one goal pose's) when a query first enters that pose, and
+//! [`PoseDistances::fill`] makes the rest (a server calls it in the background
+//! once it serves). The whole table took a third of loading the four built-in
+//! graphs; a query meanwhile makes the rows it needs, 0.1 ms each.
 
 use std::cmp::Reverse;
 use std::sync::OnceLock;
@@ -37,20 +38,25 @@ const MAX_POSES: usize = 6_000;
 #[derive(Debug, Clone, Default)]
 pub struct PoseDistances {
     poses: usize,
-    /// The pose graph reversed: the poses `into_pose[start[b]..start[b + 1]]` enter
-    /// pose `b`, each with its cheapest edge's cost in 1/1024 steps. Empty: no table.
-    start: Vec<u32>,
-    into_pose: Vec<(u32, u32)>,
+    reversed: OnceLock<Reversed>,
     /// `into[g][p]`: the least cost from pose `p` to pose `g`, in `1 / SCALE`
     /// steps rounded down ([`NONE`]: none; a cost beyond the range is stored as
-    /// the range's top, still a lower bound), made on first use.
+    /// the range's top, still a lower bound), made on first use. Empty: no table.
     into: Vec<OnceLock<Box<[u16]>>>,
+}
+
+/// The pose graph reversed: the poses `into_pose[start[b]..start[b + 1]]` enter
+/// pose `b`, each with its cheapest edge's cost in 1/1024 steps.
+#[derive(Debug, Clone, Default)]
+struct Reversed {
+    start: Vec<u32>,
+    into_pose: Vec<(u32, u32)>,
 }
 
 /// The table follows from the graph: equal graphs, equal tables.
 impl PartialEq for PoseDistances {
     fn eq(&self, other: &Self) -> bool {
-        self.poses == other.poses && self.start == other.start && self.into_pose == other.into_pose
+        self.poses == other.poses && self.into.len() == other.into.len()
     }
 }
 
@@ -63,48 +69,55 @@ pub(super) fn pose_of(n: &Node) -> Option<u32> {
 }
 
 impl PoseDistances {
+    /// The table of `graph`, none of it made yet.
     pub fn new(graph: &Graph) -> PoseDistances {
         let poses = graph.poses.len();
-        if poses > MAX_POSES {
-            return PoseDistances { poses, ..Default::default() };
-        }
-        // The cheapest edge between each ordered pair of poses, reversed (by
-        // the pose it enters), in compressed rows.
-        // (Kept per pair as the edges are read: millions of edges join some tens
-        // of thousands of pairs, and sorting the edges was a tenth of loading a
-        // graph.)
-        let mut cheapest: foldhash::HashMap<(u32, u32), f32> = Default::default();
-        for n in 0..graph.nodes.len() as u32 {
-            let Some(a) = pose_of(&graph.nodes[n as usize]) else { continue };
-            for e in graph.out_edges(n) {
-                if let Some(b) = pose_of(&graph.nodes[e.to as usize])
-                    && a != b
-                {
-                    let c = cheapest.entry((b, a)).or_insert(e.cost());
-                    *c = c.min(e.cost());
-                }
-            }
-        }
-        let mut pairs: Vec<(u32, u32, f32)> = cheapest.into_iter().map(|((b, a), c)| (b, a, c)).collect();
-        pairs.sort_unstable_by_key(|p| (p.0, p.1));
-        let mut start = vec![0u32; poses + 1];
-        for &(b, ..) in &pairs {
-            start[b as usize + 1] += 1;
-        }
-        for i in 0..poses {
-            start[i + 1] += start[i];
-        }
-        // Edge costs are whole 1/1024 steps (`Edge::cost`): summed as integers,
-        // exactly as the search's floats sum them, and a radix heap's keys.
-        let into_pose = pairs.iter().map(|&(_, a, c)| (a, (c * EDGE_STEPS).round() as u32)).collect();
-        PoseDistances { poses, start, into_pose, into: (0..poses).map(|_| OnceLock::new()).collect() }
+        let rows = if poses > MAX_POSES { 0 } else { poses };
+        PoseDistances { poses, reversed: OnceLock::new(), into: (0..rows).map(|_| OnceLock::new()).collect() }
     }
 
-    /// Every row not made yet, in parallel (a server calls it in the background).
-    pub fn fill(&self) {
+    fn reversed(&self, graph: &Graph) -> &Reversed {
+        self.reversed.get_or_init(|| {
+            let poses = self.poses;
+            // The cheapest edge between each ordered pair of poses, reversed (by
+            // the pose it enters), in compressed rows.
+            // (Kept per pair as the edges are read: millions of edges join some
+            // tens of thousands of pairs, and sorting the edges was a tenth of
+            // loading a graph.)
+            let mut cheapest: foldhash::HashMap<(u32, u32), f32> = Default::default();
+            for n in 0..graph.nodes.len() as u32 {
+                let Some(a) = pose_of(&graph.nodes[n as usize]) else { continue };
+                for e in graph.out_edges(n) {
+                    if let Some(b) = pose_of(&graph.nodes[e.to as usize])
+                        && a != b
+                    {
+                        let c = cheapest.entry((b, a)).or_insert(e.cost());
+                        *c = c.min(e.cost());
+                    }
+                }
+            }
+            let mut pairs: Vec<(u32, u32, f32)> = cheapest.into_iter().map(|((b, a), c)| (b, a, c)).collect();
+            pairs.sort_unstable_by_key(|p| (p.0, p.1));
+            let mut start = vec![0u32; poses + 1];
+            for &(b, ..) in &pairs {
+                start[b as usize + 1] += 1;
+            }
+            for i in 0..poses {
+                start[i + 1] += start[i];
+            }
+            // Edge costs are whole 1/1024 steps (`Edge::cost`): summed as integers,
+            // exactly as the search's floats sum them, and a radix heap's keys.
+            let into_pose = pairs.iter().map(|&(_, a, c)| (a, (c * EDGE_STEPS).round() as u32)).collect();
+            Reversed { start, into_pose }
+        })
+    }
+
+    /// Every row of `graph`'s table not made yet, in parallel (a server calls it
+    /// in the background).
+    pub fn fill(&self, graph: &Graph) {
         use rayon::prelude::*;
         (0..self.into.len() as u32).into_par_iter().for_each(|g| {
-            self.row(g);
+            self.row(graph, g);
         });
     }
 
@@ -114,25 +127,20 @@ impl PoseDistances {
     }
 
     /// Goal pose `g`'s row, made now if not yet.
-    fn row(&self, g: u32) -> &[u16] {
-        self.into[g as usize].get_or_init(|| {
-            dijkstra_into(g, self.poses, &self.start, &self.into_pose)
-                .iter()
-                .map(|&d| if d == u32::MAX { NONE } else { quantised(d as f64 / EDGE_STEPS as f64) })
-                .collect()
-        })
+    fn row(&self, graph: &Graph, g: u32) -> &[u16] {
+        self.into[g as usize].get_or_init(|| row_of(self.reversed(graph), self.poses, g))
     }
 
     /// The least cost of the moving edges from each pose into a goal entered at
     /// `near` (pose, connection cost): `min_g dist(p → g) + c_g`, infinite where
     /// no near pose is reached (0 everywhere without a table).
-    pub fn into_goal(&self, near: impl Iterator<Item = (u32, f64)>) -> Vec<f64> {
+    pub fn into_goal(&self, graph: &Graph, near: impl Iterator<Item = (u32, f64)>) -> Vec<f64> {
         if self.into.is_empty() {
             return vec![0.0; self.poses];
         }
         let mut out = vec![f64::INFINITY; self.poses];
         for (g, c) in near {
-            for (o, &d) in out.iter_mut().zip(self.row(g)) {
+            for (o, &d) in out.iter_mut().zip(self.row(graph, g)) {
                 if d != NONE {
                     *o = o.min(d as f64 / SCALE + c);
                 }
@@ -151,6 +159,14 @@ fn quantised(d: f64) -> u16 {
     } else {
         ((d * SCALE * (1.0 - 1e-9)).floor().max(0.0)).min((NONE - 1) as f64) as u16
     }
+}
+
+/// Goal pose `g`'s row of the table over the reversed pose graph `r`.
+fn row_of(r: &Reversed, poses: usize, g: u32) -> Box<[u16]> {
+    dijkstra_into(g, poses, &r.start, &r.into_pose)
+        .iter()
+        .map(|&d| if d == u32::MAX { NONE } else { quantised(d as f64 / EDGE_STEPS as f64) })
+        .collect()
 }
 
 /// The least cost from every pose to `g` in 1/1024 steps (`u32::MAX`: none),
@@ -192,26 +208,21 @@ mod tests {
     }
 
     #[test]
-    fn without_a_table_the_bound_is_zero() {
-        let none = PoseDistances { poses: 3, ..Default::default() };
-        assert_eq!(none.into_goal([(1, 2.5)].into_iter()), vec![0.0; 3]);
-        // Three poses in a row, 0 → 1 → 2 at 1.0 each, reversed: 0 enters 1, 1 enters 2.
-        let table = PoseDistances {
-            poses: 3,
-            start: vec![0, 0, 1, 2],
-            into_pose: vec![(0, 1024), (1, 1024)],
-            into: (0..3).map(|_| OnceLock::new()).collect(),
+    fn rows_are_least_costs_rounded_down() {
+        // Three poses in a row, 0 → 1 → 2 at 1.0 each, and 0 → 2 directly at
+        // 2.5; reversed: 0 enters 1, 0 and 1 enter 2.
+        let r = Reversed { start: vec![0, 0, 1, 3], into_pose: vec![(0, 1024), (0, 2560), (1, 1024)] };
+        let exact = |row: &[u16], want: [f64; 3]| {
+            row.iter().zip(want).all(|(&q, w)| if w.is_infinite() { q == NONE } else { q == quantised(w) })
         };
+        assert!(exact(&row_of(&r, 3, 2), [2.0, 1.0, 0.0]));
+        assert!(exact(&row_of(&r, 3, 1), [1.0, 0.0, INF]));
+        assert!(exact(&row_of(&r, 3, 0), [0.0, INF, INF]));
         // Each figure at most one step below the exact one, never above.
-        let near = |got: Vec<f64>, want: [f64; 3]| {
-            got.iter().zip(want).all(|(&g, w)| g <= w && g >= w - 1.0 / SCALE)
-        };
-        assert!(!table.filled());
-        assert!(near(table.into_goal([(2, 0.5)].into_iter()), [2.5, 1.5, 0.5]));
-        assert!(near(table.into_goal([(1, 0.0), (2, 0.25)].into_iter()), [1.0, 0.0, 0.25]));
-        assert_eq!(table.into_goal([(0, 0.0)].into_iter()), vec![0.0, INF, INF]);
-        table.fill();
-        assert!(table.filled());
+        assert!(row_of(&r, 3, 2).iter().zip([2.0, 1.0, 0.0]).all(|(&q, w)| {
+            let d = q as f64 / SCALE;
+            d <= w && d >= w - 1.0 / SCALE
+        }));
     }
 
     const INF: f64 = f64::INFINITY;

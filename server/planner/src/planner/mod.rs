@@ -98,9 +98,8 @@ impl Prepared {
         let section =
             planner.cell.object(&db.object).ok_or_else(|| GraphError::UnknownObject(db.object.clone()))?;
         let geometry = ObjectGeometry::from_section(section)?;
-        // Here, where every served graph passes (built, from the cache, from a
-        // peer): the search reads these arrays at random.
-        let graph = graph.in_huge_pages();
+        // (A built graph's large arrays are in huge pages, and a decoded one's are
+        // read into them: the search reads them at random.)
         // The search index (components, bounds) is built here, not by the first
         // query: that query would take 40 ms more (the duck-board's).
         graph.search_index();
@@ -182,10 +181,6 @@ impl Planner {
     /// already running keep the one they started with.
     pub fn install(&self, prepared: Prepared) -> Arc<Prepared> {
         let prepared = Arc::new(prepared);
-        // The A* pose-distance table's rows not made yet, in the background: queries
-        // meanwhile make the rows they need ([`crate::graph::pose_distances`]).
-        let filling = prepared.clone();
-        rayon::spawn(move || filling.graph.search_index().pose_distances.fill());
         let name = prepared.db.object.clone();
         self.objects.write().expect("objects lock").insert(name, prepared.clone());
         prepared
@@ -222,6 +217,17 @@ impl Planner {
     /// The object's current state, if prepared.
     pub fn prepared(&self, object: &str) -> Option<Arc<Prepared>> {
         self.objects.read().expect("objects lock").get(object).cloned()
+    }
+
+    /// Makes, in the background, the part of every installed object's A* table
+    /// ([`crate::graph::pose_distances`]) no query has made yet: a server calls it
+    /// once it serves, so that loading is not slowed by it and queries soon find
+    /// every row made.
+    pub fn fill_pose_tables(&self) {
+        for prepared in self.objects.read().expect("objects lock").values() {
+            let prepared = prepared.clone();
+            rayon::spawn(move || prepared.graph.search_index().pose_distances.fill(&prepared.graph));
+        }
     }
 
     /// The prepared objects' names.

@@ -11,7 +11,7 @@ use repose_planner::math::iso_from_wire;
 use repose_planner::motion::Trajectory;
 use repose_planner::planner::{End, PlanError as Why};
 use repose_planner::scenario::Scenario;
-use repose_planner::{Cell, PlanOutcome, PlanQuery};
+use repose_planner::{PlanOutcome, PlanQuery};
 use repose_proto::{self as proto, CriticalPose, PlanError, PlanRequest, PlanResult, PlanStats};
 
 use crate::state::CellState;
@@ -105,7 +105,7 @@ pub fn plan(cell: &CellState, request: &PlanRequest, queued_ms: f64) -> Result<P
             return Ok(());
         }
         let t = Instant::now();
-        let verdict = physics_check(cell.cell(), &query.object, tr);
+        let verdict = repose_tools::verify::physics_check(cell.cell(), &query.object, tr);
         verify_ms += t.elapsed().as_secs_f64() * 1e3;
         verdict
     };
@@ -192,21 +192,5 @@ pub fn robustness_of(r: &repose_planner::planner::Robustness) -> proto::Robustne
         criterion: r.margin.criterion.as_str().into(),
         robust: r.robust,
         level: if r.motion { "motion" } else { "task" }.into(),
-    }
-}
-
-/// The plan's replay through `repose-verify` at its nominal figures: the first
-/// failing frame and why.
-fn physics_check(cell: &Cell, object: &str, tr: &Trajectory) -> Result<(), (usize, String)> {
-    let internal = |e: String| (0, format!("cannot verify: {e}"));
-    let replay =
-        repose_planner::export::replay::Replay::new(cell, object, tr).map_err(|e| internal(e.to_string()))?;
-    let json = serde_json::to_string(&replay).map_err(|e| internal(e.to_string()))?;
-    let replay = repose_verify::Replay::parse(&json).map_err(|e| internal(e.to_string()))?;
-    let outcome = repose_verify::simulate(&replay, &repose_verify::Model::default())
-        .map_err(|e| internal(e.to_string()))?;
-    match outcome.failure {
-        None => Ok(()),
-        Some(f) => Err((f.frame, format!("physics replay: {f}"))),
     }
 }

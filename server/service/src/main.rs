@@ -37,7 +37,8 @@ struct Cli {
 /// Which cell, which object, where outputs go.
 #[derive(Args)]
 struct Target {
-    /// Cell file (default: the built-in UR3 + 2F-85 cell).
+    /// The cell: a built-in one by name (`ur3-2f85`, `ur5-2f85`) or a cell file
+    /// (default: the built-in UR3 + 2F-85 cell).
     #[arg(long)]
     cell: Option<PathBuf>,
     /// Object of the cell.
@@ -132,6 +133,11 @@ enum Command {
         /// motion fails on (a server allows 200).
         #[arg(long, default_value_t = 5)]
         max_researches: usize,
+        /// With `--verify`: plan as a server answers a request that asks `verify`:
+        /// the physics replay checks each plan before it is taken, and a failure
+        /// re-searches around the edge it failed on.
+        #[arg(long)]
+        checked: bool,
         /// Instead of solving them, write the tasks as a JSON array of plan requests
         /// (`PlanRequest`, combined mode) for `repose bench --requests FILE`.
         #[arg(long)]
@@ -254,6 +260,7 @@ fn main() -> std::process::ExitCode {
             motion,
             verify,
             max_researches,
+            checked,
             export_requests: None,
         } => capability_cell(cell.as_deref()).and_then(|cell| {
             capability::run(
@@ -262,7 +269,7 @@ fn main() -> std::process::ExitCode {
                 &capability::Sampling { n: tasks, seed, near, band },
                 examples,
                 find.map(|mode| capability::Find { mode, no_lift, droop_runs, releases, motion }),
-                (verify, max_researches),
+                (verify, max_researches, checked),
             )
         }),
         Command::Plan(args) => plan::run(&args),

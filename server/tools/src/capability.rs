@@ -191,7 +191,7 @@ pub fn run(
     sampling: &Sampling,
     examples: bool,
     find: Option<Find>,
-    (verify, researches): (usize, usize),
+    (verify, researches, checked): (usize, usize, bool),
 ) -> Result<()> {
     let &Sampling { n, seed, .. } = sampling;
     println!("cell {}", cell.spec.name);
@@ -286,7 +286,7 @@ pub fn run(
         if verify > 0 {
             for lifts in [true, false] {
                 let [planned, nominal, robust] =
-                    verify_tasks(&planner, object, &list[..verify.min(n)], lifts, researches);
+                    verify_tasks(&planner, object, &list[..verify.min(n)], lifts, (researches, checked));
                 let pct = |k: usize| 100.0 * k as f64 / planned.max(1) as f64;
                 eprintln!(
                     "{object}{}: of the first {} tasks, {planned} planned to motion; physics passes {nominal} \
@@ -350,20 +350,25 @@ fn find_tasks(planner: &Planner, object: &str, list: &[Task], find: &Find) {
     }
 }
 
-/// Plans `tasks` to motion in combined mode (`researches` re-searches each) and
-/// replays each plan through `repose-verify`: how many planned, passed at the
+/// Plans `tasks` to motion in combined mode (`researches` re-searches each; with
+/// `checked`, each plan replayed by the physics check before it is taken, a
+/// failure re-searched around, as a server does for a request that asks `verify`)
+/// and replays each plan through `repose-verify`: how many planned, passed at the
 /// nominal figures, passed at every corner of the sweep.
 fn verify_tasks(
     planner: &Planner,
     object: &str,
     tasks: &[Task],
     lifts: bool,
-    researches: usize,
+    (researches, checked): (usize, bool),
 ) -> [usize; 3] {
     let mut counts = [0; 3];
     for (k, t) in tasks.iter().enumerate() {
         let query = PlanQuery { max_researches: researches, motion: true, ..task_query(object, t, lifts) };
-        let outcome = match planner.plan(&query) {
+        let mut check = |tr: &repose_planner::motion::Trajectory| {
+            if checked { crate::verify::physics_check(&planner.cell, object, tr) } else { Ok(()) }
+        };
+        let outcome = match planner.plan_checked(&query, &mut check) {
             Ok(outcome) => outcome,
             // Why each one fails: what a user of the table asks next.
             Err(e) => {

@@ -49,10 +49,7 @@ fn resting_pose(cell: &Cell, object: &repose_planner::cell::ObjectSection, x: f6
 }
 
 pub fn run(cell_path: Option<&Path>, object_name: &str, out: &Path) -> Result<()> {
-    let cell = match cell_path {
-        Some(p) => Cell::load(p)?,
-        None => Cell::builtin(),
-    };
+    let cell = crate::grasps::load_cell(cell_path)?;
     let planner = repose_planner::Planner::new(cell.clone()).context("building the cell's models")?;
     let (robot, collision) = (&planner.robot, &planner.collision);
     let Some(section) = cell.object(object_name) else {

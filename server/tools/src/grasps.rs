@@ -8,12 +8,16 @@ use repose_planner::grasp::AnnotationSettings;
 use repose_planner::grasp::db::GraspDb;
 use repose_planner::{Cell, CollisionModel, CollisionSettings, RobotModel};
 
-/// Loads the cell (or the built-in one).
+/// The cell: a built-in one by name (`ur5-2f85`) where no such file exists, else
+/// the cell file; the built-in UR3's when none is given.
 pub fn load_cell(cell: Option<&Path>) -> Result<Cell> {
-    Ok(match cell {
-        Some(p) => Cell::load(p)?,
-        None => Cell::builtin(),
-    })
+    let Some(path) = cell else { return Ok(Cell::builtin()) };
+    if !path.exists()
+        && let Some(builtin) = path.to_str().and_then(Cell::builtin_named)
+    {
+        return Ok(builtin);
+    }
+    Ok(Cell::load(path)?)
 }
 
 /// The database path for `object` of `cell` under `out`.

@@ -94,3 +94,24 @@ fn verify_file(file: &std::path::Path, model: &Model, args: &VerifyArgs) -> Resu
     }
     Ok(report)
 }
+
+/// The physics check a server runs before answering a plan (`verify` in a
+/// request, `serve --verify`): `trajectory` exported as a replay and simulated at
+/// the nominal figures. A failure names its frame, for the planner to re-search
+/// around the edge whose motion holds it ([`repose_planner::Planner::plan_checked`]).
+pub fn physics_check(
+    cell: &repose_planner::Cell,
+    object: &str,
+    trajectory: &repose_planner::motion::Trajectory,
+) -> Result<(), (usize, String)> {
+    let internal = |e: String| (0, format!("cannot verify: {e}"));
+    let replay = repose_planner::export::replay::Replay::new(cell, object, trajectory)
+        .map_err(|e| internal(e.to_string()))?;
+    let json = serde_json::to_string(&replay).map_err(|e| internal(e.to_string()))?;
+    let replay = Replay::parse(&json).map_err(|e| internal(e.to_string()))?;
+    let outcome = repose_verify::simulate(&replay, &Model::default()).map_err(|e| internal(e.to_string()))?;
+    match outcome.failure {
+        None => Ok(()),
+        Some(f) => Err((f.frame, format!("physics replay: {f}"))),
+    }
+}

@@ -54,6 +54,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             eprintln!("{object}: graph built in {:.1} s", t.elapsed().as_secs_f64());
         }
     }
+    // As a server does once it serves: the A* pose table made whole before the
+    // requests (else the first round makes its rows).
+    let prepared = planner.prepared(object).ok_or("prepared")?;
+    prepared.graph.search_index().pose_distances.fill(&prepared.graph);
     let mut by_outcome: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     // The planned requests' stages: connect, search, motion.
     let mut stages: [Vec<f64>; 3] = Default::default();

@@ -404,7 +404,7 @@ impl Graph {
     }
 
     /// The graph with its large arrays moved where `huge_pages` puts them (a
-    /// built graph; a decoded one is read into them, [`packed`]).
+    /// built graph; a decoded one is read into them, `graph::packed`).
     pub fn in_huge_pages(mut self) -> Graph {
         self.nodes = huge_pages::copied(std::mem::take(&mut self.nodes));
         self.offsets = huge_pages::copied(std::mem::take(&mut self.offsets));

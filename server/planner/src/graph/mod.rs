@@ -317,16 +317,16 @@ pub struct Graph {
     /// Indices (in `placements`) of the bouquets' base placements.
     pub bouquet_bases: Vec<usize>,
     pub poses: Vec<ObjectPose>,
-    #[serde(with = "packed::nodes")]
+    #[serde(with = "packed")]
     pub nodes: Vec<Node>,
     /// `edges[offsets[n]..offsets[n + 1]]` leave node `n`.
-    #[serde(with = "packed::offsets")]
+    #[serde(with = "packed")]
     pub offsets: Vec<u32>,
     /// Held nodes of pose `p` are `pose_offsets[p]..pose_offsets[p + 1]`, by grasp
     /// (a grasp's branches consecutive, nearest the home configuration first).
-    #[serde(with = "packed::offsets")]
+    #[serde(with = "packed")]
     pub pose_offsets: Vec<u32>,
-    #[serde(with = "packed::edges")]
+    #[serde(with = "packed")]
     pub edges: Vec<Edge>,
     /// Derived search data, built on first use.
     #[serde(skip)]

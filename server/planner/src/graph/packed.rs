@@ -14,7 +14,7 @@ use serde::{Deserializer, Serializer};
 use super::{Edge, Node, StoredJoints};
 
 /// A fixed-width record.
-trait Record: Sized {
+pub(super) trait Record: Sized {
     const WIDTH: usize;
     fn put(&self, out: &mut Vec<u8>);
     /// `None`: not a record of this kind.
@@ -82,7 +82,8 @@ impl Record for Node {
     }
 }
 
-fn serialize<T: Record, S: Serializer>(v: &[T], s: S) -> Result<S::Ok, S::Error> {
+/// `#[serde(with = "packed")]` for a `Vec` of records.
+pub(super) fn serialize<T: Record, S: Serializer>(v: &[T], s: S) -> Result<S::Ok, S::Error> {
     let mut out = Vec::with_capacity(v.len() * T::WIDTH);
     for r in v {
         r.put(&mut out);
@@ -109,41 +110,9 @@ impl<T: Record + Clone> Visitor<'_> for Records<T> {
     }
 }
 
-fn deserialize<'de, T: Record + Clone, D: Deserializer<'de>>(d: D) -> Result<Vec<T>, D::Error> {
+/// `#[serde(with = "packed")]` for a `Vec` of records.
+pub(super) fn deserialize<'de, T: Record + Clone, D: Deserializer<'de>>(d: D) -> Result<Vec<T>, D::Error> {
     d.deserialize_bytes(Records::<T>(std::marker::PhantomData))
-}
-
-/// `#[serde(with)]` for `Vec<Node>`.
-pub mod nodes {
-    use super::*;
-    pub fn serialize<S: Serializer>(v: &[Node], s: S) -> Result<S::Ok, S::Error> {
-        super::serialize(v, s)
-    }
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Node>, D::Error> {
-        super::deserialize(d)
-    }
-}
-
-/// `#[serde(with)]` for `Vec<Edge>`.
-pub mod edges {
-    use super::*;
-    pub fn serialize<S: Serializer>(v: &[Edge], s: S) -> Result<S::Ok, S::Error> {
-        super::serialize(v, s)
-    }
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Edge>, D::Error> {
-        super::deserialize(d)
-    }
-}
-
-/// `#[serde(with)]` for `Vec<u32>`.
-pub mod offsets {
-    use super::*;
-    pub fn serialize<S: Serializer>(v: &[u32], s: S) -> Result<S::Ok, S::Error> {
-        super::serialize(v, s)
-    }
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<u32>, D::Error> {
-        super::deserialize(d)
-    }
 }
 
 #[cfg(test)]

@@ -121,11 +121,6 @@ impl PoseDistances {
         });
     }
 
-    /// Whether every row is made.
-    pub fn filled(&self) -> bool {
-        self.into.iter().all(|r| r.get().is_some())
-    }
-
     /// Goal pose `g`'s row, made now if not yet.
     fn row(&self, graph: &Graph, g: u32) -> &[u16] {
         self.into[g as usize].get_or_init(|| row_of(self.reversed(graph), self.poses, g))

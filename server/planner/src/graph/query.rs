@@ -306,14 +306,14 @@ impl<'g> Query<'g> {
     ) -> Query<'g> {
         // The start as given (its roll brought to the graph's), the goal in each of
         // its images: the search ends in whichever it reaches first.
-        let object = world.cell.object(&world.object.name);
         let reference = graph.placements.first().map(|p| crate::math::iso_from_wire(&p.pose));
-        let images = |pose: &Iso| match object {
-            Some(o) => super::symmetry::images(o, reference.as_ref(), pose, options.strict_roll),
-            None => vec![*pose],
+        let (start, goals) = match world.cell.object(&world.object.name) {
+            Some(o) => (
+                super::symmetry::canonical(o, reference.as_ref(), start, options.strict_roll),
+                super::symmetry::images(o, reference.as_ref(), goal, options.strict_roll),
+            ),
+            None => (*start, vec![*goal]),
         };
-        let start = images(start)[0];
-        let goals = images(goal);
         let lift = options.lift && options.mode != Some(Mode::DroopOnly);
         Self::connect(graph, world, &start, goals, lift, options.mode, true)
     }

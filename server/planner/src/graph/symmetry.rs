@@ -25,6 +25,16 @@ pub fn canonical_roll(reference: &Iso, pose: &Iso) -> Iso {
     pose * Iso::rotation(Vec3::x() * (roll(&pose.rotation) - roll(&reference.rotation)))
 }
 
+/// `pose` as the graph holds its state: with `exact`, itself; else an
+/// axisymmetric object's turned to `reference`'s roll ([`canonical_roll`];
+/// `reference`: the graph's first placement). A query's start is met so.
+pub fn canonical(object: &ObjectSection, reference: Option<&Iso>, pose: &Iso, exact: bool) -> Iso {
+    match reference {
+        Some(r) if object.axisymmetric() && !exact => canonical_roll(r, pose),
+        _ => *pose,
+    }
+}
+
 /// The poses `pose` may be met in, itself first: with `exact`, itself alone;
 /// else its images under `object`'s half turns, each brought to `reference`'s
 /// roll if the object is axisymmetric (`reference`: the graph's first placement),
@@ -42,10 +52,7 @@ pub fn images(object: &ObjectSection, reference: Option<&Iso>, pose: &Iso, exact
     if exact {
         return vec![*pose];
     }
-    let canonical = |p: Iso| match reference {
-        Some(r) if object.axisymmetric() => canonical_roll(r, &p),
-        _ => p,
-    };
+    let canonical = |p: Iso| canonical(object, reference, &p, false);
     // The table's normal into the object, in the object's frame.
     let down = |p: &Iso| p.rotation.inverse() * -Vec3::z();
     let first = canonical(*pose);

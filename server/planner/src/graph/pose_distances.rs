@@ -21,7 +21,7 @@
 use std::cmp::Reverse;
 use std::sync::OnceLock;
 
-use radix_heap::RadixHeapMap;
+use std::collections::BinaryHeap;
 
 use super::{Graph, Node};
 
@@ -106,7 +106,7 @@ impl PoseDistances {
                 start[i + 1] += start[i];
             }
             // Edge costs are whole 1/1024 steps (`Edge::cost`): summed as integers,
-            // exactly as the search's floats sum them, and a radix heap's keys.
+            // exactly as the search's floats sum them.
             let into_pose = pairs.iter().map(|&(_, a, c)| (a, (c * EDGE_STEPS).round() as u32)).collect();
             Reversed { start, into_pose }
         })
@@ -169,11 +169,8 @@ fn row_of(r: &Reversed, poses: usize, g: u32) -> Box<[u16]> {
 fn dijkstra_into(g: u32, poses: usize, start: &[u32], into_pose: &[(u32, u32)]) -> Vec<u32> {
     let mut dist = vec![u32::MAX; poses];
     dist[g as usize] = 0;
-    // A radix heap: Dijkstra pops its keys in order, the monotone queue's
-    // condition (a third of loading the four built-in graphs with a binary heap).
-    let mut heap = RadixHeapMap::new();
-    heap.push(Reverse(0u32), g);
-    while let Some((Reverse(d), b)) = heap.pop() {
+    let mut heap = BinaryHeap::from([Reverse((0u32, g))]);
+    while let Some(Reverse((d, b))) = heap.pop() {
         if d > dist[b as usize] {
             continue;
         }
@@ -181,7 +178,7 @@ fn dijkstra_into(g: u32, poses: usize, start: &[u32], into_pose: &[(u32, u32)]) 
             let nd = d.saturating_add(c);
             if nd < dist[a as usize] {
                 dist[a as usize] = nd;
-                heap.push(Reverse(nd), a);
+                heap.push(Reverse((nd, a)));
             }
         }
     }

@@ -1,7 +1,7 @@
 //! An object's symmetries, as a query's ends meet the graph: the turns that map
 //! the object onto itself (shape, centre of mass, one friction everywhere) leave
-//! its physical state unchanged, so a start or goal may be met in any of its
-//! images. An axisymmetric object's roll about its axis is brought to the roll the
+//! its physical state unchanged, so a goal may be met in its images (a start is
+//! taken as given, at the graph's roll). An axisymmetric object's roll about its axis is brought to the roll the
 //! graph was built at ([`canonical_roll`]); a half turn about a local axis that
 //! keeps the object ([`crate::cell::ObjectSection::half_turn_axes`]) gives the
 //! goal another pose to be met in: the duck-board standing on one long edge is the
